@@ -1,0 +1,1 @@
+"""The companion-computer daemon (edge layer): watch, rewrite, upload, verify."""

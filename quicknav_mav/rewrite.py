@@ -1,0 +1,1 @@
+"""Use case: mission + obstacles -> rewritten mission + report. (Being written.)"""
