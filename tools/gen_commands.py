@@ -56,10 +56,14 @@ def read_commands() -> dict[int, tuple[str, bool, bool, bool]]:
                 # Entries without the attributes are old ones whose params are not positions:
                 # only trust the default when param 5 and 6 are latitude/longitude.
                 if entry.get("hasLocation") is None:
-                    labels = {p.get("index"): (p.get("label") or p.text or "") for p in entry.findall("param")}
+                    labels = {
+                        p.get("index"): (p.get("label") or p.text or "") for p in entry.findall("param")
+                    }
                     lat = labels.get("5", "").lower()
                     has_location = "lat" in lat
-                    is_destination = has_location and name.startswith("NAV_") and entry.get("isDestination") != "false"
+                    is_destination = (
+                        has_location and name.startswith("NAV_") and entry.get("isDestination") != "false"
+                    )
                 if value not in table:
                     table[value] = (name, has_location, is_destination, mission_only)
     return table

@@ -119,13 +119,17 @@ class ObstacleSpec:
             if not -90.0 <= shape.lat_deg <= 90.0:
                 raise ObstacleFileError(f"lat {shape.lat_deg} is outside -90..90", item=self.id, field="lat")
             if not -180.0 <= shape.lon_deg <= 180.0:
-                raise ObstacleFileError(f"lon {shape.lon_deg} is outside -180..180", item=self.id, field="lon")
+                raise ObstacleFileError(
+                    f"lon {shape.lon_deg} is outside -180..180", item=self.id, field="lon"
+                )
         if isinstance(shape, CircleShape) and not (math.isfinite(shape.radius_m) and shape.radius_m > 0):
             raise ObstacleFileError("radius_m must be a positive number", item=self.id, field="radius_m")
         if isinstance(shape, PolygonShape):
             if len(shape.vertices) < 3:
                 raise ObstacleFileError(
-                    f"a polygon needs at least 3 vertices, got {len(shape.vertices)}", item=self.id, field="polygon"
+                    f"a polygon needs at least 3 vertices, got {len(shape.vertices)}",
+                    item=self.id,
+                    field="polygon",
                 )
             for lat, lon in shape.vertices:
                 _finite(lat, "polygon latitude", self.id)
@@ -165,7 +169,9 @@ class ObstacleSet:
         seen: set[str] = set()
         for spec in self.obstacles:
             if spec.id in seen:
-                raise ObstacleFileError("duplicate obstacle id; every id must be unique", item=spec.id, field="id")
+                raise ObstacleFileError(
+                    "duplicate obstacle id; every id must be unique", item=spec.id, field="id"
+                )
             seen.add(spec.id)
 
     def half_size_of(self, spec: ObstacleSpec) -> float:
