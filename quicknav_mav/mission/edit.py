@@ -1,0 +1,129 @@
+"""Pure edits on missions: insert items and renumber every reference into the sequence.
+
+Layer: core (mission). Standard library and the mission model only; never ``geo`` or I/O.
+Every function returns a new ``Mission``; nothing is mutated.
+
+What "every reference" means is decided by :func:`seq_reference_fields`: DO_JUMP's target
+(param1), DO_SET_ROI's waypoint index (param2, in MAV_ROI_WPINDEX mode) and
+DO_SET_MISSION_CURRENT's seq (param1). Tag-based jumps (JUMP_TAG 600, DO_JUMP_TAG 601) hold a
+tag, not a seq, and are left alone: that is what they are for.
+
+A reference keeps pointing at the *same item* after an insertion: a DO_JUMP that targeted seq 5
+targets the old item 5 at its new seq, never an item inserted in front of it.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_right
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from .model import HOME_SEQ, Command, Mission, MissionItem
+
+__all__ = ["SeqMap", "insert_items", "renumber_references", "seq_reference_fields"]
+
+_MAV_ROI_WPINDEX = 2
+_DO_SET_MISSION_CURRENT = 224
+
+
+def seq_reference_fields(item: MissionItem) -> tuple[str, ...]:
+    """The names of ``item``'s fields that hold a mission seq (``("param1",)`` for DO_JUMP).
+
+    Kept private to this module's table until ``mission/validate.py`` publishes the shared one.
+    """
+    if item.command == Command.DO_JUMP:
+        return ("param1",)
+    if item.command == Command.DO_SET_ROI and item.param1 == _MAV_ROI_WPINDEX:
+        return ("param2",)
+    if item.command == _DO_SET_MISSION_CURRENT:
+        return ("param1",)
+    return ()
+
+
+@dataclass(frozen=True, slots=True)
+class SeqMap:
+    """Old seq -> new seq after inserting items before some seqs.
+
+    Args:
+        before_seqs: sorted seqs that have items inserted in front of them (may repeat nothing).
+        counts: how many items go in front of each of ``before_seqs``.
+    """
+
+    before_seqs: tuple[int, ...]
+    counts: tuple[int, ...]
+
+    @classmethod
+    def for_insertions(cls, insertions: Mapping[int, Sequence[MissionItem]]) -> SeqMap:
+        keys = tuple(sorted(seq for seq, items in insertions.items() if items))
+        return cls(keys, tuple(len(insertions[seq]) for seq in keys))
+
+    def __call__(self, seq: int) -> int:
+        """The new seq of the item that had ``seq``. Home (0) never moves."""
+        if seq == HOME_SEQ:
+            return seq
+        shift = sum(self.counts[: bisect_right(self.before_seqs, seq)])
+        return seq + shift
+
+
+def renumber_references(item: MissionItem, seq_map: SeqMap, item_count: int) -> MissionItem:
+    """``item`` with every seq it holds mapped through ``seq_map``.
+
+    References outside ``1..item_count`` (broken ones, which validation reports) are left as
+    they are, so an edit never turns a broken mission into a differently broken one.
+    """
+    changes: dict[str, float] = {}
+    for name in seq_reference_fields(item):
+        value = getattr(item, name)
+        if value is None or value != int(value) or not 1 <= int(value) <= item_count:
+            continue
+        new = seq_map(int(value))
+        if new != int(value):
+            changes[name] = float(new)
+    return item.with_changes(**changes) if changes else item
+
+
+def insert_items(mission: Mission, insertions: Mapping[int, Sequence[MissionItem]]) -> Mission:
+    """Insert new items in front of existing ones, renumbering every seq reference.
+
+    Args:
+        mission: the mission to edit.
+        insertions: ``before_seq -> items``: the items go, in order, just in front of the item
+            that has ``before_seq`` now (``len(mission) + 1`` appends at the end).
+
+    Returns:
+        The new mission. Inserted items are not in any complex block and never carry the
+        ``current`` flag (it is cleared), so the mission keeps the current item it had. Seqs
+        the inserted items themselves hold are taken as already in the new numbering.
+
+    Raises:
+        ValueError: a ``before_seq`` is outside ``1..len(mission) + 1``, or falls inside a
+            complex block (whose items are never edited).
+    """
+    count = len(mission.items)
+    for before_seq in insertions:
+        if not 1 <= before_seq <= count + 1:
+            raise ValueError(f"cannot insert before seq {before_seq}: the mission has seqs 1..{count}")
+        index = before_seq - 1
+        if 0 < index < count:
+            left, right = mission.items[index - 1].block, mission.items[index].block
+            if left is not None and left == right:
+                raise ValueError(
+                    f"cannot insert before seq {before_seq}: it is inside complex item {left}, "
+                    "whose items are never edited"
+                )
+    seq_map = SeqMap.for_insertions(insertions)
+    items: list[MissionItem] = []
+    for index, item in enumerate(mission.items):
+        items.extend(_fresh(new) for new in insertions.get(index + 1, ()))
+        items.append(renumber_references(item, seq_map, count))
+    items.extend(_fresh(new) for new in insertions.get(count + 1, ()))
+    return mission.with_items(tuple(items))
+
+
+def _fresh(item: MissionItem) -> MissionItem:
+    changes: dict[str, object] = {}
+    if item.current:
+        changes["current"] = 0
+    if item.block is not None:
+        changes["block"] = None
+    return item.with_changes(**changes) if changes else item
