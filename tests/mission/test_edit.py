@@ -64,7 +64,7 @@ def test_insertion_keeps_items_in_order_and_references_on_the_same_item(data):
     assert len(edited) == len(mission) + sum(len(v) for v in insertions.values())
     assert edited.home == mission.home
     # Every original item survives, in order, at its mapped seq.
-    for index, old in enumerate(mission.items):
+    for index in range(len(mission)):
         new_seq = seq_map(Mission.seq_of(index))
         assert marker_of(edited.item_at(new_seq)) == index + 1
     # Inserted items sit right in front of the item they were inserted before.

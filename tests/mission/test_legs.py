@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from quicknav_mav.errors import InvalidMissionError
-from quicknav_mav.mission.legs import LegKind, find_legs, jump_target_seq
+from quicknav_mav.mission.legs import find_legs, jump_target_seq
 from quicknav_mav.mission.model import AltFrame, Mission, MissionItem
 from tests.rewrite.rows import do, home_item, mission_from_rows, wp
 
