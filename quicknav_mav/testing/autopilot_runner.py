@@ -1,0 +1,182 @@
+"""Ways to run a ``MockAutopilot``: on a fake clock without threads, or on real time and links.
+
+Layer: testing. Imports ``autopilot``, the mavlink ``link`` module and the standard library.
+
+* ``drive_on_fake_clock(autopilot, clock)``: every link gets the autopilot as its receiver
+  (``set_receiver``, which ``MemoryLink`` and ``FaultyLink`` over one provide) and the
+  autopilot's timers become callbacks on the ``FakeClock``. A client in the same thread, whose
+  ``recv`` advances the fake clock, then talks to it deterministically and without sleeping.
+* ``AutopilotThread(autopilot)``: real time. One reader thread per link feeds a queue; one
+  service thread owns the autopilot (all its state changes happen there) and runs its timers.
+  ``with AutopilotThread(ap):`` starts it and stops and joins every thread on exit.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import math
+import queue
+import threading
+from collections.abc import Callable
+from types import TracebackType
+from typing import Protocol
+
+from ..errors import LinkClosed, LinkError, LinkTimeout
+from ..mavlink.link import FakeClock
+from .autopilot import MockAutopilot
+
+__all__ = ["AutopilotThread", "FakeClockDriver", "drive_on_fake_clock"]
+
+log = logging.getLogger(__name__)
+
+
+class _HasReceiver(Protocol):
+    def set_receiver(self, callback: Callable[[bytes], None] | None) -> None: ...
+
+
+class FakeClockDriver:
+    """Runs a ``MockAutopilot`` from a ``FakeClock``'s scheduler (see ``drive_on_fake_clock``)."""
+
+    def __init__(self, autopilot: MockAutopilot, clock: FakeClock) -> None:
+        self.autopilot = autopilot
+        self.clock = clock
+        self._token = itertools.count()
+        self._current = -1
+        self._scheduled_at = math.inf
+        self._stopped = False
+        for index, link in enumerate(autopilot.links):
+            receiver = getattr(link, "set_receiver", None)
+            if receiver is None:
+                raise TypeError(f"link {index} ({link!r}) cannot deliver to a receiver; use a MemoryLink")
+            receiver(self._receiver_for(index))
+        self._schedule()
+
+    def _receiver_for(self, index: int) -> Callable[[bytes], None]:
+        def receive(data: bytes) -> None:
+            if not self._stopped:
+                self.autopilot.feed(index, data)
+                self._schedule()
+
+        return receive
+
+    def _schedule(self) -> None:
+        when = self.autopilot.next_wakeup()
+        if when >= self._scheduled_at or self._stopped:
+            return
+        token = next(self._token)
+        self._current = token
+        self._scheduled_at = when
+        self.clock.call_at(when, lambda: self._fire(token))
+
+    def _fire(self, token: int) -> None:
+        if token != self._current or self._stopped:
+            return  # superseded by an earlier wake-up
+        self._scheduled_at = math.inf
+        self.autopilot.tick()
+        self._schedule()
+
+    def stop(self) -> None:
+        """Stop reacting; pending callbacks become no-ops."""
+        self._stopped = True
+        for link in self.autopilot.links:
+            receiver = getattr(link, "set_receiver", None)
+            if receiver is not None:
+                receiver(None)
+
+
+def drive_on_fake_clock(autopilot: MockAutopilot, clock: FakeClock) -> FakeClockDriver:
+    """Make ``autopilot`` react to its links and timers from ``clock``'s scheduler."""
+    return FakeClockDriver(autopilot, clock)
+
+
+class AutopilotThread:
+    """Serve a ``MockAutopilot`` on real time in background threads.
+
+    Args:
+        autopilot: the autopilot; its clock must be real (``RealClock``).
+        poll_s: how long a reader waits in ``recv`` before checking for a stop.
+        close_links: close the autopilot's links when stopping.
+    """
+
+    def __init__(self, autopilot: MockAutopilot, *, poll_s: float = 0.05, close_links: bool = True) -> None:
+        if isinstance(autopilot.clock, FakeClock):
+            raise TypeError("AutopilotThread needs a real clock; use drive_on_fake_clock for a FakeClock")
+        self.autopilot = autopilot
+        self._poll_s = poll_s
+        self._close_links = close_links
+        self._inbox: queue.SimpleQueue[tuple[int, bytes]] = queue.SimpleQueue()
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self.error: BaseException | None = None
+        """An unexpected exception that ended the service thread, if any."""
+
+    def start(self) -> AutopilotThread:
+        for index, link in enumerate(self.autopilot.links):
+            reader = threading.Thread(
+                target=self._read, args=(index, link), name=f"autopilot-link-{index}", daemon=True
+            )
+            self._threads.append(reader)
+        self._threads.append(threading.Thread(target=self._serve, name="autopilot", daemon=True))
+        for thread in self._threads:
+            thread.start()
+        return self
+
+    def stop(self) -> None:
+        """Stop every thread, wait for them, and close the links (if asked)."""
+        self._stop.set()
+        for thread in self._threads:
+            thread.join(timeout=5.0)
+        if self._close_links:
+            for link in self.autopilot.links:
+                link.close()
+
+    def __enter__(self) -> AutopilotThread:
+        return self.start()
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.stop()
+
+    def wait(self, timeout_s: float | None = None) -> bool:
+        """Block until stopped (or ``timeout_s`` passes); True if stopped."""
+        return self._stop.wait(timeout_s)
+
+    def _read(self, index: int, link: object) -> None:
+        recv = link.recv  # type: ignore[attr-defined]
+        while not self._stop.is_set():
+            try:
+                data = recv(self._poll_s)
+            except LinkTimeout:
+                continue
+            except LinkClosed:
+                return
+            except LinkError as exc:
+                log.warning("link %d: %s", index, exc)
+                continue
+            self._inbox.put((index, data))
+
+    def _serve(self) -> None:
+        ap = self.autopilot
+        try:
+            while not self._stop.is_set():
+                wait = min(max(ap.next_wakeup() - ap.clock.monotonic(), 0.0), self._poll_s)
+                try:
+                    index, data = self._inbox.get(timeout=wait)
+                except queue.Empty:
+                    pass
+                else:
+                    ap.feed(index, data)
+                    while True:  # drain what is queued before running the timers
+                        try:
+                            index, data = self._inbox.get_nowait()
+                        except queue.Empty:
+                            break
+                        ap.feed(index, data)
+                if ap.clock.monotonic() >= ap.next_wakeup():
+                    ap.tick()
+        except BaseException as exc:  # noqa: BLE001 - reported through .error, never swallowed
+            self.error = exc
+            log.exception("mock autopilot stopped on an unexpected error")
+            self._stop.set()
