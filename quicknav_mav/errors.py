@@ -11,6 +11,7 @@ Layer: shared by all layers; imports only the standard library.
     │   ├── WaypointsFormatError       QGC WPL 110 .waypoints / .txt
     │   ├── FenceFormatError           ArduPilot fence and rally files
     │   ├── ObstacleFileError          obstacle YAML
+    │   ├── TlogError                  a .tlog file that cannot be opened or written
     │   ├── ConfigError                daemon config, CLI flag combinations
     │   ├── UnsupportedItemError       content we refuse rather than drop silently
     │   ├── InvalidMissionError        a mission that breaks an invariant (seq, jumps, frames)
@@ -59,6 +60,7 @@ __all__ = [
     "RemoteProtocolError",
     "ScenarioError",
     "SigningError",
+    "TlogError",
     "TransferTimeout",
     "UnsupportedItemError",
     "UploadRejected",
@@ -150,6 +152,10 @@ class FenceFormatError(UserInputError):
 
 class ObstacleFileError(UserInputError):
     """An obstacle YAML file is malformed."""
+
+
+class TlogError(UserInputError):
+    """A ``.tlog`` file cannot be opened, read or written (corrupt records are skipped, not this)."""
 
 
 class ConfigError(UserInputError):

@@ -1,0 +1,294 @@
+"""Mission model <-> MISSION_ITEM_INT wire items, and the per-autopilot numbering (the flavour).
+
+Layer: adapters (mavlink). Pure: imports the standard library, ``errors``, ``mission.model`` and
+``mavlink.messages``; never pymavlink, never I/O. ``codec.py`` re-exports the public names.
+
+Decided once here, nowhere else:
+
+* **Scaling.** Global frames (0, 3, 5, 6, 10, 11): ``x_e7 = round(lat_deg * 1e7)`` and back
+  ``x_e7 / 1e7``, so any latitude given to 7 decimals survives exactly. MAV_FRAME_MISSION (2):
+  x/y are raw integers ("not a coordinate frame"); a fractional value cannot be carried and is
+  refused. Every other frame is treated as local: ``round(metres * 1e4)``.
+* **Unset.** ``None`` in the model is NaN in a float field and INT32_MAX in x/y.
+* **float32.** params and z are float32 on the wire. A decoded float32 becomes the shortest
+  decimal that rounds to the same float32 (0.1 stays 0.1, not 0.10000000149011612), so a value
+  typed in a planner survives a round trip through the vehicle unchanged.
+* **Numbering (MISSION lists only; FENCE and RALLY never carry a home).**
+  ``Flavour.ARDUPILOT``: home on the wire at seq 0, ``items[i]`` at seq ``i + 1``: the model's
+  numbering, so DO_JUMP targets go out as they are. ``Flavour.PX4`` (and every autopilot that is
+  not ArduPilot, as the MAVLink spec numbers missions): no home on the wire, ``items[i]`` at seq
+  ``i``; DO_JUMP param1 and DO_SET_ROI's waypoint index (param2 when param1 is
+  MAV_ROI_WPINDEX) are shifted down by one on upload and up by one on download.
+* **current.** On upload the first wire item of a MISSION list has ``current = 1`` and all others
+  0 (QGroundControl does this; MAVSDK insists on exactly one). FENCE and RALLY send 0.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Sequence
+from enum import Enum
+
+from ..errors import InvalidMissionError
+from ..mission.model import (
+    Command,
+    Frame,
+    Mission,
+    MissionItem,
+    MissionType,
+    is_global_frame,
+)
+from .messages import INT32_UNSET, MavAutopilot, MissionItemInt
+
+__all__ = [
+    "Flavour",
+    "f32",
+    "item_from_wire",
+    "item_to_wire",
+    "mission_from_wire",
+    "mission_to_wire",
+    "quantize_item",
+    "shortest_f32",
+]
+
+_INT32_MIN = -(2**31)
+_INT32_MAX = 2**31 - 1
+_MAV_ROI_WPINDEX = 2
+_F32 = struct.Struct("<f")
+
+
+class Flavour(Enum):
+    """How an autopilot numbers a mission on the wire."""
+
+    ARDUPILOT = "ardupilot"
+    PX4 = "px4"
+
+    @classmethod
+    def from_autopilot(cls, autopilot: int) -> Flavour:
+        """The flavour for a HEARTBEAT.autopilot value: 3 is ArduPilot, anything else follows
+        the MAVLink spec's numbering, which is PX4's."""
+        return cls.ARDUPILOT if autopilot == MavAutopilot.ARDUPILOTMEGA else cls.PX4
+
+    @property
+    def home_on_wire(self) -> bool:
+        return self is Flavour.ARDUPILOT
+
+
+def f32(value: float) -> float:
+    """``value`` rounded to the nearest float32 (NaN stays NaN).
+
+    Raises:
+        OverflowError: the value is too large for a float32.
+    """
+    result: float = _F32.unpack(_F32.pack(value))[0]
+    return result
+
+
+def shortest_f32(value: float) -> float:
+    """The shortest decimal that rounds to the same float32 as ``value``."""
+    if not math.isfinite(value):
+        return value
+    target = f32(value)
+    for digits in range(1, 10):
+        candidate = float(f"{target:.{digits}g}")
+        if f32(candidate) == target:
+            return candidate
+    return target  # pragma: no cover - 9 significant digits always identify a float32
+
+
+def _float_out(name: str, value: float | None, seq: int) -> float:
+    if value is None:
+        return math.nan
+    try:
+        f32(value)
+    except OverflowError:
+        raise InvalidMissionError(
+            f"{value!r} does not fit the float32 a MISSION_ITEM_INT carries", item=seq, field=name
+        ) from None
+    return float(value)
+
+
+def _float_in(value: float) -> float | None:
+    return None if math.isnan(value) else shortest_f32(value)
+
+
+def _scale_of(frame: int) -> float | None:
+    """Multiplier from model units to the wire int, or None for raw MAV_FRAME_MISSION ints."""
+    if is_global_frame(frame):
+        return 1e7
+    if frame == Frame.MISSION:
+        return None
+    return 1e4
+
+
+def _int_out(name: str, value: float | None, frame: int, seq: int) -> int:
+    if value is None:
+        return INT32_UNSET
+    scale = _scale_of(frame)
+    if scale is None:
+        if value != int(value):
+            raise InvalidMissionError(
+                f"{value!r} is not a whole number; MAV_FRAME_MISSION carries x/y as raw integers",
+                item=seq,
+                field=name,
+            )
+        wire = int(value)
+    else:
+        wire = round(value * scale)
+    if not _INT32_MIN <= wire <= _INT32_MAX or wire == INT32_UNSET:
+        raise InvalidMissionError(
+            f"{value!r} is out of range for MISSION_ITEM_INT in frame {frame}", item=seq, field=name
+        )
+    return wire
+
+
+def _int_in(wire: int, frame: int) -> float | None:
+    if wire == INT32_UNSET:
+        return None
+    scale = _scale_of(frame)
+    return float(wire) if scale is None else wire / scale
+
+
+def float_to_wire_int(value: float, frame: int) -> int:
+    """A legacy MISSION_ITEM float x/y as the MISSION_ITEM_INT integer (NaN -> INT32_MAX)."""
+    if not math.isfinite(value):
+        return INT32_UNSET
+    scale = _scale_of(frame)
+    wire = round(value) if scale is None else round(value * scale)
+    return max(_INT32_MIN, min(_INT32_MAX - 1, wire))
+
+
+def item_to_wire(
+    item: MissionItem,
+    seq: int,
+    *,
+    target_system: int,
+    target_component: int,
+    current: int = 0,
+) -> MissionItemInt:
+    """One model item as the MISSION_ITEM_INT at wire ``seq``.
+
+    Raises:
+        InvalidMissionError: a value the wire cannot carry (naming ``seq`` and the field).
+    """
+    return MissionItemInt(
+        target_system=target_system,
+        target_component=target_component,
+        seq=seq,
+        frame=item.frame,
+        command=item.command,
+        current=current,
+        autocontinue=item.autocontinue,
+        param1=_float_out("param1", item.param1, seq),
+        param2=_float_out("param2", item.param2, seq),
+        param3=_float_out("param3", item.param3, seq),
+        param4=_float_out("param4", item.param4, seq),
+        x=_int_out("x", item.x, item.frame, seq),
+        y=_int_out("y", item.y, item.frame, seq),
+        z=_float_out("z", item.z, seq),
+        mission_type=item.mission_type,
+    )
+
+
+def item_from_wire(wire: MissionItemInt) -> MissionItem:
+    """A received MISSION_ITEM_INT as a model item (seq numbering is the caller's business)."""
+    return MissionItem(
+        command=wire.command,
+        frame=wire.frame,
+        param1=_float_in(wire.param1),
+        param2=_float_in(wire.param2),
+        param3=_float_in(wire.param3),
+        param4=_float_in(wire.param4),
+        x=_int_in(wire.x, wire.frame),
+        y=_int_in(wire.y, wire.frame),
+        z=_float_in(wire.z),
+        current=wire.current,
+        autocontinue=wire.autocontinue,
+        mission_type=MissionType(wire.mission_type),
+    )
+
+
+def quantize_item(item: MissionItem) -> MissionItem:
+    """``item`` as it comes back after a trip over the wire (float32 params, degE7 x/y)."""
+    back = item_from_wire(item_to_wire(item, 0, target_system=0, target_component=0))
+    return back.with_changes(current=item.current, extras=item.extras, block=item.block)
+
+
+def _shift_seq_refs(item: MissionItem, delta: int, wire_seq: int) -> MissionItem:
+    """Shift the seq a DO_JUMP or DO_SET_ROI(WPINDEX) points at by ``delta``."""
+    if item.command == Command.DO_JUMP and item.param1 is not None:
+        target = item.param1 + delta
+        if target < 0:
+            raise InvalidMissionError(
+                "DO_JUMP to the home slot (seq 0) cannot be sent to an autopilot without home",
+                item=wire_seq,
+                field="param1",
+            )
+        return item.with_changes(param1=target)
+    if item.command == Command.DO_SET_ROI and item.param1 == _MAV_ROI_WPINDEX and item.param2 is not None:
+        return item.with_changes(param2=max(item.param2 + delta, 0.0))
+    return item
+
+
+_PLACEHOLDER_HOME = MissionItem(command=Command.NAV_WAYPOINT, frame=Frame.GLOBAL, x=0.0, y=0.0, z=0.0)
+
+
+def mission_to_wire(
+    mission: Mission,
+    flavour: Flavour,
+    *,
+    target_system: int,
+    target_component: int,
+    home: MissionItem | None = None,
+) -> tuple[MissionItemInt, ...]:
+    """The complete wire list for an upload, validated before anything is sent.
+
+    Args:
+        mission: the mission to send.
+        flavour: the autopilot's numbering.
+        target_system: the autopilot's system id.
+        target_component: the autopilot's component id.
+        home: seq-0 item to send to ArduPilot when ``mission.home`` is None (the vehicle's own
+            home, downloaded before the upload); a 0, 0 placeholder when both are None.
+
+    Raises:
+        InvalidMissionError: an item the wire cannot carry.
+    """
+    is_mission = mission.mission_type == MissionType.MISSION
+    items: list[MissionItem] = []
+    if is_mission and flavour.home_on_wire:
+        home_item = mission.home or home or _PLACEHOLDER_HOME
+        items.append(home_item.with_changes(mission_type=MissionType.MISSION))
+        items.extend(mission.items)
+    elif is_mission:
+        items.extend(_shift_seq_refs(item, -1, index) for index, item in enumerate(mission.items))
+    else:
+        items.extend(mission.items)
+    return tuple(
+        item_to_wire(
+            item,
+            seq,
+            target_system=target_system,
+            target_component=target_component,
+            current=1 if (is_mission and seq == 0) else 0,
+        )
+        for seq, item in enumerate(items)
+    )
+
+
+def mission_from_wire(
+    wire_items: Sequence[MissionItemInt], flavour: Flavour, mission_type: MissionType
+) -> Mission:
+    """A downloaded wire list (seq 0..n-1, in order) as a model mission."""
+    items = [item_from_wire(wire).with_changes(mission_type=mission_type) for wire in wire_items]
+    if mission_type != MissionType.MISSION:
+        return Mission(items=tuple(items), mission_type=mission_type)
+    if flavour.home_on_wire:
+        if not items:
+            return Mission(mission_type=mission_type)
+        return Mission(home=items[0], items=tuple(items[1:]), mission_type=mission_type)
+    return Mission(
+        items=tuple(_shift_seq_refs(item, +1, seq) for seq, item in enumerate(items)),
+        mission_type=mission_type,
+    )
