@@ -1,0 +1,117 @@
+"""Segment predicates the planners use (not the final check, which lives apart in ``check.py``).
+
+Layer: core (geo). Standard library only.
+
+* :func:`hits_box`: does a segment enter a box's interior shrunk by ``PLAN_EPS_M``? A
+  Liang-Barsky clip against open slabs: O(1), no allocation.
+* :func:`intercepted_half_diagonals`: the paper's Lemma 1. Which of the four half-diagonals
+  f1..f4 (centre to corner ap_k, equations 4 to 7, generalised from squares to rectangles) does
+  a segment intercept (equations 8 to 11)? Touching f_k only at its corner ap_k is not an
+  interception: a path may pass through a corner.
+
+Why Lemma 1 is the same as "enters the interior": the two diagonals cut a box into four
+triangles. A segment that starts outside (or on the boundary) and enters the open interior
+must leave the triangle it entered through one of the triangle's two other sides, which are
+half-diagonals (a straight segment cannot leave through the box edge it came in by). So an
+interception of some f_k away from ap_k happens exactly when the interior is entered.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .shapes import PLAN_EPS_M
+
+__all__ = ["dist_point_segment", "hits_box", "intercepted_half_diagonals"]
+
+BoxTuple = tuple[float, float, float, float]
+
+
+def hits_box(ax: float, ay: float, bx: float, by: float, box: BoxTuple, eps: float = PLAN_EPS_M) -> bool:
+    """True when segment a-b meets the open box shrunk by ``eps`` metres (Liang-Barsky)."""
+    xmin = box[0] + eps
+    xmax = box[2] - eps
+    ymin = box[1] + eps
+    ymax = box[3] - eps
+    if xmin >= xmax or ymin >= ymax:
+        return False
+    dx = bx - ax
+    dy = by - ay
+    # Each axis allows an open parameter interval (lo, hi); the segment is t in [0, 1].
+    lo = -math.inf
+    hi = math.inf
+    if dx == 0.0:
+        if not xmin < ax < xmax:
+            return False
+    else:
+        t1 = (xmin - ax) / dx
+        t2 = (xmax - ax) / dx
+        if t1 > t2:
+            t1, t2 = t2, t1
+        lo = t1
+        hi = t2
+    if dy == 0.0:
+        if not ymin < ay < ymax:
+            return False
+    else:
+        t1 = (ymin - ay) / dy
+        t2 = (ymax - ay) / dy
+        if t1 > t2:
+            t1, t2 = t2, t1
+        if t1 > lo:
+            lo = t1
+        if t2 < hi:
+            hi = t2
+    return lo < hi and lo < 1.0 and hi > 0.0
+
+
+def intercepted_half_diagonals(ax: float, ay: float, bx: float, by: float, box: BoxTuple) -> list[int]:
+    """The k (1..4) whose half-diagonal f_k the segment a-b intercepts away from ap_k.
+
+    f1 runs to ap1 (xmin, ymax), f2 to ap2 (xmax, ymax), f3 to ap3 (xmin, ymin), f4 to ap4
+    (xmax, ymin). A segment along a diagonal intercepts the half-diagonals it overlaps.
+    """
+    xmin, ymin, xmax, ymax = box
+    cx = (xmin + xmax) * 0.5
+    cy = (ymin + ymax) * 0.5
+    dx = bx - ax
+    dy = by - ay
+    seg_len = math.hypot(dx, dy)
+    out: list[int] = []
+    for k, kx, ky in ((1, xmin, ymax), (2, xmax, ymax), (3, xmin, ymin), (4, xmax, ymin)):
+        ex = kx - cx
+        ey = ky - cy
+        e_len = math.hypot(ex, ey)
+        if e_len == 0.0:
+            continue
+        u_max = 1.0 - PLAN_EPS_M / e_len  # stop short of the corner itself
+        den = dx * ey - dy * ex
+        wx = cx - ax
+        wy = cy - ay
+        if abs(den) > 1e-12 * seg_len * e_len:
+            t = (wx * ey - wy * ex) / den
+            u = (wx * dy - wy * dx) / den
+            if 0.0 <= t <= 1.0 and 0.0 <= u <= u_max:
+                out.append(k)
+        elif seg_len > 0.0 and abs(wx * dy - wy * dx) <= PLAN_EPS_M * seg_len:
+            # Collinear: overlap of [centre, corner) with the segment, in the segment's parameter.
+            tc = (wx * dx + wy * dy) / (seg_len * seg_len)
+            tk = ((kx - ax) * dx + (ky - ay) * dy) / (seg_len * seg_len)
+            t_far = tc + (tk - tc) * u_max
+            lo = min(tc, t_far)
+            hi = max(tc, t_far)
+            if lo <= 1.0 and hi >= 0.0:
+                out.append(k)
+    return out
+
+
+def dist_point_segment(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """Distance from point p to segment a-b, metres."""
+    dx = bx - ax
+    dy = by - ay
+    n2 = dx * dx + dy * dy
+    if n2 == 0.0:
+        return math.hypot(px - ax, py - ay)
+    t = ((px - ax) * dx + (py - ay) * dy) / n2
+    t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+    return math.hypot(px - (ax + t * dx), py - (ay + t * dy))
