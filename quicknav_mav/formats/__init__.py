@@ -1,5 +1,36 @@
 """File adapters: QGC .plan, QGC WPL 110, fence/rally files, obstacle YAML, GeoJSON.
 
 ``parse_*``/``dump_*`` work on text and are pure; ``read_*``/``write_*`` in ``files.py`` own the
-path and the atomic write.
+path and the atomic write. ``docs/formats.md`` says what each adapter supports.
 """
+
+from .fence import fence_obstacles, parse_fence_text
+from .files import (
+    conversion_losses,
+    read_fence,
+    read_flight_plan,
+    read_obstacles,
+    read_text,
+    write_flight_plan,
+    write_text_atomic,
+)
+from .obstacles import parse_obstacles
+from .plan import dump_plan, parse_plan
+from .waypoints import dump_waypoints, parse_waypoints
+
+__all__ = [
+    "conversion_losses",
+    "dump_plan",
+    "dump_waypoints",
+    "fence_obstacles",
+    "parse_fence_text",
+    "parse_obstacles",
+    "parse_plan",
+    "parse_waypoints",
+    "read_fence",
+    "read_flight_plan",
+    "read_obstacles",
+    "read_text",
+    "write_flight_plan",
+    "write_text_atomic",
+]

@@ -1,0 +1,268 @@
+"""Paths to and from missions, fences and obstacles: the only module here that opens files.
+
+Layer: adapters (formats). Imports the standard library, ``errors``, ``mission`` and the
+other ``formats`` modules.
+
+* Reading: files are read whole as UTF-8 (a BOM is allowed); a missing file, a directory, an
+  unreadable file or bytes that are not UTF-8 raise ``UserInputError`` naming the path. A failed
+  read changes nothing.
+* Writing: ``write_text_atomic`` writes a temporary file in the target's directory, fsyncs it
+  and ``os.replace``\\ s it over the target, so the target is either the old file or the complete
+  new one, never a partial file. A missing directory is an error (nothing is created).
+* Formats follow the suffix: ``.plan`` is a QGroundControl plan; ``.waypoints``, ``.txt`` and
+  ``.mission`` are QGC WPL 110 (or a fence/rally file, see ``read_flight_plan``).
+
+Converting a ``.plan`` to WPL: a WPL file holds one item list, so ``write_flight_plan`` writes
+the mission (or, when the plan has only a fence or only rally points, that list), and returns
+warnings naming what the file cannot hold: fence, rally points, ComplexItem structure, plan
+settings and item extras. It does not refuse; ``conversion_losses`` gives the same warnings
+before writing, so a CLI can warn, or refuse when asked to be strict.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from os import PathLike
+from pathlib import Path
+
+from ..errors import UserInputError
+from ..mission.model import FlightPlan, Mission, MissionType
+from ..mission.obstacles import ObstacleSet
+from .fence import parse_fence_text
+from .obstacles import parse_obstacles
+from .plan import dump_plan, parse_plan
+from .plan_fence import fence_plan_losses
+from .waypoints import HEADER, dump_waypoints, parse_waypoints
+
+__all__ = [
+    "PLAN_SUFFIXES",
+    "WAYPOINTS_SUFFIXES",
+    "conversion_losses",
+    "read_fence",
+    "read_flight_plan",
+    "read_obstacles",
+    "read_text",
+    "write_flight_plan",
+    "write_text_atomic",
+]
+
+PLAN_SUFFIXES = frozenset({".plan"})
+WAYPOINTS_SUFFIXES = frozenset({".waypoints", ".txt", ".mission"})
+
+StrPath = str | PathLike[str]
+
+
+def read_text(path: StrPath) -> str:
+    """The whole file as text.
+
+    Raises:
+        UserInputError: the file is missing, a directory, unreadable or not UTF-8.
+    """
+    target = Path(path)
+    try:
+        data = target.read_bytes()
+    except FileNotFoundError:
+        raise UserInputError("no such file; check the path", path=path) from None
+    except IsADirectoryError:
+        raise UserInputError("is a directory, not a file", path=path) from None
+    except PermissionError:
+        raise UserInputError("permission denied; cannot read the file", path=path) from None
+    except OSError as exc:
+        raise UserInputError(f"cannot read the file: {exc.strerror or exc}", path=path) from exc
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise UserInputError(
+            f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); save it as UTF-8",
+            path=path,
+            line=line,
+        ) from exc
+
+
+def _suffix(path: StrPath) -> str:
+    suffix = Path(path).suffix.lower()
+    if suffix in PLAN_SUFFIXES or suffix in WAYPOINTS_SUFFIXES:
+        return suffix
+    known = ", ".join(sorted(PLAN_SUFFIXES | WAYPOINTS_SUFFIXES))
+    raise UserInputError(f"unknown file type {suffix or '(no suffix)'!r}; use one of {known}", path=path)
+
+
+def _first_line(text: str) -> str:
+    for line in text.splitlines():
+        stripped = line.strip().lstrip("\ufeff")
+        if stripped and not stripped.startswith("#"):
+            return stripped
+    return ""
+
+
+def read_flight_plan(path: StrPath, *, allow_unsupported: bool = False) -> FlightPlan:
+    """Read a mission file by its suffix.
+
+    ``.plan`` gives the whole plan. A WPL suffix gives a plan with one list: the mission; or,
+    when every item is a fence command (5000-5005) or a rally point (5100), or the file is a
+    legacy ``lat lon`` fence or MAVProxy ``RALLY`` file, the fence or rally list (with an empty
+    mission).
+
+    Raises:
+        UserInputError: the path is unusable (see ``read_text``) or the suffix unknown.
+        PlanFormatError, WaypointsFormatError, FenceFormatError, UnsupportedItemError: the content.
+    """
+    text = read_text(path)
+    suffix = _suffix(path)
+    if suffix in PLAN_SUFFIXES:
+        return parse_plan(text, path=path, allow_unsupported=allow_unsupported)
+    first = _first_line(text)
+    if first.split() != HEADER.split() and (first.upper().startswith("RALLY") or len(first.split()) == 2):
+        return _single_list(parse_fence_text(text, path=path))
+    mission = parse_waypoints(text, path=path)
+    commands = {item.command for item in mission.items}
+    if commands and (commands <= set(range(5000, 5006)) or commands == {5100}):
+        return _single_list(parse_fence_text(text, path=path))
+    return FlightPlan(mission=mission)
+
+
+def _single_list(items: Mission) -> FlightPlan:
+    if items.mission_type == MissionType.FENCE:
+        return FlightPlan(fence=items)
+    return FlightPlan(rally=items)
+
+
+def read_fence(path: StrPath) -> Mission:
+    """A fence or rally file (any suffix; a ``.plan``'s geoFence too) as a FENCE or RALLY list."""
+    text = read_text(path)
+    if Path(path).suffix.lower() in PLAN_SUFFIXES:
+        return parse_plan(text, path=path, allow_unsupported=True).fence
+    return parse_fence_text(text, path=path)
+
+
+def read_obstacles(path: StrPath) -> ObstacleSet:
+    """An obstacle YAML file (``formats.obstacles`` has the schema)."""
+    return parse_obstacles(read_text(path), path=path)
+
+
+def _wpl_list(plan: FlightPlan) -> Mission:
+    mission = plan.mission
+    if not mission.items and mission.home is None:
+        if plan.fence.items and not plan.rally.items:
+            return plan.fence
+        if plan.rally.items and not plan.fence.items:
+            return plan.rally
+    return mission
+
+
+def conversion_losses(plan: FlightPlan, path: StrPath) -> tuple[str, ...]:
+    """What writing ``plan`` to ``path`` (by its suffix) cannot keep, one sentence each."""
+    suffix = _suffix(path)
+    losses: list[str] = []
+    if suffix in PLAN_SUFFIXES:
+        losses.extend(fence_plan_losses(plan.fence, plan.rally))
+        mission = plan.mission
+        if any(item.current for item in mission.items):
+            losses.append("the 'current' flag of mission items (a .plan has none)")
+        home = mission.home
+        if home is not None and (
+            home.params != (0.0, 0.0, 0.0, 0.0) or home.frame != 0 or home.current or home.command != 16
+        ):
+            losses.append("home row params, frame and flags (a .plan keeps only its lat, lon, alt)")
+        return tuple(losses)
+    written = _wpl_list(plan)
+    if written is plan.mission:
+        if plan.fence.items:
+            losses.append(
+                f"the geofence ({len(plan.fence.items)} fence items): QGC WPL holds one list; write the fence to its own file"
+            )
+        if plan.rally.items:
+            losses.append(
+                f"{len(plan.rally.items)} rally points: QGC WPL holds one list; write them to their own file"
+            )
+    if written.blocks:
+        kinds = ", ".join(sorted({b.kind for b in written.blocks}))
+        losses.append(f"ComplexItem structure ({kinds}): their items are written as plain items")
+    settings = plan.settings
+    if (
+        settings.cruise_speed_m_s is not None
+        or settings.hover_speed_m_s is not None
+        or settings.firmware_type is not None
+        or settings.vehicle_type is not None
+        or settings.extras
+    ):
+        losses.append("plan settings (firmware and vehicle type, cruise/hover speed, unknown plan keys)")
+    if any(item.extras for item in written.items):
+        losses.append("per-item .plan keys (AltitudeMode, Altitude...): QGC WPL has no place for them")
+    return tuple(losses)
+
+
+def write_flight_plan(path: StrPath, plan: FlightPlan) -> tuple[str, ...]:
+    """Write ``plan`` to ``path`` in the format its suffix names, atomically.
+
+    Returns:
+        The ``conversion_losses`` warnings (empty when nothing was dropped).
+
+    Raises:
+        UserInputError: the suffix is unknown, the directory does not exist or is not writable.
+        UnsupportedItemError, InvalidMissionError: the plan cannot be written in that format.
+    """
+    suffix = _suffix(path)
+    losses = conversion_losses(plan, path)
+    text = dump_plan(plan) if suffix in PLAN_SUFFIXES else dump_waypoints(_wpl_list(plan))
+    write_text_atomic(path, text)
+    return losses
+
+
+def write_text_atomic(path: StrPath, text: str) -> None:
+    """Replace ``path`` with ``text`` (UTF-8) atomically: temp file, fsync, ``os.replace``.
+
+    The new file keeps the mode of the file it replaces, else gets 0644.
+
+    Raises:
+        UserInputError: the directory does not exist, the target is a directory, or the write
+            fails (disk full, permission); the target is then unchanged and no temp file is left.
+    """
+    target = Path(path)
+    directory = target.parent
+    if not directory.is_dir():
+        raise UserInputError(f"directory {str(directory)!r} does not exist; create it first", path=path)
+    if target.is_dir():
+        raise UserInputError("is a directory; give a file name", path=path)
+    try:
+        mode = target.stat().st_mode & 0o7777
+    except FileNotFoundError:
+        mode = 0o644
+    except OSError as exc:
+        raise UserInputError(f"cannot write: {exc.strerror or exc}", path=path) from exc
+    data = text.encode("utf-8")
+    temp_name: str | None = None
+    try:
+        fd, temp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(temp_name, mode)
+        os.replace(temp_name, target)
+        temp_name = None
+        _fsync_directory(directory)
+    except OSError as exc:
+        raise UserInputError(f"cannot write: {exc.strerror or exc}", path=path) from exc
+    finally:
+        if temp_name is not None:
+            try:
+                os.unlink(temp_name)
+            except OSError:
+                pass
+
+
+def _fsync_directory(directory: Path) -> None:
+    # Makes the rename itself durable on POSIX; not possible (nor needed) on Windows.
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
