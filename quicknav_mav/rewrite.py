@@ -1,1 +1,41 @@
-"""Use case: mission + obstacles -> rewritten mission + report. (Being written.)"""
+"""Use case: mission + obstacles -> rewritten mission + what was done (the public entry point).
+
+Layer: use case. The implementation lives in ``quicknav_mav.rewriting`` (one module per
+step); this module is the stable import path::
+
+    from quicknav_mav.rewrite import rewrite_mission
+    result = rewrite_mission(plan, obstacles, planner="quicknav", altitude=10.0, clearance_m=2.0)
+    result.mission        # the rewritten Mission (result.plan: the FlightPlan, if one was given)
+    result.legs           # per leg: detected obstacles, inserted points, distance before/after
+    result.warnings       # meanings that changed, risks left in place
+
+``fence_obstacles`` (``mission.fence``) turns a plan's geofence exclusion zones into obstacles.
+"""
+
+from .mission.fence import fence_obstacles
+from .rewriting import (
+    DEFAULT_ALTITUDE_M,
+    ROUNDING_MARGIN_M,
+    InsertedPoint,
+    LegOutcome,
+    LegStatus,
+    RewriteResult,
+    RewriteSettings,
+    RewriteWarning,
+    SafeZone,
+    rewrite_mission,
+)
+
+__all__ = [
+    "DEFAULT_ALTITUDE_M",
+    "ROUNDING_MARGIN_M",
+    "InsertedPoint",
+    "LegOutcome",
+    "LegStatus",
+    "RewriteResult",
+    "RewriteSettings",
+    "RewriteWarning",
+    "SafeZone",
+    "fence_obstacles",
+    "rewrite_mission",
+]

@@ -1,0 +1,409 @@
+"""rewrite_mission: a mission and known obstacles in, the mission flying around them out.
+
+Layer: use case (rewriting). ``mission`` and ``geo`` only; no I/O, no clock, no logging
+config. Never imports ``formats``, ``mavlink`` or the CLI.
+
+The steps, each in its own module:
+
+1. validate the mission (``mission.validate``) and find its legs (``mission.legs``);
+2. build one local frame at home (or the first positioned item) and refuse any leg end or
+   obstacle beyond its faithful radius (``geo.frame``);
+3. turn each obstacle into a safe zone (``zones``);
+4. for every leg, find the zones that block it at its altitude and plan a detour (``planning``);
+5. insert the avoidance points where they keep every other item's meaning (``semantics``,
+   ``mission.edit``), and say what changed anyway (warnings);
+6. check the result the way a second rewrite would: every rewritable leg of the new mission
+   must be clear. That check is why rewriting a rewritten mission inserts nothing.
+
+Items the rewrite does not insert are never re-projected: their fields are copied as they are
+(only seq references are renumbered).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from ..errors import ConfigError, QuicknavError
+from ..geo import PLANNERS, Point2
+from ..geo.frame import LocalFrame, geodesic_distance_m
+from ..mission.edit import SeqMap, insert_items
+from ..mission.legs import Leg, LegGap, LegKind, find_legs
+from ..mission.model import FlightPlan, Mission, MissionItem, Position
+from ..mission.obstacles import ObstacleSet
+from ..mission.validate import validate_mission
+from .altitude import home_amsl_m, relative_alt_m
+from .planning import ROUNDING_MARGIN_M, LegPlanning, PlannerPool, item_label, plan_leg
+from .points import avoidance_items
+from .result import InsertedPoint, LegOutcome, LegStatus, RewriteResult, RewriteSettings, RewriteWarning
+from .semantics import (
+    acceptance_warnings,
+    camera_distances_by_seq,
+    insertion_slot,
+    loiter_radius_m,
+    loiter_warning,
+    meaning_warnings,
+)
+from .speed import default_speed, speeds_by_seq
+from .zones import safe_zones
+
+__all__ = ["DEFAULT_ALTITUDE_M", "rewrite_mission"]
+
+DEFAULT_ALTITUDE_M = 10.0
+_COPTER_TURN_RADIUS_M = 2.0  # ArduPilot Copter's WPNAV_RADIUS default
+
+
+def _check_options(planner: str, altitude: float | str, clearance_m: float, speed_m_s: float | None) -> None:
+    if planner not in PLANNERS:
+        raise ConfigError(
+            f"unknown planner {planner!r}; choose one of {', '.join(PLANNERS)}", field="planner"
+        )
+    if isinstance(altitude, str):
+        if altitude != "leg":
+            raise ConfigError(f"altitude {altitude!r} must be metres above home or 'leg'", field="altitude")
+    elif not math.isfinite(altitude):
+        raise ConfigError(f"altitude {altitude!r} must be a finite number of metres", field="altitude")
+    if not (math.isfinite(clearance_m) and clearance_m >= 0):
+        raise ConfigError(f"clearance {clearance_m!r} must be a number of metres >= 0", field="clearance")
+    if speed_m_s is not None and not (math.isfinite(speed_m_s) and speed_m_s > 0):
+        raise ConfigError(f"speed {speed_m_s!r} must be a positive number of m/s", field="speed")
+
+
+def _frame_for(mission: Mission) -> LocalFrame | None:
+    home = mission.home_position
+    if home is not None:
+        return LocalFrame(home.lat_deg, home.lon_deg, origin_name="home")
+    for index, item in enumerate(mission.items):
+        position = item.position
+        if position is not None and not (position.lat_deg == 0.0 and position.lon_deg == 0.0):
+            return LocalFrame(position.lat_deg, position.lon_deg, origin_name=f"item {Mission.seq_of(index)}")
+    return None
+
+
+@dataclass
+class _Run:
+    """State of one rewrite (private)."""
+
+    mission: Mission
+    frame: LocalFrame
+    pool: PlannerPool
+    home_amsl: float | None
+    altitude: float | str
+    warnings: list[RewriteWarning]
+
+    def local(self, position: Position) -> Point2:
+        return Point2(*self.frame.to_local(position.lat_deg, position.lon_deg))
+
+    def detour_floor(self, leg: Leg) -> float | None:
+        if isinstance(self.altitude, float):
+            return self.altitude
+        ends = (relative_alt_m(leg.start, self.home_amsl), relative_alt_m(leg.end, self.home_amsl))
+        return None if None in ends else min(e for e in ends if e is not None)
+
+    def plan(self, mission: Mission, leg: Leg, *, want_detour: bool) -> LegPlanning:
+        return plan_leg(
+            self.pool,
+            mission,
+            leg,
+            self.local(leg.start),
+            self.local(leg.end),
+            home_amsl=self.home_amsl,
+            detour_altitude_m=self.detour_floor(leg),
+            want_detour=want_detour,
+        )
+
+
+def _route_length(route: tuple[tuple[float, float], ...]) -> float:
+    return sum(geodesic_distance_m(*route[i], *route[i + 1]) for i in range(len(route) - 1))
+
+
+def _ends(leg: Leg) -> tuple[tuple[float, float], tuple[float, float]]:
+    return (leg.start.lat_deg, leg.start.lon_deg), (leg.end.lat_deg, leg.end.lon_deg)
+
+
+def rewrite_mission(
+    source: FlightPlan | Mission,
+    obstacles: ObstacleSet,
+    *,
+    planner: str = "quicknav",
+    altitude: float | str = DEFAULT_ALTITUDE_M,
+    clearance_m: float = 0.0,
+    speed_m_s: float | None = None,
+) -> RewriteResult:
+    """Rewrite a mission so that every leg it can rewrite flies around the obstacles.
+
+    Args:
+        source: a ``FlightPlan`` (its mission is rewritten; fence, rally points and settings
+            are kept) or a ``Mission``.
+        obstacles: the known obstacles (obstacle files, a fence's exclusion zones...).
+        planner: ``"quicknav"`` (the paper), ``"shortest"`` or ``"bruteforce"``.
+        altitude: the avoidance waypoints' altitude above home, metres (frame
+            GLOBAL_RELATIVE_ALT), or ``"leg"`` to follow each leg's climb or descent.
+        clearance_m: grows every safe zone before planning, metres (e.g. the autopilot's
+            turn radius at waypoints).
+        speed_m_s: the speed before any DO_CHANGE_SPEED, for flight times; by default the
+            plan's hover/cruise speed, else 5 m/s.
+
+    Returns:
+        The rewritten mission (and plan) with one outcome per leg and the warnings.
+
+    Raises:
+        InvalidMissionError: the mission breaks an invariant (a jump to a missing item...).
+        WaypointInObstacleError: a waypoint lies inside a safe zone (names the seq and ids).
+        ProjectionError: a leg end or obstacle lies beyond the local frame's radius.
+        ConfigError: an unknown planner, a negative clearance, a bad altitude.
+        NoPathError, PlannerLimitError: the planner cannot do a leg.
+    """
+    _check_options(planner, altitude, clearance_m, speed_m_s)
+    if not isinstance(altitude, str):
+        altitude = float(altitude)
+    plan = source if isinstance(source, FlightPlan) else None
+    mission = source.mission if isinstance(source, FlightPlan) else source
+    validate_mission(mission)
+    legs = find_legs(mission)
+    start_speed, speed_source = default_speed(plan.settings if plan else None, speed_m_s)
+    settings = RewriteSettings(
+        planner=planner,
+        altitude=altitude,
+        clearance_m=clearance_m,
+        rounding_margin_m=ROUNDING_MARGIN_M,
+        default_speed_m_s=start_speed,
+        speed_source=speed_source,
+    )
+    speeds = speeds_by_seq(mission, start_speed)
+    frame = _frame_for(mission) if obstacles.obstacles and legs.legs else None
+    if frame is None:
+        outcomes = tuple(_untouched(leg, speeds) for leg in legs.legs)
+        return RewriteResult(
+            mission=mission,
+            plan=plan,
+            original=mission,
+            legs=outcomes,
+            gaps=legs.gaps,
+            warnings=(),
+            zones=(),
+            frame=None,
+            settings=settings,
+        )
+    for leg in legs.legs:
+        frame.check(leg.start.lat_deg, leg.start.lon_deg, f"the start of leg {leg.label}")
+        frame.check(leg.end.lat_deg, leg.end.lon_deg, item_label(mission, leg.to_seq))
+    zones = safe_zones(obstacles, frame)
+    run = _Run(
+        mission=mission,
+        frame=frame,
+        pool=PlannerPool(zones, planner=planner, clearance_m=clearance_m),
+        home_amsl=home_amsl_m(mission),
+        altitude=altitude,
+        warnings=[],
+    )
+    cameras = camera_distances_by_seq(mission)
+    insertions: dict[int, list[MissionItem]] = {}
+    planned: list[tuple[Leg, LegPlanning, int | None]] = []
+    for leg in legs.legs:
+        slot = insertion_slot(mission, leg)
+        planning = run.plan(mission, leg, want_detour=isinstance(slot, int))
+        run.warnings.extend(planning.warnings)
+        if not planning.blocked:
+            planned.append((leg, planning, None))
+            continue
+        ids = planning.detection.detected
+        if isinstance(slot, str):
+            code = {LegKind.RETURN: "rtl-crosses", LegKind.JUMP: "jump-not-rewritten"}.get(
+                leg.kind, "block-crosses"
+            )
+            run.warnings.append(
+                RewriteWarning(
+                    code=code,
+                    message=f"leg {leg.label} crosses obstacle(s) {', '.join(ids)} and is left as it is: {slot}",
+                    seq=leg.via_seq if leg.via_seq is not None else leg.to_seq,
+                    obstacle_ids=ids,
+                )
+            )
+            planned.append((leg, planning, None))
+            continue
+        assert planning.detour is not None
+        items, notes = avoidance_items(run.frame, planning.detour, leg, run.altitude, run.home_amsl)
+        run.warnings.extend(notes)
+        insertions.setdefault(slot, []).extend(items)
+        run.warnings.extend(meaning_warnings(mission, leg, cameras[leg.to_seq]))
+        run.warnings.extend(acceptance_warnings(mission, leg, clearance_m))
+        if leg.kind is LegKind.JUMP:
+            run.warnings.append(
+                RewriteWarning(
+                    code="jump-detour",
+                    message=(
+                        f"leg {leg.label}: the avoidance points go just before the DO_JUMP (seq {leg.via_seq}), "
+                        "which repeats forever, so they are flown on every pass and its target is unchanged"
+                    ),
+                    seq=leg.via_seq,
+                    obstacle_ids=ids,
+                )
+            )
+        planned.append((leg, planning, slot))
+    rewritten = insert_items(mission, insertions) if insertions else mission
+    seq_map = SeqMap.for_insertions(insertions)
+    outcomes = tuple(
+        _outcome(leg, planning, slot, insertions, seq_map, rewritten, speeds)
+        for leg, planning, slot in planned
+    )
+    _verify(run, rewritten)
+    run.warnings.extend(_general_warnings(run, mission, legs.gaps, outcomes, clearance_m))
+    return RewriteResult(
+        mission=rewritten,
+        plan=replace(plan, mission=rewritten) if plan is not None else None,
+        original=mission,
+        legs=outcomes,
+        gaps=legs.gaps,
+        warnings=tuple(run.warnings),
+        zones=zones,
+        frame=frame,
+        settings=settings,
+    )
+
+
+def _untouched(leg: Leg, speeds: list[float]) -> LegOutcome:
+    route = _ends(leg)
+    length = _route_length(route)
+    speed_seq = leg.via_seq if leg.via_seq is not None else leg.to_seq
+    return LegOutcome(
+        kind=leg.kind,
+        from_seq=leg.from_seq,
+        to_seq=leg.to_seq,
+        via_seq=leg.via_seq,
+        new_from_seq=leg.from_seq,
+        new_to_seq=leg.to_seq,
+        new_via_seq=leg.via_seq,
+        status=LegStatus.CLEAR,
+        detected=(),
+        inserted=(),
+        straight_length_m=length,
+        length_m=length,
+        speed_m_s=speeds[speed_seq],
+        altitude_m=None,
+        route=route,
+    )
+
+
+def _outcome(
+    leg: Leg,
+    planning: LegPlanning,
+    slot: int | None,
+    insertions: dict[int, list[MissionItem]],
+    seq_map: SeqMap,
+    rewritten: Mission,
+    speeds: list[float],
+) -> LegOutcome:
+    base = _untouched(leg, speeds)
+    inserted: tuple[InsertedPoint, ...] = ()
+    route = base.route
+    if slot is not None:
+        assert planning.detour is not None
+        items = insertions[slot]
+        first = seq_map(slot) - len(items)
+        inserted = tuple(
+            InsertedPoint(
+                seq=first + k,
+                lat_deg=item.x or 0.0,
+                lon_deg=item.y or 0.0,
+                alt_m=item.z or 0.0,
+                frame=item.frame,
+                x_m=point.point.x,
+                y_m=point.point.y,
+                obstacle_ids=point.obstacle_ids,
+                corner=point.corner,
+            )
+            for k, (item, point) in enumerate(zip(items, planning.detour.inserted, strict=True))
+        )
+        route = (route[0], *((p.lat_deg, p.lon_deg) for p in inserted), route[-1])
+    status = LegStatus.REWRITTEN if inserted else (LegStatus.BLOCKED if planning.blocked else LegStatus.CLEAR)
+    return replace(
+        base,
+        new_from_seq=seq_map(leg.from_seq),
+        new_to_seq=seq_map(leg.to_seq),
+        new_via_seq=None if leg.via_seq is None else seq_map(leg.via_seq),
+        status=status,
+        detected=planning.detection.detected,
+        inserted=inserted,
+        length_m=_route_length(route),
+        altitude_m=planning.altitude_m,
+        route=route,
+        fallback=bool(planning.detour and planning.detour.fallback),
+    )
+
+
+def _verify(run: _Run, rewritten: Mission) -> None:
+    """Every rewritable leg of the result is clear: a second rewrite would insert nothing."""
+    for leg in find_legs(rewritten).legs:
+        if isinstance(insertion_slot(rewritten, leg), str):
+            continue
+        planning = run.plan(rewritten, leg, want_detour=False)
+        if planning.blocked:
+            raise QuicknavError(
+                f"internal check failed: rewritten leg {leg.label} still crosses obstacle(s) "
+                f"{', '.join(planning.detection.detected)}; please report this mission and its obstacles"
+            )
+
+
+def _general_warnings(
+    run: _Run,
+    mission: Mission,
+    gaps: tuple[LegGap, ...],
+    outcomes: tuple[LegOutcome, ...],
+    clearance_m: float,
+) -> list[RewriteWarning]:
+    warnings: list[RewriteWarning] = []
+    for gap in gaps:
+        warnings.append(
+            RewriteWarning(
+                code="leg-unchecked",
+                message=f"the leg into item {gap.seq} is not checked: {gap.reason}",
+                seq=gap.seq,
+            )
+        )
+    unknown = [o for o in outcomes if o.altitude_m is None and o.kind is not LegKind.RETURN]
+    if unknown and any(zone.height_m is not None for zone in run.pool.zones):
+        warnings.append(
+            RewriteWarning(
+                code="altitude-unknown",
+                message=(
+                    f"{len(unknown)} leg(s), first {unknown[0].from_seq} -> {unknown[0].to_seq}, fly at altitudes that "
+                    "cannot be compared with obstacle heights (terrain frame, or AMSL without a home altitude); "
+                    "every obstacle was treated as tall enough to block them"
+                ),
+                seq=unknown[0].to_seq,
+            )
+        )
+    for outcome in outcomes:
+        if outcome.fallback:
+            warnings.append(
+                RewriteWarning(
+                    code="fallback",
+                    message=(
+                        f"leg {outcome.from_seq} -> {outcome.to_seq}: QuickNav's corner rule could not clear it; "
+                        "the exact shortest path was used instead"
+                    ),
+                    seq=outcome.to_seq,
+                )
+            )
+    for index, item in enumerate(mission.items):
+        seq = Mission.seq_of(index)
+        radius = loiter_radius_m(mission, seq)
+        position = item.position
+        if radius > 0 and position is not None and not (position.lat_deg == 0.0 and position.lon_deg == 0.0):
+            x, y = run.frame.to_local(position.lat_deg, position.lon_deg)
+            found = loiter_warning(seq, radius, run.pool.zones, x, y)
+            if found is not None:
+                warnings.append(found)
+    if any(o.inserted for o in outcomes) and clearance_m < _COPTER_TURN_RADIUS_M:
+        warnings.append(
+            RewriteWarning(
+                code="clearance-small",
+                message=(
+                    f"the clearance is {clearance_m:g} m, but autopilots turn before reaching a waypoint "
+                    f"(ArduPilot Copter's WPNAV_RADIUS is {_COPTER_TURN_RADIUS_M:g} m by default, PX4 uses "
+                    f"NAV_ACC_RAD): give --clearance at least that radius to keep the turns out of the zones"
+                ),
+            )
+        )
+    return warnings

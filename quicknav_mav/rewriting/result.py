@@ -1,0 +1,195 @@
+"""What a rewrite returns: the new mission, and per leg what was found and done.
+
+Layer: use case (rewriting). Standard library, ``mission``, ``geo`` only; no I/O.
+``report.py`` renders these as text and JSON; the names here are the JSON field names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+from ..geo.frame import LocalFrame
+from ..geo.shapes import Box
+from ..mission.legs import LegGap, LegKind
+from ..mission.model import FlightPlan, Mission
+
+__all__ = [
+    "InsertedPoint",
+    "LegOutcome",
+    "LegStatus",
+    "RewriteResult",
+    "RewriteSettings",
+    "RewriteWarning",
+    "SafeZone",
+]
+
+
+class LegStatus(Enum):
+    """What the rewriter found on a leg and did about it."""
+
+    CLEAR = "clear"
+    """The straight leg enters no safe zone; untouched."""
+    REWRITTEN = "rewritten"
+    """It crossed safe zones; avoidance waypoints were inserted."""
+    BLOCKED = "blocked"
+    """It crosses safe zones but cannot be rewritten (RTL, a finite DO_JUMP, inside a survey)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SafeZone:
+    """One obstacle as the planner sees it.
+
+    Args:
+        id: the obstacle's id.
+        box: its safe zone in the local frame, metres, before ``clearance_m`` is added.
+        ring: the zone's four corners (SW, SE, NE, NW) as (lat, lon) degrees, for maps.
+        height_m: top above home, metres; None = infinitely tall.
+        source: where the obstacle was read from.
+    """
+
+    id: str
+    box: Box
+    ring: tuple[tuple[float, float], ...]
+    height_m: float | None
+    source: str | None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InsertedPoint:
+    """One avoidance waypoint the rewriter inserted.
+
+    Args:
+        seq: its seq in the rewritten mission.
+        lat_deg, lon_deg: its position (rounded to 1e-7 degrees, MAVLink's wire precision).
+        alt_m: its altitude, metres, in ``frame``.
+        frame: its MAV_FRAME (3, GLOBAL_RELATIVE_ALT, unless ``--altitude leg`` follows a
+            terrain or AMSL leg).
+        x_m, y_m: where the planner put it in the local frame, metres.
+        obstacle_ids: the obstacle(s) whose corner it is (merged boxes name several).
+        corner: which corner of that box, 1 NW, 2 NE, 3 SW, 4 SE (the paper's ap_k).
+    """
+
+    seq: int
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+    frame: int
+    x_m: float
+    y_m: float
+    obstacle_ids: tuple[str, ...]
+    corner: int
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LegOutcome:
+    """One leg of the input mission and what became of it.
+
+    Args:
+        kind: transit, jump or rtl.
+        from_seq, to_seq, via_seq: the leg in the input's numbering (see ``mission.legs.Leg``).
+        new_from_seq, new_to_seq, new_via_seq: the same items in the rewritten mission.
+        status: clear, rewritten or blocked.
+        detected: ids of the obstacles the straight leg crosses.
+        inserted: the avoidance waypoints, in flight order.
+        straight_length_m: geodesic length of the straight leg, metres.
+        length_m: geodesic length of the leg as rewritten, metres.
+        speed_m_s: the horizontal speed in effect on the leg (see ``RewriteSettings``).
+        altitude_m: the lowest altitude above home the leg flies at, metres, as used to decide
+            which obstacles block it; None when it cannot be known (terrain frames).
+        route: the leg as flown after the rewrite, (lat, lon) degrees, endpoints included.
+        fallback: the quicknav planner could not clear the leg and ``shortest`` planned it.
+    """
+
+    kind: LegKind
+    from_seq: int
+    to_seq: int
+    via_seq: int | None
+    new_from_seq: int
+    new_to_seq: int
+    new_via_seq: int | None
+    status: LegStatus
+    detected: tuple[str, ...]
+    inserted: tuple[InsertedPoint, ...]
+    straight_length_m: float
+    length_m: float
+    speed_m_s: float
+    altitude_m: float | None
+    route: tuple[tuple[float, float], ...]
+    fallback: bool = False
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RewriteWarning:
+    """Something the operator must know: a meaning that changed, or a risk left in place.
+
+    Args:
+        code: a stable identifier (``docs/rewrite.md`` lists them all).
+        message: one line, naming the item and obstacle.
+        seq: the input item it is about, if any.
+        obstacle_ids: the obstacles involved, if any.
+    """
+
+    code: str
+    message: str
+    seq: int | None = None
+    obstacle_ids: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RewriteSettings:
+    """What the rewrite used, so that the report can say so.
+
+    Args:
+        planner: ``quicknav``, ``shortest`` or ``bruteforce``.
+        altitude: the avoidance altitude above home, metres, or ``"leg"``.
+        clearance_m: how much every safe zone grew before planning, metres.
+        rounding_margin_m: the extra growth for planning detours only, so that rounding the
+            inserted points to 1e-7 degrees can never put them inside a zone, metres.
+        default_speed_m_s: the speed before any DO_CHANGE_SPEED, metres per second.
+        speed_source: where ``default_speed_m_s`` came from.
+    """
+
+    planner: str
+    altitude: float | str
+    clearance_m: float
+    rounding_margin_m: float
+    default_speed_m_s: float
+    speed_source: str
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RewriteResult:
+    """The rewritten mission and everything the report needs.
+
+    Args:
+        mission: the rewritten mission (the input itself when nothing changed).
+        plan: the input ``FlightPlan`` with its mission replaced, when a plan was given.
+        original: the input mission.
+        legs: one outcome per leg of the input, in mission order.
+        gaps: positioned items reached from an unknown position (their leg is not checked).
+        warnings: in the order found.
+        zones: the obstacles' safe zones (empty when no obstacles were given).
+        frame: the local frame, or None when nothing needed projecting.
+        settings: what was used.
+    """
+
+    mission: Mission
+    plan: FlightPlan | None
+    original: Mission
+    legs: tuple[LegOutcome, ...]
+    gaps: tuple[LegGap, ...]
+    warnings: tuple[RewriteWarning, ...]
+    zones: tuple[SafeZone, ...]
+    frame: LocalFrame | None
+    settings: RewriteSettings
+
+    @property
+    def inserted_count(self) -> int:
+        """How many avoidance waypoints were inserted."""
+        return sum(len(leg.inserted) for leg in self.legs)
+
+    @property
+    def changed(self) -> bool:
+        """True when the rewritten mission differs from the input."""
+        return self.mission != self.original
