@@ -9,10 +9,10 @@ step); this module is the stable import path::
     result.legs           # per leg: detected obstacles, inserted points, distance before/after
     result.warnings       # meanings that changed, risks left in place
 
-``fence_obstacles`` (``mission.fence``) turns a plan's geofence exclusion zones into obstacles.
+A plan's geofence exclusion zones become obstacles through ``formats.fence_obstacles`` (the
+CLI and the daemon call it and pass the ``ObstacleSet`` in; the rewriter never reads files).
 """
 
-from .mission.fence import fence_obstacles
 from .rewriting import (
     DEFAULT_ALTITUDE_M,
     ROUNDING_MARGIN_M,
@@ -36,6 +36,5 @@ __all__ = [
     "RewriteSettings",
     "RewriteWarning",
     "SafeZone",
-    "fence_obstacles",
     "rewrite_mission",
 ]
