@@ -26,9 +26,10 @@ import tempfile
 from os import PathLike
 from pathlib import Path
 
-from ..errors import UserInputError
+from ..errors import InvalidMissionError, UserInputError
 from ..mission.model import FlightPlan, Mission, MissionType
 from ..mission.obstacles import ObstacleSet
+from ..mission.validate import validate_mission
 from .fence import parse_fence_text
 from .obstacles import parse_obstacles
 from .plan import dump_plan, parse_plan
@@ -97,18 +98,40 @@ def _first_line(text: str) -> str:
     return ""
 
 
-def read_flight_plan(path: StrPath, *, allow_unsupported: bool = False) -> FlightPlan:
-    """Read a mission file by its suffix.
+def read_flight_plan(path: StrPath, *, allow_unsupported: bool = False, validate: bool = True) -> FlightPlan:
+    """Read a mission file by its suffix, and check it.
 
     ``.plan`` gives the whole plan. A WPL suffix gives a plan with one list: the mission; or,
     when every item is a fence command (5000-5005) or a rally point (5100), or the file is a
     legacy ``lat lon`` fence or MAVProxy ``RALLY`` file, the fence or rally list (with an empty
     mission).
 
+    Args:
+        path: the file.
+        allow_unsupported: keep unexpandable ``.plan`` ComplexItems as opaque blocks.
+        validate: run ``validate_mission`` on every list (jump targets, lat/lon ranges...).
+
     Raises:
         UserInputError: the path is unusable (see ``read_text``) or the suffix unknown.
         PlanFormatError, WaypointsFormatError, FenceFormatError, UnsupportedItemError: the content.
+        InvalidMissionError: the content parses but breaks a mission invariant; ``path`` is set.
     """
+    plan = _read_flight_plan(path, allow_unsupported)
+    if validate:
+        for items in (plan.mission, plan.fence, plan.rally):
+            try:
+                validate_mission(items)
+            except InvalidMissionError as exc:
+                raise InvalidMissionError(
+                    f"{items.mission_type.name.lower()} list: {exc.message}",
+                    path=path,
+                    item=exc.item,
+                    field=exc.field,
+                ) from exc
+    return plan
+
+
+def _read_flight_plan(path: StrPath, allow_unsupported: bool) -> FlightPlan:
     text = read_text(path)
     suffix = _suffix(path)
     if suffix in PLAN_SUFFIXES:

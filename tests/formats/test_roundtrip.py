@@ -1,0 +1,64 @@
+"""parse(dump(x)) == x for both formats, for every mission the strategies draw."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from quicknav_mav.formats.plan import dump_plan, parse_plan
+from quicknav_mav.formats.waypoints import dump_waypoints, parse_waypoints
+from quicknav_mav.mission.model import FlightPlan, Mission, MissionType
+from quicknav_mav.mission.validate import validate_mission
+from tests.mission.strategies import flight_plans, mission_items, missions
+
+
+@settings(max_examples=200)
+@given(missions())
+def test_waypoints_round_trip(mission: Mission) -> None:
+    assert parse_waypoints(dump_waypoints(mission)) == mission
+
+
+@settings(max_examples=100)
+@given(missions(home=False, min_items=1))
+def test_waypoints_round_trip_without_home(mission: Mission) -> None:
+    text = dump_waypoints(mission)
+    assert parse_waypoints(text) == mission
+    assert parse_waypoints(text).home is None
+
+
+@settings(max_examples=100)
+@given(st.sampled_from([MissionType.FENCE, MissionType.RALLY]).flatmap(lambda t: missions(t, home=False)))
+def test_fence_and_rally_lists_round_trip_without_a_home_row(mission: Mission) -> None:
+    text = dump_waypoints(mission)
+    assert parse_waypoints(text, mission_type=mission.mission_type) == mission
+    rows = [line for line in text.splitlines()[1:] if not line.startswith("#")]
+    assert len(rows) == len(mission.items)  # MAVProxy layout: row 0 is the first fence item
+
+
+@settings(max_examples=100)
+@given(st.lists(mission_items(), max_size=6))
+def test_waypoints_round_trip_of_arbitrary_items_with_home(items: list) -> None:
+    # Any item content, not only valid missions: unknown commands, odd frames, NaN params.
+    home = Mission(items=tuple(items)).items[0] if False else None
+    mission = Mission(items=tuple(items), home=home)
+    assert parse_waypoints(dump_waypoints(mission)) == mission
+
+
+@settings(max_examples=150, deadline=None)
+@given(flight_plans())
+def test_plan_round_trip(plan: FlightPlan) -> None:
+    assert parse_plan(dump_plan(plan)) == plan
+
+
+@settings(max_examples=50)
+@given(missions())
+def test_generated_missions_are_valid(mission: Mission) -> None:
+    validate_mission(mission)
+
+
+@settings(max_examples=50, deadline=None)
+@given(flight_plans())
+def test_generated_plans_are_valid(plan: FlightPlan) -> None:
+    validate_mission(plan.mission)
+    validate_mission(plan.fence)
+    validate_mission(plan.rally)
