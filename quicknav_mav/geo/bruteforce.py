@@ -34,7 +34,7 @@ __all__ = ["BruteForcePlanner", "MAX_BOXES", "MAX_CANDIDATES", "MAX_STEPS"]
 
 BoxTuple = tuple[float, float, float, float]
 MAX_BOXES = 200
-MAX_CANDIDATES = 20
+MAX_CANDIDATES = 24
 MAX_STEPS = 2_000_000
 
 
