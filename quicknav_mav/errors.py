@@ -29,7 +29,8 @@ Layer: shared by all layers; imports only the standard library.
         │   ├── TransferTimeout        retries exhausted
         │   ├── MissionResultError     a MISSION_ACK with a non-ACCEPTED MAV_MISSION_RESULT
         │   │   └── UploadRejected     ... in answer to our upload
-        │   └── VerifyMismatch         the read-back differs from what we uploaded
+        │   ├── VerifyMismatch         the read-back differs from what we uploaded
+        │   └── MissionStateUnknown    an upload failed and restoring the original failed too
         └── SigningError               MAVLink 2 signing misconfigured
 
 Messages say what failed, where, and what to do. The structured attributes ``path``,
@@ -49,6 +50,7 @@ __all__ = [
     "LinkTimeout",
     "LocalProtocolError",
     "MissionResultError",
+    "MissionStateUnknown",
     "NoPathError",
     "ObstacleFileError",
     "PlanFormatError",
@@ -250,6 +252,10 @@ class UploadRejected(MissionResultError):
 
 class VerifyMismatch(RemoteProtocolError):
     """After an accepted upload, the mission read back differs from the one sent."""
+
+
+class MissionStateUnknown(RemoteProtocolError):
+    """An upload failed, and so did re-uploading the original: the vehicle's list is unknown."""
 
 
 class SigningError(ProtocolError):

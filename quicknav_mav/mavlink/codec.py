@@ -57,6 +57,7 @@ from .wire_items import (
     mission_to_wire,
     quantize_item,
     shortest_f32,
+    wire_int_to_float,
 )
 
 __all__ = [
@@ -88,6 +89,7 @@ _CURRENT_EXT = struct.Struct("<HHBBIII")  # seq, total, state, mode, mission_id,
 # MAVLink 1 payload lengths without extensions, for the messages we send.
 _V1_BASE_LEN = {
     "MISSION_ITEM_INT": 37,
+    "MISSION_ITEM": 37,
     "MISSION_REQUEST_INT": 4,
     "MISSION_REQUEST": 4,
     "MISSION_REQUEST_LIST": 2,
@@ -206,6 +208,16 @@ class MavCodec:
 
     def _build(self, m: Message) -> tuple[Any, bytes | None]:  # noqa: PLR0911 - one case a type
         d = dialect
+        if isinstance(m, MissionItemInt) and m.legacy:
+            # The deprecated float MISSION_ITEM, for peers that ask for it (and for tests).
+            return (
+                d.MAVLink_mission_item_message(
+                    m.target_system, m.target_component, m.seq, m.frame, m.command, m.current,
+                    m.autocontinue, m.param1, m.param2, m.param3, m.param4,
+                    wire_int_to_float(m.x, m.frame), wire_int_to_float(m.y, m.frame), m.z, m.mission_type,
+                ),
+                None,
+            )  # fmt: skip
         if isinstance(m, MissionItemInt):
             return (
                 d.MAVLink_mission_item_int_message(

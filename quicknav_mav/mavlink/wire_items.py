@@ -159,6 +159,14 @@ def float_to_wire_int(value: float, frame: int) -> int:
     return max(_INT32_MIN, min(_INT32_MAX - 1, wire))
 
 
+def wire_int_to_float(wire: int, frame: int) -> float:
+    """A MISSION_ITEM_INT x/y as the legacy MISSION_ITEM float (INT32_MAX -> NaN)."""
+    if wire == INT32_UNSET:
+        return math.nan
+    scale = _scale_of(frame)
+    return float(wire) if scale is None else wire / scale
+
+
 def item_to_wire(
     item: MissionItem,
     seq: int,

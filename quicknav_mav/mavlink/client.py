@@ -1,0 +1,406 @@
+"""``MissionClient``: download, verified upload and clear of missions, fences and rally points.
+
+Layer: adapters (mavlink). Drives the pure machines of ``protocol`` over a ``Link`` with a
+``Clock``; imports no pymavlink directly (``connection``/``codec`` do) and opens nothing.
+
+What an upload does, in order (``upload``):
+
+1. Encode the whole list (``mission_to_wire``): an item the wire cannot carry fails here, before
+   anything is sent.
+2. Learn the flavour from the autopilot's HEARTBEAT, unless it was given.
+3. Download the list that is on the vehicle now and keep it: the original.
+4. Upload: MISSION_COUNT, then items as the vehicle requests them. Never MISSION_CLEAR_ALL.
+5. Verify: download again and compare (``verify.compare_missions``). Success needs both an
+   ACCEPTED MISSION_ACK and a matching read-back.
+6. On failure retry from 4, up to ``attempts`` times, except for results that a retry cannot
+   change (NO_SPACE, UNSUPPORTED, INVALID..., ERROR, DENIED).
+7. If it still fails: read the vehicle's list. Unchanged: say so. Changed (ArduPilot truncates
+   on MISSION_COUNT and writes in place; PX4 replaces atomically, so it is usually unchanged):
+   upload the original again, verified, and say it was restored. If that fails too:
+   ``MissionStateUnknown``. The error raised keeps the type of the last failure
+   (``UploadRejected`` with its ``.result``, ``TransferTimeout``, ``VerifyMismatch``...) and its
+   message ends with what became of the vehicle's list.
+
+DENIED is raised at once without touching anything, so that a daemon can back off and retry.
+
+Incoming messages count only if they come from ``target_system``/``target_component`` and are
+addressed to us (or broadcast): other vehicles, other components and other ground stations'
+traffic is ignored.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from ..errors import (
+    LinkTimeout,
+    MissionResultError,
+    MissionStateUnknown,
+    ProtocolError,
+    RemoteProtocolError,
+    VerifyMismatch,
+)
+from ..mission.model import Mission, MissionItem, MissionType
+from .codec import ParseStats
+from .connection import MavConnection, PacketTap
+from .link import Clock, Link
+from .messages import Heartbeat, MavAutopilot, Message, MissionItemInt, MissionResult, is_for
+from .protocol import TIMEOUT, ClearMachine, DownloadMachine, Machine, Step, TransferConfig, UploadMachine
+from .verify import VerifyPolicy, compare_missions
+from .wire_items import Flavour, mission_from_wire, mission_to_wire
+
+__all__ = ["MissionClient", "ProgressCallback", "UploadReport"]
+
+log = logging.getLogger(__name__)
+
+ProgressCallback = Callable[[str, int, int], None]
+"""Called as ``progress(phase, done, total)``; phase is "download", "upload" or "verify"."""
+
+MAV_TYPE_GCS = 6
+_HEARTBEAT_PERIOD_S = 1.0
+# Results a new attempt cannot change: the list itself or the vehicle's state is the problem.
+_FINAL_RESULTS = frozenset(
+    {
+        MissionResult.ERROR,
+        MissionResult.UNSUPPORTED_FRAME,
+        MissionResult.UNSUPPORTED,
+        MissionResult.NO_SPACE,
+        *range(MissionResult.INVALID, MissionResult.INVALID_PARAM7 + 1),
+        MissionResult.DENIED,
+    }
+)
+
+
+@dataclass(frozen=True, slots=True)
+class UploadReport:
+    """What a successful upload did.
+
+    Attributes:
+        mission_type: the list uploaded.
+        items: how many model items (without home).
+        attempts: upload attempts used (1 = first time).
+        verified: the read-back matched (False only with ``verify=False``).
+        opaque_id: the plan id from the final ACK (0 if the autopilot gives none).
+        original: the list on the vehicle before the upload.
+        read_back: the list read after the upload (None with ``verify=False``).
+        flavour: the numbering used.
+    """
+
+    mission_type: MissionType
+    items: int
+    attempts: int
+    verified: bool
+    opaque_id: int
+    original: Mission
+    read_back: Mission | None
+    flavour: Flavour
+
+
+def _with_note(error: ProtocolError, note: str) -> ProtocolError:
+    """The same kind of error with ``note`` appended to its message."""
+    message = f"{error.message}; {note}"
+    if isinstance(error, MissionResultError):
+        return type(error)(message, result=error.result, item=error.item, field=error.field)
+    return type(error)(message, path=error.path, line=error.line, item=error.item, field=error.field)
+
+
+class MissionClient:
+    """The ground side of the MAVLink mission protocol.
+
+    Args:
+        link: the transport to the autopilot.
+        clock: the clock ``link`` times its ``recv`` with.
+        flavour: the autopilot's numbering; None learns it from HEARTBEAT.autopilot.
+        target_system: the autopilot's system id.
+        target_component: the autopilot's component id.
+        source_system: our system id (255, a ground station, by default).
+        source_component: our component id (190, MAV_COMP_ID_MISSIONPLANNER).
+        config: timeouts and retries per step (MAVLink devguide defaults).
+        attempts: upload attempts before giving up and restoring.
+        heartbeat_timeout_s: how long to wait for the autopilot's HEARTBEAT.
+        verify_policy: tolerated read-back differences; None picks the flavour's.
+        mavlink1: send MAVLink 1 (MISSION lists only; FENCE/RALLY need MAVLink 2).
+        tap: records every frame both ways (a ``TlogWriter``).
+        progress: called as ``progress(phase, done, total)``.
+    """
+
+    def __init__(
+        self,
+        link: Link,
+        clock: Clock,
+        *,
+        flavour: Flavour | None = None,
+        target_system: int = 1,
+        target_component: int = 1,
+        source_system: int = 255,
+        source_component: int = 190,
+        config: TransferConfig | None = None,
+        attempts: int = 3,
+        heartbeat_timeout_s: float = 5.0,
+        verify_policy: VerifyPolicy | None = None,
+        mavlink1: bool = False,
+        tap: PacketTap | None = None,
+        progress: ProgressCallback | None = None,
+    ) -> None:
+        if attempts < 1:
+            raise ValueError("attempts must be at least 1")
+        self.connection = MavConnection(
+            link,
+            clock,
+            source_system=source_system,
+            source_component=source_component,
+            mavlink1=mavlink1,
+            tap=tap,
+        )
+        self.clock = clock
+        self.target_system = target_system
+        self.target_component = target_component
+        self.source_system = source_system
+        self.source_component = source_component
+        self.config = config or TransferConfig()
+        self.attempts = attempts
+        self.heartbeat_timeout_s = heartbeat_timeout_s
+        self.progress = progress
+        self._flavour = flavour
+        self._verify_policy = verify_policy
+        self.heartbeat: Heartbeat | None = None
+        self.ignored = 0
+        self.retries = 0
+
+    # -- connection state ----------------------------------------------------------------
+
+    @property
+    def stats(self) -> ParseStats:
+        """Decoded messages, bad frames and skipped bytes on the link so far."""
+        return self.connection.stats
+
+    @property
+    def flavour(self) -> Flavour:
+        """The autopilot's numbering, learnt from its HEARTBEAT on first use.
+
+        Raises:
+            LinkTimeout: no HEARTBEAT from the target within ``heartbeat_timeout_s``.
+        """
+        if self._flavour is None:
+            heartbeat = self.wait_heartbeat()
+            self._flavour = Flavour.from_autopilot(heartbeat.autopilot)
+            log.info("HEARTBEAT.autopilot %d: %s numbering", heartbeat.autopilot, self._flavour.value)
+        return self._flavour
+
+    def send_heartbeat(self) -> None:
+        """Send our HEARTBEAT (a ground station), which also tells a udpin peer where we are."""
+        self.connection.send(Heartbeat(type=MAV_TYPE_GCS, autopilot=MavAutopilot.INVALID, system_status=4))
+
+    def wait_heartbeat(self) -> Heartbeat:
+        """Wait for a HEARTBEAT from the target, sending ours every second meanwhile.
+
+        Raises:
+            LinkTimeout: none arrived within ``heartbeat_timeout_s``.
+        """
+        deadline = self.clock.monotonic() + self.heartbeat_timeout_s
+        next_beat = self.clock.monotonic()
+        while True:
+            now = self.clock.monotonic()
+            if now >= next_beat:
+                self.send_heartbeat()
+                next_beat = now + _HEARTBEAT_PERIOD_S
+            if now >= deadline:
+                raise LinkTimeout(
+                    f"no HEARTBEAT from system {self.target_system} component {self.target_component} "
+                    f"in {self.heartbeat_timeout_s:g} s; check --connect and --sysid/--compid, or give --flavour"
+                )
+            try:
+                batch = self.connection.recv(min(deadline, next_beat) - now)
+            except LinkTimeout:
+                continue
+            for message in batch:
+                if isinstance(message, Heartbeat) and self._from_target(message):
+                    self.heartbeat = message
+                    return message
+
+    def _from_target(self, message: Message) -> bool:
+        return message.src_system == self.target_system and message.src_component == self.target_component
+
+    def _accept(self, message: Message) -> bool:
+        if isinstance(message, Heartbeat) and self._from_target(message):
+            self.heartbeat = message
+        if self._from_target(message) and is_for(message, self.source_system, self.source_component):
+            return True
+        self.ignored += 1
+        return False
+
+    # -- running a machine ---------------------------------------------------------------
+
+    def _apply(self, step: Step, phase: str) -> Step:
+        for message in step.send:
+            self.connection.send(message)
+        if step.progress is not None and self.progress is not None:
+            self.progress(phase, *step.progress)
+        return step
+
+    def _run(self, machine: Machine, start: Step, phase: str) -> None:
+        step = self._apply(start, phase)
+        while not step.done:
+            assert step.deadline is not None
+            remaining = step.deadline - self.clock.monotonic()
+            if remaining <= 0:
+                step = self._apply(machine.handle(TIMEOUT, self.clock.monotonic()), phase)
+                continue
+            try:
+                batch = self.connection.recv(remaining)
+            except LinkTimeout:
+                continue  # the deadline check above fires the timeout
+            for message in batch:
+                if self._accept(message):
+                    step = self._apply(machine.handle(message, self.clock.monotonic()), phase)
+                    if step.done:
+                        break
+        self.retries += machine.total_retries
+        if step.error is not None:
+            raise step.error
+
+    def _targets(self) -> dict[str, int]:
+        return {"target_system": self.target_system, "target_component": self.target_component}
+
+    # -- public operations ---------------------------------------------------------------
+
+    def download(
+        self, mission_type: MissionType = MissionType.MISSION, *, phase: str = "download"
+    ) -> Mission:
+        """The list stored on the vehicle, in the model's numbering (home at seq 0).
+
+        Raises:
+            TransferTimeout, MissionResultError, RemoteProtocolError, LinkError.
+        """
+        flavour = self.flavour
+        machine = DownloadMachine(int(mission_type), config=self.config, **self._targets())
+        self._run(machine, machine.start(self.clock.monotonic()), phase)
+        return mission_from_wire(machine.items, flavour, mission_type)
+
+    def clear(self, mission_type: MissionType = MissionType.MISSION) -> None:
+        """Delete the list on the vehicle with MISSION_CLEAR_ALL (never part of an upload).
+
+        Raises:
+            TransferTimeout, MissionResultError, LinkError.
+        """
+        machine = ClearMachine(int(mission_type), config=self.config, **self._targets())
+        self._run(machine, machine.start(self.clock.monotonic()), "clear")
+
+    def upload(self, mission: Mission, *, verify: bool = True) -> UploadReport:
+        """Upload ``mission``, verify it by reading it back, and restore the original on failure.
+
+        Raises:
+            InvalidMissionError: an item the wire cannot carry (nothing was sent).
+            UploadRejected: the autopilot refused (``.result``); DENIED comes at once.
+            TransferTimeout, VerifyMismatch, RemoteProtocolError: the retries ran out; the message
+                says whether the vehicle's list is unchanged or was restored.
+            MissionStateUnknown: restoring the original failed too.
+            LinkError: the transport failed.
+        """
+        mission_type = mission.mission_type
+        flavour = self.flavour
+        mission_to_wire(
+            mission, flavour, target_system=self.target_system, target_component=self.target_component
+        )  # refuse bad items before any transfer
+        original = self.download(mission_type, phase="download")
+        home = self._home_for(mission, original, flavour)
+        wire = mission_to_wire(
+            mission,
+            flavour,
+            home=home,
+            target_system=self.target_system,
+            target_component=self.target_component,
+        )
+        expected = mission if home is None else Mission(
+            items=mission.items, home=home, mission_type=mission_type, blocks=mission.blocks
+        )  # fmt: skip
+        last_error: ProtocolError | None = None
+        for attempt in range(1, self.attempts + 1):
+            try:
+                opaque_id = self._upload_once(wire, mission_type)
+                read_back = self._verify(expected, flavour) if verify else None
+                return UploadReport(
+                    mission_type=mission_type, items=len(mission.items), attempts=attempt,
+                    verified=verify, opaque_id=opaque_id, original=original, read_back=read_back,
+                    flavour=flavour,
+                )  # fmt: skip
+            except MissionResultError as exc:
+                last_error = exc
+                log.warning("upload attempt %d of %d: %s", attempt, self.attempts, exc)
+                if exc.result == MissionResult.DENIED:
+                    raise _with_note(
+                        exc, "nothing was changed; retry when the other transfer is over"
+                    ) from exc
+                if exc.result in _FINAL_RESULTS:
+                    break
+            except RemoteProtocolError as exc:
+                last_error = exc
+                log.warning("upload attempt %d of %d: %s", attempt, self.attempts, exc)
+        assert last_error is not None
+        raise self._recover(original, last_error, flavour) from last_error
+
+    # -- upload helpers ------------------------------------------------------------------
+
+    @staticmethod
+    def _home_for(mission: Mission, original: Mission, flavour: Flavour) -> MissionItem | None:
+        """The seq-0 item to send ArduPilot: the vehicle's own home (it keeps it anyway)."""
+        if mission.mission_type != MissionType.MISSION or not flavour.home_on_wire:
+            return None
+        return original.home or mission.home
+
+    def _upload_once(self, wire: tuple[MissionItemInt, ...], mission_type: MissionType) -> int:
+        machine = UploadMachine(wire, int(mission_type), config=self._upload_config(), **self._targets())
+        self._run(machine, machine.start(self.clock.monotonic()), "upload")
+        return machine.opaque_id
+
+    def _upload_config(self) -> TransferConfig:
+        if self._flavour is Flavour.ARDUPILOT and not self.config.ignore_invalid_sequence:
+            return TransferConfig(
+                timeout_s=self.config.timeout_s,
+                item_timeout_s=self.config.item_timeout_s,
+                retries=self.config.retries,
+                ignore_invalid_sequence=True,
+            )
+        return self.config
+
+    def _policy(self, flavour: Flavour) -> VerifyPolicy:
+        return self._verify_policy or VerifyPolicy.for_flavour(flavour)
+
+    def _verify(self, expected: Mission, flavour: Flavour) -> Mission:
+        read_back = self.download(expected.mission_type, phase="verify")
+        differences = compare_missions(expected, read_back, self._policy(flavour))
+        if differences:
+            shown = "; ".join(differences[:3])
+            more = f" (and {len(differences) - 3} more)" if len(differences) > 3 else ""
+            raise VerifyMismatch(f"the {expected.mission_type.name} list read back differs: {shown}{more}")
+        return read_back
+
+    def _recover(self, original: Mission, error: ProtocolError, flavour: Flavour) -> ProtocolError:
+        """After the last failed attempt: find out what the vehicle has, restore the original."""
+        kind = original.mission_type.name
+        count = len(original.items)
+        try:
+            current = self.download(original.mission_type, phase="verify")
+            if not compare_missions(original, current, self._policy(flavour)):
+                return _with_note(error, f"the vehicle still has its original {kind} list ({count} items)")
+        except ProtocolError as exc:
+            log.warning("cannot read the %s list after the failed upload: %s", kind, exc)
+        wire = mission_to_wire(
+            original, flavour, target_system=self.target_system, target_component=self.target_component
+        )
+        restore_error: ProtocolError | None = None
+        for _ in range(self.attempts):
+            try:
+                self._upload_once(wire, original.mission_type)
+                self._verify(original, flavour)
+                return _with_note(
+                    error, f"the original {kind} list ({count} items) was uploaded again and verified"
+                )
+            except RemoteProtocolError as exc:
+                restore_error = exc
+        return MissionStateUnknown(
+            f"{error}; restoring the original {kind} list failed too ({restore_error}); the vehicle's "
+            f"{kind} list is in an unknown state: check it before flying"
+        )

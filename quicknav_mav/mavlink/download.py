@@ -1,0 +1,228 @@
+"""``DownloadMachine`` and ``ClearMachine``: read or clear a list on the autopilot. No I/O.
+
+Layer: adapters (mavlink). Imports ``errors``, ``messages`` and ``protocol_base`` only.
+
+Download rules (devguide "Download a Mission", MAVSDK, QGroundControl); we drive the retries:
+
+* ``start`` sends MISSION_REQUEST_LIST. WAIT_COUNT: MISSION_COUNT(n) answers it; with n = 0 we
+  send MISSION_ACK(ACCEPTED) and are done, otherwise we request seq 0. No answer within
+  ``timeout_s``: the REQUEST_LIST is sent again, up to ``retries`` times.
+* RECEIVING: we request one item at a time with MISSION_REQUEST_INT. The item with the
+  expected seq (MISSION_ITEM_INT, or the legacy float MISSION_ITEM) is kept and the next one
+  requested; after the last we send MISSION_ACK(ACCEPTED). An item with an earlier seq is a
+  duplicate and is ignored; one with a later seq was not requested (ArduPilot pushes seq 0 when
+  home moves) and is ignored too. No item within ``item_timeout_s``: the request is sent again,
+  up to ``retries`` times for that item (the counter restarts at every new item). A repeated
+  MISSION_COUNT with the same n (the answer to a repeated REQUEST_LIST) is ignored; a different
+  n means the list changed on the vehicle mid-read: ``RemoteProtocolError``.
+* Any state: MISSION_ACK with an error result (DENIED while the vehicle receives someone
+  else's upload...) ends it with ``MissionResultError``; an ACCEPTED ACK is not part of a
+  download and is ignored (a late duplicate of an earlier upload's ACK). When the retries are
+  spent we tell the vehicle with MISSION_ACK(OPERATION_CANCELLED) and fail with
+  ``TransferTimeout``.
+
+Clear rules: ``start`` sends MISSION_CLEAR_ALL; MISSION_ACK(ACCEPTED) ends it; an error result
+gives ``MissionResultError``; no answer within ``timeout_s``: sent again, up to ``retries``.
+"""
+
+from __future__ import annotations
+
+from ..errors import LocalProtocolError, RemoteProtocolError, TransferTimeout
+from .messages import (
+    MissionAck,
+    MissionClearAll,
+    MissionCount,
+    MissionItemInt,
+    MissionRequest,
+    MissionRequestList,
+    MissionResult,
+)
+from .protocol_base import Machine, State, Step, TransferConfig, mission_result_error, type_name
+
+__all__ = ["ClearMachine", "DownloadMachine"]
+
+
+class DownloadMachine(Machine):
+    """Download of one list.
+
+    Args:
+        mission_type: MISSION, FENCE or RALLY.
+        target_system: the autopilot's system id.
+        target_component: the autopilot's component id.
+        config: timeouts and retries.
+
+    Attributes after success:
+        items: the wire items, seq 0..n-1.
+        opaque_id: the plan id from MISSION_COUNT (0 if the autopilot sends none).
+        legacy_items: how many items came as the float MISSION_ITEM.
+    """
+
+    operation = "download"
+    TABLE = {
+        (State.WAIT_COUNT, MissionCount): "_on_count",
+        (State.WAIT_COUNT, MissionAck): "_on_ack",
+        (State.RECEIVING, MissionCount): "_on_count",
+        (State.RECEIVING, MissionItemInt): "_on_item",
+        (State.RECEIVING, MissionAck): "_on_ack",
+    }
+
+    def __init__(
+        self,
+        mission_type: int,
+        *,
+        target_system: int = 1,
+        target_component: int = 1,
+        config: TransferConfig | None = None,
+    ) -> None:
+        super().__init__(mission_type, config or TransferConfig())
+        self.target_system = target_system
+        self.target_component = target_component
+        self.count: int | None = None
+        self.received: list[MissionItemInt] = []
+        self.opaque_id = 0
+        self.legacy_items = 0
+
+    @property
+    def items(self) -> tuple[MissionItemInt, ...]:
+        if self.state is not State.DONE:
+            raise LocalProtocolError("download not finished")
+        return tuple(self.received)
+
+    def _targets(self) -> dict[str, int]:
+        return {"target_system": self.target_system, "target_component": self.target_component}
+
+    def _request_list(self) -> MissionRequestList:
+        return MissionRequestList(mission_type=self.mission_type, **self._targets())
+
+    def _request(self, seq: int) -> MissionRequest:
+        return MissionRequest(
+            target_system=self.target_system,
+            target_component=self.target_component,
+            seq=seq,
+            mission_type=self.mission_type,
+        )
+
+    def _ack(self, result: int) -> MissionAck:
+        return MissionAck(result=result, mission_type=self.mission_type, **self._targets())
+
+    def start(self, now: float) -> Step:
+        """Begin: send MISSION_REQUEST_LIST."""
+        if self.state is not State.IDLE:
+            raise LocalProtocolError("download machine started twice")
+        self.state = State.WAIT_COUNT
+        self.deadline = now + self.config.timeout_s
+        return Step(send=(self._request_list(),), deadline=self.deadline)
+
+    def _on_count(self, message: MissionCount, now: float) -> Step:
+        if self.state is State.RECEIVING:
+            if message.count == self.count:
+                return self._wait()
+            return self._fail(
+                RemoteProtocolError(
+                    f"download of the {type_name(self.mission_type)} list: the count changed from "
+                    f"{self.count} to {message.count} during the download; the list changed on the "
+                    "vehicle, download again"
+                ),
+                send=(self._ack(MissionResult.OPERATION_CANCELLED),),
+            )
+        self.count = message.count
+        self.opaque_id = message.opaque_id
+        if message.count == 0:
+            return self._finish(send=(self._ack(MissionResult.ACCEPTED),), progress=(0, 0))
+        self.state = State.RECEIVING
+        self._progressed(now, self.config.item_timeout_s)
+        return Step(send=(self._request(0),), deadline=self.deadline, progress=(0, message.count))
+
+    def _on_item(self, item: MissionItemInt, now: float) -> Step:
+        assert self.count is not None
+        expected = len(self.received)
+        if item.seq != expected:
+            return self._wait()  # a duplicate, or an item we did not ask for
+        self.received.append(item)
+        self.legacy_items += item.legacy
+        done = len(self.received)
+        if done == self.count:
+            return self._finish(send=(self._ack(MissionResult.ACCEPTED),), progress=(done, self.count))
+        self._progressed(now, self.config.item_timeout_s)
+        return Step(send=(self._request(done),), deadline=self.deadline, progress=(done, self.count))
+
+    def _on_ack(self, ack: MissionAck, now: float) -> Step:
+        if ack.result == MissionResult.ACCEPTED:
+            return self._wait()
+        seq = len(self.received) if self.state is State.RECEIVING else None
+        return self._fail(
+            mission_result_error(ack.result, operation="download", mission_type=self.mission_type, seq=seq)
+        )
+
+    def on_timeout(self, now: float) -> Step:
+        if self.state is State.WAIT_COUNT:
+            if self._retry(now, self.config.timeout_s):
+                return Step(send=(self._request_list(),), deadline=self.deadline)
+            what = "no MISSION_COUNT in answer to MISSION_REQUEST_LIST"
+            waited = self.config.timeout_s * (self.config.retries + 1)
+            item = None
+        else:
+            seq = len(self.received)
+            if self._retry(now, self.config.item_timeout_s):
+                return Step(send=(self._request(seq),), deadline=self.deadline)
+            what = f"item {seq} of {self.count} never arrived"
+            waited = self.config.item_timeout_s * (self.config.retries + 1)
+            item = seq
+        return self._fail(
+            TransferTimeout(
+                f"download of the {type_name(self.mission_type)} list timed out: {what} "
+                f"({self.config.retries} retries, {waited:g} s); check the link and the target ids",
+                item=item,
+            ),
+            send=(self._ack(MissionResult.OPERATION_CANCELLED),),
+        )
+
+
+class ClearMachine(Machine):
+    """MISSION_CLEAR_ALL for one list, until the autopilot acknowledges it."""
+
+    operation = "clear"
+    TABLE = {(State.WAIT_ACK, MissionAck): "_on_ack"}
+
+    def __init__(
+        self,
+        mission_type: int,
+        *,
+        target_system: int = 1,
+        target_component: int = 1,
+        config: TransferConfig | None = None,
+    ) -> None:
+        super().__init__(mission_type, config or TransferConfig())
+        self.target_system = target_system
+        self.target_component = target_component
+
+    def _clear(self) -> MissionClearAll:
+        return MissionClearAll(
+            target_system=self.target_system,
+            target_component=self.target_component,
+            mission_type=self.mission_type,
+        )
+
+    def start(self, now: float) -> Step:
+        """Begin: send MISSION_CLEAR_ALL."""
+        if self.state is not State.IDLE:
+            raise LocalProtocolError("clear machine started twice")
+        self.state = State.WAIT_ACK
+        self.deadline = now + self.config.timeout_s
+        return Step(send=(self._clear(),), deadline=self.deadline)
+
+    def _on_ack(self, ack: MissionAck, now: float) -> Step:
+        if ack.result == MissionResult.ACCEPTED:
+            return self._finish(progress=(0, 0))
+        return self._fail(mission_result_error(ack.result, operation="clear", mission_type=self.mission_type))
+
+    def on_timeout(self, now: float) -> Step:
+        if self._retry(now, self.config.timeout_s):
+            return Step(send=(self._clear(),), deadline=self.deadline)
+        waited = self.config.timeout_s * (self.config.retries + 1)
+        return self._fail(
+            TransferTimeout(
+                f"clear of the {type_name(self.mission_type)} list timed out: no MISSION_ACK "
+                f"({self.config.retries} retries, {waited:g} s)"
+            )
+        )

@@ -1,0 +1,233 @@
+"""Shared pieces of the transfer machines: config, events, ``Step``, result errors, base class.
+
+Layer: adapters (mavlink). Imports only the standard library, ``errors``, ``mission.model`` and
+``mavlink.messages``: no pymavlink, no sockets, no clock. Import the public names from
+``mavlink.protocol``; the machines live in ``upload.py`` and ``download.py``.
+
+How a machine is driven (``client.MissionClient`` does exactly this)::
+
+    machine = UploadMachine(wire_items, mission_type, config=TransferConfig())
+    step = machine.start(now)
+    while not step.done:
+        send every message in step.send
+        wait for a message until step.deadline
+        step = machine.handle(message, now)   # or machine.handle(TIMEOUT, now) at the deadline
+    if step.error: raise step.error
+
+Every call returns a ``Step``: the messages to send, the next deadline (monotonic seconds, None
+when finished), progress ``(done, total)``, and, when finished, either success or the typed
+error. A machine never raises for anything the peer does; it raises ``LocalProtocolError`` only
+when it is driven wrongly (a call after it finished). Peer misbehaviour is a
+``RemoteProtocolError``: a ``TransferTimeout`` when the retries are spent, a
+``MissionResultError`` (``UploadRejected`` for an upload) for a MISSION_ACK with an error result.
+
+Messages for another mission type, and every message the machine has no use for, are ignored:
+they cannot change the state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+from ..errors import LocalProtocolError, MissionResultError, ProtocolError, UploadRejected
+from ..mission.model import MissionType
+from .messages import Message, MissionResult
+
+__all__ = [
+    "Machine",
+    "RESULT_TEXT",
+    "State",
+    "Step",
+    "TIMEOUT",
+    "Timeout",
+    "TransferConfig",
+    "mission_result_error",
+    "type_name",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class TransferConfig:
+    """Timeouts and retries of one transfer. The defaults are the MAVLink devguide's.
+
+    Attributes:
+        timeout_s: the "default" timeout: for MISSION_COUNT, the first request, the gap between
+            requests on upload, the final ACK and the clear ACK (devguide 1500 ms, QGC the same).
+        item_timeout_s: wait before re-requesting an item on download (devguide 250 ms).
+        retries: resends (or passive waits) allowed per step before giving up (devguide 5).
+        ignore_invalid_sequence: treat MISSION_ACK(INVALID_SEQUENCE) during an upload as noise.
+            ArduPilot sends it for a duplicated item and keeps going (QGC ignores it too); PX4
+            aborts, so there it is an error.
+    """
+
+    timeout_s: float = 1.5
+    item_timeout_s: float = 0.25
+    retries: int = 5
+    ignore_invalid_sequence: bool = False
+
+    def __post_init__(self) -> None:
+        if self.timeout_s <= 0 or self.item_timeout_s <= 0:
+            raise ValueError("timeouts must be positive")
+        if self.retries < 0:
+            raise ValueError("retries must be zero or more")
+
+
+@dataclass(frozen=True, slots=True)
+class Timeout:
+    """Event: the machine's deadline has passed."""
+
+
+TIMEOUT = Timeout()
+
+
+class State(Enum):
+    """States of the transfer machines (each machine uses its own subset)."""
+
+    IDLE = "idle"
+    WAIT_COUNT = "wait-count"  # download: REQUEST_LIST sent
+    RECEIVING = "receiving"  # download: requesting items one by one
+    WAIT_FIRST_REQUEST = "wait-first-request"  # upload: COUNT sent
+    SENDING = "sending"  # upload: serving requests
+    WAIT_ACK = "wait-ack"  # upload: last item sent; clear: CLEAR_ALL sent
+    DONE = "done"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True, slots=True)
+class Step:
+    """What the driver must do next.
+
+    Attributes:
+        send: messages to send now, in order.
+        deadline: when to call ``handle(TIMEOUT, now)``; None once finished.
+        progress: (items done, items total), when it changed or at the end.
+        done: the transfer is over (successfully unless ``error`` is set).
+        error: the typed error, when the transfer failed.
+    """
+
+    send: tuple[Message, ...] = ()
+    deadline: float | None = None
+    progress: tuple[int, int] | None = None
+    done: bool = False
+    error: ProtocolError | None = None
+
+
+RESULT_TEXT: dict[int, str] = {
+    MissionResult.ACCEPTED: "accepted",
+    MissionResult.ERROR: "the autopilot reported a generic error (see its STATUSTEXT)",
+    MissionResult.UNSUPPORTED_FRAME: "an item uses a coordinate frame the autopilot does not support",
+    MissionResult.UNSUPPORTED: "the autopilot does not support an item's command, or this mission type",
+    MissionResult.NO_SPACE: "the list has more items than the autopilot can store",
+    MissionResult.INVALID: "an item has an invalid parameter",
+    MissionResult.INVALID_PARAM1: "param1 of an item is invalid",
+    MissionResult.INVALID_PARAM2: "param2 of an item is invalid",
+    MissionResult.INVALID_PARAM3: "param3 of an item is invalid",
+    MissionResult.INVALID_PARAM4: "param4 of an item is invalid",
+    MissionResult.INVALID_PARAM5_X: "x (param5, latitude) of an item is invalid",
+    MissionResult.INVALID_PARAM6_Y: "y (param6, longitude) of an item is invalid",
+    MissionResult.INVALID_PARAM7: "z (param7, altitude) of an item is invalid",
+    MissionResult.INVALID_SEQUENCE: "items arrived out of sequence",
+    MissionResult.DENIED: "the autopilot refuses transfers now (another transfer is in progress, or "
+    "it is busy); try again later",
+    MissionResult.OPERATION_CANCELLED: "the autopilot cancelled the transfer",
+}
+
+
+def type_name(mission_type: int) -> str:
+    """MISSION, FENCE, RALLY (or the number)."""
+    try:
+        return MissionType(mission_type).name
+    except ValueError:
+        return str(mission_type)
+
+
+def mission_result_error(
+    result: int, *, operation: str, mission_type: int, seq: int | None = None
+) -> MissionResultError:
+    """The typed error for a MISSION_ACK with a non-ACCEPTED result.
+
+    Args:
+        result: the MAV_MISSION_RESULT received.
+        operation: "upload", "download" or "clear"; an upload gives ``UploadRejected``.
+        mission_type: the list being transferred.
+        seq: the last item sent or received when the ACK came, if any.
+    """
+    try:
+        name = MissionResult(result).name
+    except ValueError:
+        name = "unknown MAV_MISSION_RESULT"
+    text = RESULT_TEXT.get(result, "the autopilot gave a result this protocol version does not define")
+    where = "" if seq is None else f" at seq {seq}"
+    message = f"{operation} of the {type_name(mission_type)} list refused{where}: {name} ({result}): {text}"
+    cls = UploadRejected if operation == "upload" else MissionResultError
+    return cls(message, result=result, item=seq)
+
+
+class Machine:
+    """Shared driving logic: the transition table lookup, retries and the finished states."""
+
+    operation = "transfer"
+    # (state, event class) -> method name. Subclasses fill it; anything else is ignored.
+    TABLE: dict[tuple[State, type], str] = {}
+
+    def __init__(self, mission_type: int, config: TransferConfig) -> None:
+        self.mission_type = mission_type
+        self.config = config
+        self.state = State.IDLE
+        self.retries_used = 0
+        self.total_retries = 0
+        self.deadline: float | None = None
+        self.error: ProtocolError | None = None
+
+    @property
+    def finished(self) -> bool:
+        return self.state in (State.DONE, State.FAILED)
+
+    def handle(self, event: Message | Timeout, now: float) -> Step:
+        """Feed one received message, or ``TIMEOUT`` once ``now`` has reached the deadline."""
+        if self.finished or self.state is State.IDLE:
+            raise LocalProtocolError(
+                f"{self.operation} machine got {type(event).__name__} in state {self.state.value}"
+            )
+        if isinstance(event, Timeout):
+            if self.deadline is not None and now < self.deadline:
+                return self._wait()  # early wake-up: nothing is due yet
+            return self.on_timeout(now)
+        if getattr(event, "mission_type", self.mission_type) != self.mission_type:
+            return self._wait()  # a stale message of another list
+        method = self.TABLE.get((self.state, type(event)))
+        if method is None:
+            return self._wait()
+        step: Step = getattr(self, method)(event, now)
+        return step
+
+    def on_timeout(self, now: float) -> Step:  # pragma: no cover - every machine overrides
+        raise NotImplementedError
+
+    def _wait(self, progress: tuple[int, int] | None = None) -> Step:
+        return Step(deadline=self.deadline, progress=progress)
+
+    def _retry(self, now: float, timeout_s: float) -> bool:
+        """Count one retry and move the deadline; False when the retries are spent."""
+        self.retries_used += 1
+        self.total_retries += 1
+        if self.retries_used > self.config.retries:
+            return False
+        self.deadline = now + timeout_s
+        return True
+
+    def _progressed(self, now: float, timeout_s: float) -> None:
+        self.retries_used = 0
+        self.deadline = now + timeout_s
+
+    def _finish(self, send: tuple[Message, ...] = (), progress: tuple[int, int] | None = None) -> Step:
+        self.state = State.DONE
+        self.deadline = None
+        return Step(send=send, progress=progress, done=True)
+
+    def _fail(self, error: ProtocolError, send: tuple[Message, ...] = ()) -> Step:
+        self.state = State.FAILED
+        self.deadline = None
+        self.error = error
+        return Step(send=send, done=True, error=error)

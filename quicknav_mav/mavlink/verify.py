@@ -1,0 +1,119 @@
+"""What "the read-back matches the upload" means, exactly: ``VerifyPolicy`` and ``compare_missions``.
+
+Layer: adapters (mavlink). Pure: imports ``mission.model`` and ``wire_items``.
+
+Both sides are compared after passing through the wire encoding (``quantize_item``): params
+and z as float32, x/y as degE7 (or metres*1e4, or raw ints). So float32 and degE7 rounding is
+never a mismatch, for any autopilot: the wire cannot carry more, and every autopilot stores at
+least that. On top of that, these differences are tolerated, and nothing else:
+
+* **Frame synonyms** (always): 0/5 (AMSL), 3/6 (relative), 10/11 (terrain). MAVLink calls the
+  ``_INT`` frames synonyms, and both ArduPilot and PX4 report the non-INT frame back.
+* **ArduPilot only:**
+  - the home item (seq 0) is the vehicle's own: ArduPilot returns its current home there,
+    whatever was uploaded;
+  - ``autocontinue``: ArduPilot always reports 1 on download;
+  - z within 1 cm: ArduPilot stores altitudes as integer centimetres.
+* ``current`` is never compared (it is not part of ``wire_fields()``; ArduPilot derives it from
+  the running mission).
+
+Everything else — command, params 1-4, x/y, z beyond the tolerance, the number of items, the
+mission type — must match. A mission that relies on a field ArduPilot's storage drops (a
+fractional hold time on a copter waypoint, say) therefore fails verification, which is the
+point: the vehicle would not fly what was planned.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..mission.model import Frame, Mission, MissionItem, command_name
+from .wire_items import Flavour, quantize_item
+
+__all__ = ["VerifyPolicy", "compare_missions"]
+
+_SYNONYMS: dict[int, int] = {
+    Frame.GLOBAL_INT: Frame.GLOBAL,
+    Frame.GLOBAL_RELATIVE_ALT_INT: Frame.GLOBAL_RELATIVE_ALT,
+    Frame.GLOBAL_TERRAIN_ALT_INT: Frame.GLOBAL_TERRAIN_ALT,
+}
+_FIELDS = (
+    "command",
+    "frame",
+    "param1",
+    "param2",
+    "param3",
+    "param4",
+    "x",
+    "y",
+    "z",
+    "autocontinue",
+    "mission_type",
+)
+
+
+@dataclass(frozen=True, slots=True)
+class VerifyPolicy:
+    """Which read-back differences are tolerated (see the module docstring).
+
+    Attributes:
+        compare_home: compare the seq-0 home item.
+        compare_autocontinue: compare the autocontinue flag.
+        z_tolerance_m: largest tolerated |z sent - z read| after float32 rounding.
+        frame_synonyms: treat the _INT global frames as their non-INT synonyms.
+    """
+
+    compare_home: bool = False
+    compare_autocontinue: bool = True
+    z_tolerance_m: float = 0.0
+    frame_synonyms: bool = True
+
+    @classmethod
+    def for_flavour(cls, flavour: Flavour) -> VerifyPolicy:
+        if flavour is Flavour.ARDUPILOT:
+            return cls(compare_home=False, compare_autocontinue=False, z_tolerance_m=0.01)
+        return cls()
+
+
+def _frame(frame: int, policy: VerifyPolicy) -> int:
+    return _SYNONYMS.get(frame, frame) if policy.frame_synonyms else frame
+
+
+def _item_differences(seq: int, sent: MissionItem, got: MissionItem, policy: VerifyPolicy) -> list[str]:
+    a = quantize_item(sent)
+    b = quantize_item(got)
+    out: list[str] = []
+    for name, left, right in zip(_FIELDS, a.wire_fields(), b.wire_fields(), strict=True):
+        if name == "autocontinue" and not policy.compare_autocontinue:
+            continue
+        if name == "frame":
+            assert isinstance(left, int) and isinstance(right, int)
+            if _frame(left, policy) == _frame(right, policy):
+                continue
+        elif name == "z" and isinstance(left, float) and isinstance(right, float):
+            if abs(left - right) <= policy.z_tolerance_m:
+                continue
+        elif left == right:
+            continue
+        out.append(f"seq {seq} ({command_name(a.command)}): {name} sent {left!r}, read back {right!r}")
+    return out
+
+
+def compare_missions(sent: Mission, read_back: Mission, policy: VerifyPolicy) -> list[str]:
+    """Every difference that ``policy`` does not tolerate, as readable lines (empty = match).
+
+    Seqs in the lines are the model's (home is 0, ``items[i]`` is ``i + 1``).
+    """
+    out: list[str] = []
+    if sent.mission_type != read_back.mission_type:
+        out.append(f"mission type sent {sent.mission_type.name}, read back {read_back.mission_type.name}")
+    if len(sent.items) != len(read_back.items):
+        out.append(f"sent {len(sent.items)} items, read back {len(read_back.items)}")
+    if policy.compare_home and sent.home is not None:
+        if read_back.home is None:
+            out.append("seq 0 (home): sent, but none read back")
+        else:
+            out.extend(_item_differences(0, sent.home, read_back.home, policy))
+    for index, (a, b) in enumerate(zip(sent.items, read_back.items, strict=False)):
+        out.extend(_item_differences(Mission.seq_of(index), a, b, policy))
+    return out
