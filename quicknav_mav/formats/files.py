@@ -13,7 +13,8 @@ other ``formats`` modules.
   ``.mission`` are QGC WPL 110 (or a fence/rally file, see ``read_flight_plan``).
 
 Converting a ``.plan`` to WPL: a WPL file holds one item list, so ``write_flight_plan`` writes
-the mission (or, when the plan has only a fence or only rally points, that list), and returns
+the mission (or, when the plan has no mission items and only a fence or only rally points, that
+list), and returns
 warnings naming what the file cannot hold: fence, rally points, ComplexItem structure, plan
 settings and item extras. It does not refuse; ``conversion_losses`` gives the same warnings
 before writing, so a CLI can warn, or refuse when asked to be strict.
@@ -167,7 +168,7 @@ def read_obstacles(path: StrPath) -> ObstacleSet:
 
 def _wpl_list(plan: FlightPlan) -> Mission:
     mission = plan.mission
-    if not mission.items and mission.home is None:
+    if not mission.items:
         if plan.fence.items and not plan.rally.items:
             return plan.fence
         if plan.rally.items and not plan.fence.items:
@@ -191,6 +192,8 @@ def conversion_losses(plan: FlightPlan, path: StrPath) -> tuple[str, ...]:
             losses.append("home row params, frame and flags (a .plan keeps only its lat, lon, alt)")
         return tuple(losses)
     written = _wpl_list(plan)
+    if written is not plan.mission and plan.mission.home is not None:
+        losses.append("the planned home position: a WPL fence or rally file has no home row")
     if written is plan.mission:
         if plan.fence.items:
             losses.append(
