@@ -14,12 +14,14 @@ from .files import (
     write_flight_plan,
     write_text_atomic,
 )
+from .geojson import dump_geojson
 from .obstacles import parse_obstacles
 from .plan import dump_plan, parse_plan
 from .waypoints import dump_waypoints, parse_waypoints
 
 __all__ = [
     "conversion_losses",
+    "dump_geojson",
     "dump_plan",
     "dump_waypoints",
     "fence_obstacles",

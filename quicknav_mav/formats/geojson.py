@@ -1,0 +1,195 @@
+"""GeoJSON export of a mission, its obstacles and safe zones, and the rewritten route.
+
+Layer: adapters (formats). Pure: builds text from already-geodetic inputs; it never projects
+(projection lives in ``geo``), so callers pass safe boxes and other local-frame shapes as WGS84
+(lat, lon) outlines. Imports the standard library and ``mission`` only.
+
+Output is an RFC 7946 FeatureCollection: positions are [lon, lat] (altitude is a property, since
+its reference differs per item), polygon rings are closed and counter-clockwise. Every feature
+has a ``role`` property so a map tool can style it:
+
+=================  ==========  ==========================================================
+role               geometry    properties
+=================  ==========  ==========================================================
+home               Point       seq 0, command, alt_m
+mission-item       Point       seq, command, name, frame, alt_m (items with a position)
+mission-route      LineString  the destinations in order (jumps are not unrolled)
+rewritten-item     Point       as mission-item, for the rewritten mission
+rewritten-route    LineString  the rewritten route
+obstacle           Polygon     id, source, height_m (polygon footprints)
+obstacle           Point       id, radius_m for circles, half_size_m for points
+safe-zone          Polygon     id (the grown box each obstacle became, given by the caller)
+=================  ==========  ==========================================================
+
+Items at latitude/longitude 0, 0 ("where the vehicle is") are left out of the points and the
+route. Obstacles given in local metres are not drawn unless the caller passes their outline.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+from ..mission.model import Mission, MissionItem
+from ..mission.obstacles import CircleShape, ObstacleSet, PointShape, PolygonShape
+
+__all__ = [
+    "LatLon",
+    "dump_geojson",
+    "line_feature",
+    "mission_features",
+    "obstacle_features",
+    "polygon_feature",
+]
+
+LatLon = tuple[float, float]
+Feature = dict[str, Any]
+
+
+def _position(lat: float, lon: float) -> list[float]:
+    return [lon, lat]
+
+
+def _feature(geometry: Mapping[str, Any], properties: Mapping[str, Any]) -> Feature:
+    return {"type": "Feature", "geometry": dict(geometry), "properties": dict(properties)}
+
+
+def polygon_feature(vertices: Sequence[LatLon], properties: Mapping[str, Any]) -> Feature:
+    """A Polygon from (lat, lon) vertices; the ring is closed and made counter-clockwise."""
+    ring = [_position(lat, lon) for lat, lon in vertices]
+    if ring and ring[0] != ring[-1]:
+        ring.append(ring[0])
+    area2 = sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(ring, ring[1:], strict=False))
+    if area2 < 0:
+        ring.reverse()
+    return _feature({"type": "Polygon", "coordinates": [ring]}, properties)
+
+
+def line_feature(points: Sequence[LatLon], properties: Mapping[str, Any]) -> Feature:
+    """A LineString through (lat, lon) points."""
+    return _feature(
+        {"type": "LineString", "coordinates": [_position(lat, lon) for lat, lon in points]}, properties
+    )
+
+
+def _point(lat: float, lon: float, properties: Mapping[str, Any]) -> Feature:
+    return _feature({"type": "Point", "coordinates": _position(lat, lon)}, properties)
+
+
+def _located(item: MissionItem) -> LatLon | None:
+    position = item.position
+    if position is None or (position.lat_deg == 0.0 and position.lon_deg == 0.0):
+        return None
+    return position.lat_deg, position.lon_deg
+
+
+def mission_features(mission: Mission, *, prefix: str = "mission") -> list[Feature]:
+    """Points for home and every positioned item, and the route through the destinations.
+
+    Args:
+        mission: the mission.
+        prefix: ``"mission"`` or ``"rewritten"``: the role prefix of the features.
+    """
+    features: list[Feature] = []
+    route: list[LatLon] = []
+    home = mission.home_position
+    if home is not None and prefix == "mission":
+        features.append(_point(home.lat_deg, home.lon_deg, {"role": "home", "seq": 0, "alt_m": home.alt_m}))
+    if home is not None:
+        route.append((home.lat_deg, home.lon_deg))
+    for index, item in enumerate(mission.items):
+        where = _located(item)
+        if where is None:
+            continue
+        features.append(
+            _point(
+                *where,
+                {
+                    "role": f"{prefix}-item",
+                    "seq": Mission.seq_of(index),
+                    "command": item.command,
+                    "name": item.name,
+                    "frame": item.frame,
+                    "alt_m": item.z,
+                },
+            )
+        )
+        if item.is_destination:
+            route.append(where)
+    if len(route) >= 2:
+        features.append(line_feature(route, {"role": f"{prefix}-route", "points": len(route)}))
+    return features
+
+
+def obstacle_features(obstacles: ObstacleSet) -> list[Feature]:
+    """The footprints of the obstacles given in WGS84 (local-metre ones are skipped)."""
+    features: list[Feature] = []
+    for spec in obstacles.obstacles:
+        common = {"role": "obstacle", "id": spec.id, "source": spec.source, "height_m": spec.height_m}
+        shape = spec.shape
+        if isinstance(shape, PolygonShape):
+            features.append(polygon_feature(shape.vertices, common))
+        elif isinstance(shape, CircleShape):
+            features.append(_point(shape.lat_deg, shape.lon_deg, {**common, "radius_m": shape.radius_m}))
+        elif isinstance(shape, PointShape):
+            features.append(
+                _point(shape.lat_deg, shape.lon_deg, {**common, "half_size_m": obstacles.half_size_of(spec)})
+            )
+    return features
+
+
+def dump_geojson(
+    *,
+    mission: Mission | None = None,
+    rewritten: Mission | None = None,
+    obstacles: ObstacleSet | None = None,
+    safe_zones: Iterable[tuple[str, Sequence[LatLon]]] = (),
+    route: Sequence[LatLon] | None = None,
+    features: Iterable[Feature] = (),
+) -> str:
+    """A GeoJSON FeatureCollection of whatever is given (see the module docstring for roles).
+
+    Args:
+        mission: the original mission.
+        rewritten: the rewritten mission (its items and route, role prefix ``rewritten``).
+        obstacles: obstacles; WGS84 footprints are drawn.
+        safe_zones: (obstacle id, outline) pairs: each safe box as (lat, lon) corners, already
+            projected back from the local frame by the caller.
+        route: an explicit rewritten route as (lat, lon) points, drawn as ``rewritten-route``
+            (instead of the one derived from ``rewritten``).
+        features: further ready-made features, appended as they are.
+
+    Returns:
+        The JSON text, with a final newline.
+
+    Raises:
+        ValueError: a coordinate is not a finite number (GeoJSON has no NaN).
+    """
+    collected: list[Feature] = []
+    if mission is not None:
+        collected.extend(mission_features(mission))
+    if rewritten is not None:
+        derived = mission_features(rewritten, prefix="rewritten")
+        if route is not None:
+            derived = [f for f in derived if f["properties"]["role"] != "rewritten-route"]
+        collected.extend(derived)
+    if route is not None and len(route) >= 2:
+        collected.append(line_feature(route, {"role": "rewritten-route", "points": len(route)}))
+    if obstacles is not None:
+        collected.extend(obstacle_features(obstacles))
+    for obstacle_id, outline in safe_zones:
+        collected.append(polygon_feature(outline, {"role": "safe-zone", "id": obstacle_id}))
+    collected.extend(features)
+    for feature in collected:
+        _check_finite(feature["geometry"]["coordinates"])
+    return json.dumps({"type": "FeatureCollection", "features": collected}, indent=1, allow_nan=False) + "\n"
+
+
+def _check_finite(coordinates: Any) -> None:
+    if isinstance(coordinates, list):
+        for value in coordinates:
+            _check_finite(value)
+    elif not math.isfinite(coordinates):
+        raise ValueError(f"GeoJSON coordinate {coordinates!r} is not a finite number")
