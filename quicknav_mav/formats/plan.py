@@ -294,8 +294,15 @@ def _jump_params(mission: Mission, index: int, item: MissionItem) -> list[float 
     params = [item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z]
     for name in seq_references(item):
         value = getattr(item, name)
-        if value is None or not value.is_integer() or not 1 <= value <= len(mission.items):
-            continue  # not a reference to an item: written as is (validate_mission reports it)
+        if value is None:
+            continue  # written as null and read back as None
+        if not value.is_integer() or not 1 <= value <= len(mission.items):
+            # As a doJumpId it would match nothing, and the file could not be read back.
+            raise InvalidMissionError(
+                f"{item.name} refers to seq {value!r}, which is not an item 1..{len(mission.items)}",
+                item=Mission.seq_of(index),
+                field=name,
+            )
         if mission.items[int(value) - 1].block is not None:
             raise UnsupportedItemError(
                 f"{item.name} refers to seq {int(value)}, inside a ComplexItem; QGroundControl resolves "

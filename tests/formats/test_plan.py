@@ -313,3 +313,37 @@ def test_invalid_json_names_line_and_column() -> None:
 def test_nan_literal_is_refused() -> None:
     with pytest.raises(PlanFormatError, match="NaN is not JSON; write null"):
         parse_plan(plan_text([simple(16, [0, 0, 0, float("nan"), 1, 2, 3], 1)]))
+
+
+def test_dump_refuses_a_jump_that_could_not_be_read_back() -> None:
+    items = (MissionItem(command=16, x=1.0, y=2.0), MissionItem(command=177, frame=2, param1=9.0, param2=1.0))
+    with pytest.raises(InvalidMissionError) as caught:
+        dump_plan(FlightPlan(mission=Mission(items=items)))
+    assert (caught.value.item, caught.value.field) == (2, "param1")
+
+
+def test_corridor_scan_is_expanded_and_versions_checked() -> None:
+    inner = [simple(16, [0, 0, 0, None, 1.0, 2.0, 50], 2), simple(16, [0, 0, 0, None, 1.1, 2.1, 50], 3)]
+    corridor = {
+        "CorridorWidth": 50,
+        "EntryPoint": 0,
+        "TransectStyleComplexItem": {"Items": inner, "version": 2},
+        "complexItemType": "CorridorScan",
+        "polyline": [[1.0, 2.0], [1.1, 2.1]],
+        "type": "ComplexItem",
+        "version": 2,
+    }
+    plan = parse_plan(plan_text([WP1, corridor]))
+    assert [b.kind for b in plan.mission.blocks] == ["CorridorScan"]
+    assert [i.x for i in plan.mission.items if i.block == 0] == [1.0, 1.1]
+    assert json.loads(dump_plan(plan))["mission"]["items"][1] == corridor
+    corridor["version"] = 3
+    with pytest.raises(
+        PlanFormatError, match="CorridorScan ComplexItem version 3 is not supported; expected 2"
+    ):
+        parse_plan(plan_text([corridor]))
+    corridor["version"] = 2
+    corridor["TransectStyleComplexItem"]["version"] = 7
+    with pytest.raises(PlanFormatError) as caught:
+        parse_plan(plan_text([corridor]))
+    assert caught.value.field == "TransectStyleComplexItem.version"
