@@ -203,14 +203,14 @@ class MissionClient:
         next_beat = self.clock.monotonic()
         while True:
             now = self.clock.monotonic()
-            if now >= next_beat:
-                self.send_heartbeat()
-                next_beat = now + _HEARTBEAT_PERIOD_S
             if now >= deadline:
                 raise LinkTimeout(
                     f"no HEARTBEAT from system {self.target_system} component {self.target_component} "
                     f"in {self.heartbeat_timeout_s:g} s; check --connect and --sysid/--compid, or give --flavour"
                 )
+            if now >= next_beat:
+                self.send_heartbeat()
+                next_beat = now + _HEARTBEAT_PERIOD_S
             try:
                 batch = self.connection.recv(min(deadline, next_beat) - now)
             except LinkTimeout:

@@ -333,7 +333,25 @@ class MavCodec:
                 self._abandon(1)
                 pos = start + 1
                 continue
-            if not isinstance(message, _Unknown):
+            if isinstance(message, _Unknown):
+                # pymavlink cannot check the CRC of an id it does not know, so garbage often
+                # looks like one. Trust its length only if no valid frame starts inside it and
+                # another frame starts right after it; at the end of the data, wait and see.
+                end = start + length
+                ahead = self._valid_frame_inside(buf, start, len(buf), before=end)
+                if ahead is not None:
+                    self._abandon(ahead - start)
+                    pos = ahead
+                    continue
+                if end == len(buf):
+                    break
+                if buf[end] not in (_V1, _V2):
+                    self._abandon(1)
+                    pos = start + 1
+                    continue
+                self.stats.unknown += 1
+            else:
+                self.stats.messages += 1
                 out.append((message, bytes(buf[start : start + length])))
             pos = start + length
         del buf[:pos]
@@ -355,37 +373,34 @@ class MavCodec:
         length = frame_length(frame, 0)
         if length is None or length != len(frame) or frame[0] not in (_V1, _V2):
             return None
-        message = self._decode_frame(bytearray(frame), 0, length, count=False)
+        message = self._decode_frame(bytearray(frame), 0, length)
         return None if message is None or isinstance(message, _Unknown) else message
 
-    def _valid_frame_inside(self, buf: bytearray, start: int, end: int) -> int | None:
-        """Start of a complete, valid frame inside the incomplete one at ``start``, if any."""
+    def _valid_frame_inside(
+        self, buf: bytearray, start: int, end: int, *, before: int | None = None
+    ) -> int | None:
+        """Start of a complete (within ``end``), valid, known frame that begins after ``start``
+        and before ``before`` (default ``end``), if any."""
+        limit = end if before is None else before
         probe = start + 1
         while True:
             candidate = _find_marker(buf, probe)
-            if candidate < 0 or candidate >= end:
+            if candidate < 0 or candidate >= limit:
                 return None
             length = self._frame_length(buf, candidate)
             if length is not None and length > 0 and end - candidate >= length:
-                if self._decode_frame(buf, candidate, length, count=False) is not None:
+                found = self._decode_frame(buf, candidate, length)
+                if found is not None and not isinstance(found, _Unknown):
                     return candidate
             probe = candidate + 1
 
-    def _decode_frame(self, buf: bytearray, start: int, length: int, *, count: bool = True) -> Message | None:
+    def _decode_frame(self, buf: bytearray, start: int, length: int) -> Message | None:
         frame = bytearray(buf[start : start + length])
         try:
             raw = self._mav.decode(frame)
         except (dialect.MAVError, struct.error, ValueError, TypeError, IndexError):
             return None
         if isinstance(raw, dialect.MAVLink_unknown):
-            # pymavlink cannot check the CRC of an id it does not know, so garbage often looks
-            # like one. Trust the length only if the frame ends where another begins (or at the
-            # end of what we have); otherwise it would swallow the good frame behind it.
-            end = start + length
-            if end < len(buf) and buf[end] not in (_V1, _V2):
-                return None
-            if count:
-                self.stats.unknown += 1
             return _UNKNOWN
         header = 6 if frame[0] == _V1 else 10
         payload = bytes(frame[header : header + frame[1]])
@@ -393,8 +408,6 @@ class MavCodec:
             message = _from_pymavlink(raw, payload, 1 if frame[0] == _V1 else 2)
         except (ValueError, struct.error, UnicodeError):
             return None
-        if count:
-            self.stats.messages += 1
         return message
 
 

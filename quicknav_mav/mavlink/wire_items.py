@@ -92,8 +92,11 @@ def shortest_f32(value: float) -> float:
     target = f32(value)
     for digits in range(1, 10):
         candidate = float(f"{target:.{digits}g}")
-        if f32(candidate) == target:
-            return candidate
+        try:
+            if f32(candidate) == target:
+                return candidate
+        except OverflowError:  # rounding up past FLT_MAX: more digits needed
+            continue
     return target  # pragma: no cover - 9 significant digits always identify a float32
 
 

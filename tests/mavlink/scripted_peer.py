@@ -117,7 +117,7 @@ class ScriptedPeer:
                     count=len(self.lists[message.mission_type]), mission_type=message.mission_type, **to
                 )
             ]
-        if isinstance(message, MissionRequest) and self.receiving is None:
+        if isinstance(message, MissionRequest):  # only a download asks the vehicle for items
             items = self.lists[message.mission_type]
             if message.seq >= len(items):
                 return [
@@ -303,6 +303,7 @@ def serve(kind: str, peer: ScriptedPeer) -> Iterator[tuple[Link, Clock, Transfer
         attach_fake(peer, autopilot, clock)
         try:
             yield client, clock, TransferConfig()
+            clock.run_until(clock.monotonic())  # deliver what is still in flight (a final ACK)
         finally:
             client.close()
             autopilot.close()
