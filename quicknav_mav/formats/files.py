@@ -30,7 +30,7 @@ from pathlib import Path
 from ..errors import InvalidMissionError, UserInputError
 from ..mission.model import FlightPlan, Mission, MissionType
 from ..mission.obstacles import ObstacleSet
-from ..mission.validate import validate_mission
+from ..mission.validate import FENCE_COMMANDS, RALLY_COMMANDS, validate_mission
 from .fence import parse_fence_text
 from .obstacles import parse_obstacles
 from .plan import dump_plan, parse_plan
@@ -119,17 +119,21 @@ def read_flight_plan(path: StrPath, *, allow_unsupported: bool = False, validate
     """
     plan = _read_flight_plan(path, allow_unsupported)
     if validate:
-        for items in (plan.mission, plan.fence, plan.rally):
-            try:
-                validate_mission(items)
-            except InvalidMissionError as exc:
-                raise InvalidMissionError(
-                    f"{items.mission_type.name.lower()} list: {exc.message}",
-                    path=path,
-                    item=exc.item,
-                    field=exc.field,
-                ) from exc
+        _validate(plan, path)
     return plan
+
+
+def _validate(plan: FlightPlan, path: StrPath) -> None:
+    for items in (plan.mission, plan.fence, plan.rally):
+        try:
+            validate_mission(items)
+        except InvalidMissionError as exc:
+            raise InvalidMissionError(
+                f"{items.mission_type.name.lower()} list: {exc.message}",
+                path=path,
+                item=exc.item,
+                field=exc.field,
+            ) from exc
 
 
 def _read_flight_plan(path: StrPath, allow_unsupported: bool) -> FlightPlan:
@@ -142,7 +146,7 @@ def _read_flight_plan(path: StrPath, allow_unsupported: bool) -> FlightPlan:
         return _single_list(parse_fence_text(text, path=path))
     mission = parse_waypoints(text, path=path)
     commands = {item.command for item in mission.items}
-    if commands and (commands <= set(range(5000, 5006)) or commands == {5100}):
+    if commands and (commands <= FENCE_COMMANDS or commands <= RALLY_COMMANDS):
         return _single_list(parse_fence_text(text, path=path))
     return FlightPlan(mission=mission)
 
@@ -220,17 +224,26 @@ def conversion_losses(plan: FlightPlan, path: StrPath) -> tuple[str, ...]:
     return tuple(losses)
 
 
-def write_flight_plan(path: StrPath, plan: FlightPlan) -> tuple[str, ...]:
-    """Write ``plan`` to ``path`` in the format its suffix names, atomically.
+def write_flight_plan(path: StrPath, plan: FlightPlan, *, validate: bool = True) -> tuple[str, ...]:
+    """Check ``plan``, then write it to ``path`` in the format its suffix names, atomically.
+
+    Args:
+        path: the target; its suffix picks the format.
+        plan: the plan to write.
+        validate: run ``validate_mission`` on every list first, so that no file is written that
+            ``read_flight_plan`` would refuse.
 
     Returns:
         The ``conversion_losses`` warnings (empty when nothing was dropped).
 
     Raises:
         UserInputError: the suffix is unknown, the directory does not exist or is not writable.
-        UnsupportedItemError, InvalidMissionError: the plan cannot be written in that format.
+        InvalidMissionError: the plan breaks a mission invariant (nothing is written).
+        UnsupportedItemError: the plan cannot be written in that format (nothing is written).
     """
     suffix = _suffix(path)
+    if validate:
+        _validate(plan, path)
     losses = conversion_losses(plan, path)
     text = dump_plan(plan) if suffix in PLAN_SUFFIXES else dump_waypoints(_wpl_list(plan))
     write_text_atomic(path, text)

@@ -18,7 +18,7 @@ from quicknav_mav.formats.files import (
     write_text_atomic,
 )
 from quicknav_mav.formats.waypoints import parse_waypoints
-from quicknav_mav.mission.model import Extras, MissionType
+from quicknav_mav.mission.model import Extras, FlightPlan, Mission, MissionItem, MissionType
 from tests.formats.corpus import CORPUS
 
 GEOFENCE_PLAN = CORPUS / "fence/px4__test-mavsdk_tests-multicopter_mission_geofence_avoid.plan"
@@ -164,3 +164,10 @@ def test_written_waypoints_are_exact(tmp_path: Path) -> None:
     plan = read_flight_plan(WPL)
     assert write_flight_plan(out, plan) == ()
     assert parse_waypoints(out.read_text()) == plan.mission
+
+
+def test_write_validates_first_and_writes_nothing(tmp_path: Path) -> None:
+    bad = FlightPlan(mission=Mission(items=(MissionItem(command=177, frame=2, param1=5.0, param2=1.0),)))
+    with pytest.raises(InvalidMissionError, match="jump target 5 does not exist"):
+        write_flight_plan(tmp_path / "out.waypoints", bad)
+    assert list(tmp_path.iterdir()) == []

@@ -7,9 +7,9 @@ from hypothesis import strategies as st
 
 from quicknav_mav.formats.plan import dump_plan, parse_plan
 from quicknav_mav.formats.waypoints import dump_waypoints, parse_waypoints
-from quicknav_mav.mission.model import FlightPlan, Mission, MissionType
+from quicknav_mav.mission.model import FlightPlan, Mission, MissionItem, MissionType
 from quicknav_mav.mission.validate import validate_mission
-from tests.mission.strategies import flight_plans, mission_items, missions
+from tests.mission.strategies import flight_plans, home_items, mission_items, missions
 
 
 @settings(max_examples=200)
@@ -36,10 +36,9 @@ def test_fence_and_rally_lists_round_trip_without_a_home_row(mission: Mission) -
 
 
 @settings(max_examples=100)
-@given(st.lists(mission_items(), max_size=6))
-def test_waypoints_round_trip_of_arbitrary_items_with_home(items: list) -> None:
+@given(st.lists(mission_items(), max_size=6), st.one_of(st.none(), home_items()))
+def test_waypoints_round_trip_of_arbitrary_items(items: list[MissionItem], home: MissionItem | None) -> None:
     # Any item content, not only valid missions: unknown commands, odd frames, NaN params.
-    home = Mission(items=tuple(items)).items[0] if False else None
     mission = Mission(items=tuple(items), home=home)
     assert parse_waypoints(dump_waypoints(mission)) == mission
 
