@@ -22,7 +22,8 @@ The rules (``docs/rewrite.md`` explains each with its source):
 * DO_LAND_START, DO_SET_ROI_LOCATION and other non-destination items carry a position but do not
   fly there.
 * A destination item with no global position (a local frame, a missing coordinate) leaves the
-  vehicle somewhere unknown: the next leg has no known start and is listed as a gap.
+  vehicle somewhere unknown: the next leg has no known start and is listed as a gap. So does
+  an opaque ComplexItem (a StructureScan passed through unchecked): its path is not in the file.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from enum import Enum
 
 from ..errors import InvalidMissionError
 from .model import HOME_SEQ, Command, Mission, MissionItem, Position, command_name, is_destination
+from .validate import is_opaque_placeholder
 
 __all__ = ["Leg", "LegGap", "LegKind", "Legs", "find_legs", "jump_target_seq"]
 
@@ -174,6 +176,14 @@ def find_legs(mission: Mission) -> Legs:
     for index, item in enumerate(mission.items):
         seq = Mission.seq_of(index)
         command = item.command
+        if is_opaque_placeholder(item):
+            # An unexpanded ComplexItem (StructureScan...) flies a path we cannot see.
+            kind = mission.blocks[item.block].kind if item.block is not None else "complex"
+            here = None
+            unknown_because = (
+                f"it follows a {kind} complex item (seq {seq}) whose flight path is not in the file"
+            )
+            continue
         if command in (Command.DO_JUMP, Command.DO_JUMP_TAG):
             target = jump_target_seq(mission, seq)
             repeat = _integer_param(item, seq, "param2")

@@ -40,6 +40,7 @@ from .semantics import (
     acceptance_warnings,
     camera_distances_by_seq,
     insertion_slot,
+    jump_targets,
     loiter_radius_m,
     loiter_warning,
     meaning_warnings,
@@ -200,8 +201,9 @@ def rewrite_mission(
     cameras = camera_distances_by_seq(mission)
     insertions: dict[int, list[MissionItem]] = {}
     planned: list[tuple[Leg, LegPlanning, int | None]] = []
+    targets = jump_targets(mission)
     for leg in legs.legs:
-        slot = insertion_slot(mission, leg)
+        slot = insertion_slot(mission, leg, targets)
         planning = run.plan(mission, leg, want_detour=isinstance(slot, int))
         run.warnings.extend(planning.warnings)
         if not planning.blocked:
@@ -223,7 +225,32 @@ def rewrite_mission(
             planned.append((leg, planning, None))
             continue
         assert planning.detour is not None
-        items, notes = avoidance_items(run.frame, planning.detour, leg, run.altitude, run.home_amsl)
+        if leg.kind is LegKind.TRANSIT and slot in targets and leg.from_seq < slot < leg.to_seq:
+            run.warnings.append(
+                RewriteWarning(
+                    code="jump-lands-in-leg",
+                    message=(
+                        f"leg {leg.label}: a jump (seq {', '.join(map(str, targets[slot]))}) lands on seq {slot}, between "
+                        f"the leg's start and its destination, so the avoidance points go before seq {slot} and the "
+                        f"jump still flies straight to seq {leg.to_seq}; items {slot}..{leg.to_seq - 1} now run after the detour"
+                    ),
+                    seq=slot,
+                )
+            )
+        elif leg.kind is LegKind.TRANSIT and slot != leg.to_seq:
+            run.warnings.append(
+                RewriteWarning(
+                    code="block-entry-moved",
+                    message=(
+                        f"leg {leg.label} enters a complex item: its avoidance points go before the complex "
+                        f"item's first item (seq {slot}), so that item's leading commands now run after the detour"
+                    ),
+                    seq=leg.to_seq,
+                )
+            )
+        items, notes = avoidance_items(
+            run.frame, planning.detour, leg, run.altitude, run.home_amsl, rounded=not planning.touching
+        )
         run.warnings.extend(notes)
         insertions.setdefault(slot, []).extend(items)
         run.warnings.extend(meaning_warnings(mission, leg, cameras[leg.to_seq]))
@@ -334,8 +361,9 @@ def _outcome(
 
 def _verify(run: _Run, rewritten: Mission) -> None:
     """Every rewritable leg of the result is clear: a second rewrite would insert nothing."""
+    targets = jump_targets(rewritten)
     for leg in find_legs(rewritten).legs:
-        if isinstance(insertion_slot(rewritten, leg), str):
+        if isinstance(insertion_slot(rewritten, leg, targets), str):
             continue
         planning = run.plan(rewritten, leg, want_detour=False)
         if planning.blocked:

@@ -29,10 +29,14 @@ ROUNDING_MARGIN_M = 0.05
 
 
 def item_label(mission: Mission, seq: int) -> str:
-    """``"home"`` or ``"item 4 (NAV_WAYPOINT)"``."""
+    """``"home"``, ``"item 4 (NAV_WAYPOINT)"``, or for an item at 0, 0 (which stays where the
+    vehicle is) ``"item 1 (NAV_TAKEOFF at 0, 0, i.e. where the vehicle is)"``."""
     if seq == HOME_SEQ:
         return "home"
-    return f"item {seq} ({mission.item_at(seq).name})"
+    item = mission.item_at(seq)
+    if item.x == 0.0 and item.y == 0.0 and item.has_location:
+        return f"item {seq} ({item.name} at 0, 0, i.e. where the vehicle is)"
+    return f"item {seq} ({item.name})"
 
 
 class PlannerPool:
@@ -84,12 +88,15 @@ class LegPlanning:
         detour: the detour planner's plan, when the leg is blocked and a detour was asked for.
         altitude_m: the lowest altitude above home the straight leg flies, or None.
         warnings: climb-over and margin notes found on the way.
+        touching: the detour was planned without the rounding margin (an end lies within it),
+            so its points must keep full precision rather than be rounded to 1e-7 degrees.
     """
 
     detection: LegPlan
     detour: LegPlan | None
     altitude_m: float | None
     warnings: tuple[RewriteWarning, ...]
+    touching: bool = False
 
     @property
     def blocked(self) -> bool:
@@ -140,7 +147,10 @@ def plan_leg(
                 item=seq,
             )
         excluded.update(inside)
-        ids = tuple(pool.zones[i].id for i in inside)
+        # Only a leg whose other end is lower than the zone's top may clip it on the way.
+        ids = tuple(pool.zones[i].id for i in inside if blocks(pool.zones[i].height_m, altitude))
+        if not ids:
+            continue
         warnings.append(
             RewriteWarning(
                 code="climbs-over",
@@ -161,9 +171,11 @@ def plan_leg(
     # zone that blocks its lowest part. Unknown altitudes block everything.
     detour_floor = None if altitude is None or detour_altitude_m is None else min(altitude, detour_altitude_m)
     detour_indices = _blocking(pool, detour_floor, excluded)
+    touching = False
     try:
         detour = pool.get(detour_indices, detour=True).plan_leg(start, goal)
     except WaypointInObstacleError:
+        touching = True
         # An end lies within the rounding margin of a zone (but outside the zone): plan
         # around the zones themselves; the detour then touches a zone exactly.
         detour = pool.get(detour_indices, detour=False).plan_leg(start, goal)
@@ -172,13 +184,13 @@ def plan_leg(
                 code="touching-zone",
                 message=(
                     f"leg {leg.label}: an end lies within {ROUNDING_MARGIN_M * 100:.0f} cm of a safe zone, so "
-                    "the detour touches the zone exactly, and rounding to MAVLink's 1e-7 degrees may "
-                    "move an avoidance point up to 1 cm into it; move the waypoint away or add --clearance"
+                    "the detour touches the zone exactly; its points keep full precision in files, but an "
+                    "upload rounds them to 1e-7 degrees (up to 1 cm); move the waypoint away or add --clearance"
                 ),
                 seq=leg.to_seq,
             )
         )
-    return LegPlanning(detection, detour, altitude, tuple(warnings))
+    return LegPlanning(detection, detour, altitude, tuple(warnings), touching)
 
 
 def _blocking(pool: PlannerPool, altitude: float | None, excluded: set[int]) -> tuple[int, ...]:

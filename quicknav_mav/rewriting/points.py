@@ -3,7 +3,8 @@
 Layer: use case (rewriting). ``mission`` and ``geo`` only; pure.
 
 * Position: the planner's corner, unprojected, rounded to 1e-7 degrees (MAVLink's
-  MISSION_ITEM_INT precision), so that a file round trip or an upload keeps it exactly.
+  MISSION_ITEM_INT precision), so that a file round trip or an upload keeps it exactly. (Only
+  a detour that had to touch a zone keeps full precision; see ``planning``.)
 * Altitude, fixed (default 10 m): that many metres above home, frame GLOBAL_RELATIVE_ALT. A
   warning says when the leg's ends fly at another altitude (the vehicle climbs or descends to
   the avoidance altitude and back).
@@ -100,9 +101,20 @@ def _altitudes(
 
 
 def avoidance_items(
-    frame: LocalFrame, plan: LegPlan, leg: Leg, altitude: float | str, home_amsl: float | None
+    frame: LocalFrame,
+    plan: LegPlan,
+    leg: Leg,
+    altitude: float | str,
+    home_amsl: float | None,
+    *,
+    rounded: bool = True,
 ) -> tuple[list[MissionItem], list[RewriteWarning]]:
-    """The NAV_WAYPOINT items for a planned detour, in flight order, and altitude warnings."""
+    """The NAV_WAYPOINT items for a planned detour, in flight order, and altitude warnings.
+
+    Args:
+        rounded: round positions to 1e-7 degrees (False for a detour planned without the
+            rounding margin, whose points must stay exactly on the zone's corner).
+    """
     altitudes, item_frame, warnings = _altitudes(plan, leg, altitude, home_amsl)
     items: list[MissionItem] = []
     for point, alt in zip(plan.inserted, altitudes, strict=True):
@@ -116,8 +128,8 @@ def avoidance_items(
                 param2=0.0,
                 param3=0.0,
                 param4=None,
-                x=round_degrees(lat),
-                y=round_degrees(lon),
+                x=round_degrees(lat) if rounded else lat,
+                y=round_degrees(lon) if rounded else lon,
                 z=float(alt),
             )
         )

@@ -9,6 +9,9 @@ between a NAV item and its DO items.
 
 * A transit leg: just before its destination; before the first item of a survey block when the
   leg enters one (its items are never edited); not at all when both ends are in one block.
+  When a DO_JUMP lands between the leg's start and its destination (on a DO item of the leg),
+  the points go before that landing item, so that the jump still flies straight to the
+  destination; the DO items from the landing item on then run after the detour (warned).
 * A jump leg: just before the DO_JUMP, and only when the jump repeats forever. Then the points
   run on every pass and the fall-through after the jump is never flown in sequence, so targets
   and repeat counts keep exactly their meaning. A finite jump's last pass would fly the detour
@@ -22,7 +25,7 @@ from __future__ import annotations
 import math
 
 from ..geo.shapes import Box
-from ..mission.legs import Leg, LegKind
+from ..mission.legs import Leg, LegKind, jump_target_seq
 from ..mission.model import Command, Mission
 from .result import RewriteWarning, SafeZone
 
@@ -30,6 +33,7 @@ __all__ = [
     "acceptance_warnings",
     "camera_distances_by_seq",
     "insertion_slot",
+    "jump_targets",
     "loiter_radius_m",
     "meaning_warnings",
 ]
@@ -43,8 +47,39 @@ _LOITERS_RADIUS_PARAM = {
 }
 
 
-def insertion_slot(mission: Mission, leg: Leg) -> int | str:
-    """The seq the avoidance items go in front of, or why the leg cannot be rewritten."""
+def jump_targets(mission: Mission) -> dict[int, list[int]]:
+    """Target seq -> the seqs of the DO_JUMP / DO_JUMP_TAG items that jump there."""
+    targets: dict[int, list[int]] = {}
+    for index, item in enumerate(mission.items):
+        if item.command in (Command.DO_JUMP, Command.DO_JUMP_TAG):
+            seq = Mission.seq_of(index)
+            targets.setdefault(jump_target_seq(mission, seq), []).append(seq)
+    return targets
+
+
+def insertion_slot(mission: Mission, leg: Leg, targets: dict[int, list[int]] | None = None) -> int | str:
+    """The seq the avoidance items go in front of, or why the leg cannot be rewritten.
+
+    A transit leg whose DO block holds a jump target (a DO_JUMP lands between the leg's start
+    and its destination) gets its points in front of that target instead, so that the jump
+    still flies straight to the destination, as it did before.
+    """
+    slot = _slot(mission, leg)
+    if isinstance(slot, str) or leg.kind is not LegKind.TRANSIT:
+        return slot
+    landing = [
+        t for t in (targets if targets is not None else jump_targets(mission)) if leg.from_seq < t < slot
+    ]
+    if not landing:
+        return slot
+    first = min(landing)
+    block = mission.item_at(first).block
+    if block is not None and first > 1 and mission.item_at(first - 1).block == block:
+        return "a jump lands inside the complex item before its destination"
+    return first
+
+
+def _slot(mission: Mission, leg: Leg) -> int | str:
     if leg.kind is LegKind.RETURN:
         return "the autopilot flies RTL straight home; it cannot be rewritten"
     if leg.kind is LegKind.JUMP:
