@@ -3,8 +3,8 @@
 Layer: core (mission). Standard library and the mission model only; never ``geo`` or I/O.
 Every function returns a new ``Mission``; nothing is mutated.
 
-What "every reference" means is decided by :func:`seq_reference_fields`: DO_JUMP's target
-(param1), DO_SET_ROI's waypoint index (param2, in MAV_ROI_WPINDEX mode) and
+What "every reference" means is decided in one place, ``mission.validate.seq_references``:
+DO_JUMP's target (param1), DO_SET_ROI's waypoint index (param2, in MAV_ROI_WPINDEX mode) and
 DO_SET_MISSION_CURRENT's seq (param1). Tag-based jumps (JUMP_TAG 600, DO_JUMP_TAG 601) hold a
 tag, not a seq, and are left alone: that is what they are for.
 
@@ -18,26 +18,10 @@ from bisect import bisect_right
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from .model import HOME_SEQ, Command, Mission, MissionItem
+from .model import HOME_SEQ, Mission, MissionItem
+from .validate import seq_references
 
-__all__ = ["SeqMap", "insert_items", "renumber_references", "seq_reference_fields"]
-
-_MAV_ROI_WPINDEX = 2
-_DO_SET_MISSION_CURRENT = 224
-
-
-def seq_reference_fields(item: MissionItem) -> tuple[str, ...]:
-    """The names of ``item``'s fields that hold a mission seq (``("param1",)`` for DO_JUMP).
-
-    Kept private to this module's table until ``mission/validate.py`` publishes the shared one.
-    """
-    if item.command == Command.DO_JUMP:
-        return ("param1",)
-    if item.command == Command.DO_SET_ROI and item.param1 == _MAV_ROI_WPINDEX:
-        return ("param2",)
-    if item.command == _DO_SET_MISSION_CURRENT:
-        return ("param1",)
-    return ()
+__all__ = ["SeqMap", "insert_items", "renumber_references"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,7 +56,7 @@ def renumber_references(item: MissionItem, seq_map: SeqMap, item_count: int) -> 
     they are, so an edit never turns a broken mission into a differently broken one.
     """
     changes: dict[str, float] = {}
-    for name in seq_reference_fields(item):
+    for name in seq_references(item):
         value = getattr(item, name)
         if value is None or value != int(value) or not 1 <= int(value) <= item_count:
             continue

@@ -6,8 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quicknav_mav.mission.edit import SeqMap, insert_items, seq_reference_fields
+from quicknav_mav.mission.edit import SeqMap, insert_items
 from quicknav_mav.mission.model import ComplexBlock, Extras, Mission, MissionItem
+from quicknav_mav.mission.validate import seq_references as seq_reference_fields
 from tests.rewrite.rows import do, home_item, wp
 
 NEW = MissionItem(command=16, frame=3, x=-35.0, y=149.0, z=10.0, param4=None)
