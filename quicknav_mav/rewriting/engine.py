@@ -28,11 +28,12 @@ from ..errors import ConfigError, QuicknavError
 from ..geo import PLANNERS, Point2
 from ..geo.frame import LocalFrame, geodesic_distance_m
 from ..mission.edit import SeqMap, insert_items
-from ..mission.legs import Leg, LegGap, LegKind, find_legs
+from ..mission.legs import Leg, LegKind, find_legs
 from ..mission.model import FlightPlan, Mission, MissionItem, Position
 from ..mission.obstacles import ObstacleSet
 from ..mission.validate import validate_mission
 from .altitude import home_amsl_m, relative_alt_m
+from .notes import mission_warnings
 from .planning import ROUNDING_MARGIN_M, LegPlanning, PlannerPool, item_label, plan_leg
 from .points import avoidance_items
 from .result import InsertedPoint, LegOutcome, LegStatus, RewriteResult, RewriteSettings, RewriteWarning
@@ -41,8 +42,6 @@ from .semantics import (
     camera_distances_by_seq,
     insertion_slot,
     jump_targets,
-    loiter_radius_m,
-    loiter_warning,
     meaning_warnings,
 )
 from .speed import default_speed, speeds_by_seq
@@ -51,7 +50,6 @@ from .zones import safe_zones
 __all__ = ["DEFAULT_ALTITUDE_M", "rewrite_mission"]
 
 DEFAULT_ALTITUDE_M = 10.0
-_COPTER_TURN_RADIUS_M = 2.0  # ArduPilot Copter's WPNAV_RADIUS default
 
 
 def _check_options(planner: str, altitude: float | str, clearance_m: float, speed_m_s: float | None) -> None:
@@ -275,7 +273,9 @@ def rewrite_mission(
         for leg, planning, slot in planned
     )
     _verify(run, rewritten)
-    run.warnings.extend(_general_warnings(run, mission, legs.gaps, outcomes, clearance_m))
+    run.warnings.extend(
+        mission_warnings(mission, run.frame, run.pool.zones, legs.gaps, outcomes, clearance_m)
+    )
     return RewriteResult(
         mission=rewritten,
         plan=replace(plan, mission=rewritten) if plan is not None else None,
@@ -371,67 +371,3 @@ def _verify(run: _Run, rewritten: Mission) -> None:
                 f"internal check failed: rewritten leg {leg.label} still crosses obstacle(s) "
                 f"{', '.join(planning.detection.detected)}; please report this mission and its obstacles"
             )
-
-
-def _general_warnings(
-    run: _Run,
-    mission: Mission,
-    gaps: tuple[LegGap, ...],
-    outcomes: tuple[LegOutcome, ...],
-    clearance_m: float,
-) -> list[RewriteWarning]:
-    warnings: list[RewriteWarning] = []
-    for gap in gaps:
-        warnings.append(
-            RewriteWarning(
-                code="leg-unchecked",
-                message=f"the leg into item {gap.seq} is not checked: {gap.reason}",
-                seq=gap.seq,
-            )
-        )
-    unknown = [o for o in outcomes if o.altitude_m is None and o.kind is not LegKind.RETURN]
-    if unknown and any(zone.height_m is not None for zone in run.pool.zones):
-        warnings.append(
-            RewriteWarning(
-                code="altitude-unknown",
-                message=(
-                    f"{len(unknown)} leg(s), first {unknown[0].from_seq} -> {unknown[0].to_seq}, fly at altitudes that "
-                    "cannot be compared with obstacle heights (terrain frame, or AMSL without a home altitude); "
-                    "every obstacle was treated as tall enough to block them"
-                ),
-                seq=unknown[0].to_seq,
-            )
-        )
-    for outcome in outcomes:
-        if outcome.fallback:
-            warnings.append(
-                RewriteWarning(
-                    code="fallback",
-                    message=(
-                        f"leg {outcome.from_seq} -> {outcome.to_seq}: QuickNav's corner rule could not clear it; "
-                        "the exact shortest path was used instead"
-                    ),
-                    seq=outcome.to_seq,
-                )
-            )
-    for index, item in enumerate(mission.items):
-        seq = Mission.seq_of(index)
-        radius = loiter_radius_m(mission, seq)
-        position = item.position
-        if radius > 0 and position is not None and not (position.lat_deg == 0.0 and position.lon_deg == 0.0):
-            x, y = run.frame.to_local(position.lat_deg, position.lon_deg)
-            found = loiter_warning(seq, radius, run.pool.zones, x, y)
-            if found is not None:
-                warnings.append(found)
-    if any(o.inserted for o in outcomes) and clearance_m < _COPTER_TURN_RADIUS_M:
-        warnings.append(
-            RewriteWarning(
-                code="clearance-small",
-                message=(
-                    f"the clearance is {clearance_m:g} m, but autopilots turn before reaching a waypoint "
-                    f"(ArduPilot Copter's WPNAV_RADIUS is {_COPTER_TURN_RADIUS_M:g} m by default, PX4 uses "
-                    f"NAV_ACC_RAD): give --clearance at least that radius to keep the turns out of the zones"
-                ),
-            )
-        )
-    return warnings

@@ -164,6 +164,8 @@ def plan_leg(
             )
         )
     indices = _blocking(pool, altitude, excluded)
+    if not indices:  # nothing tall enough here: no planner needed
+        return LegPlanning(_straight(start, goal), None, altitude, tuple(warnings))
     detection = pool.get(indices, detour=False).plan_leg(start, goal)
     if not (want_detour and detection.inserted):
         return LegPlanning(detection, None, altitude, tuple(warnings))
@@ -191,6 +193,19 @@ def plan_leg(
             )
         )
     return LegPlanning(detection, detour, altitude, tuple(warnings), touching)
+
+
+def _straight(start: Point2, goal: Point2) -> LegPlan:
+    length = start.distance_to(goal)
+    return LegPlan(
+        start=start,
+        goal=goal,
+        path=(start, goal),
+        inserted=(),
+        detected=(),
+        length_m=length,
+        straight_length_m=length,
+    )
 
 
 def _blocking(pool: PlannerPool, altitude: float | None, excluded: set[int]) -> tuple[int, ...]:
