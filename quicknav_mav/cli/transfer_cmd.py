@@ -1,10 +1,316 @@
-"""Subcommand module; its owner replaces this with the real command."""
+"""``download``, ``upload`` and ``rewrite --connect``: talk to a vehicle (edge layer).
+
+Each command opens the link named by ``--connect``, runs ``MissionClient`` on the real clock and
+reads or writes files through ``quicknav_mav.formats``. Errors follow the CLI's conventions: a
+bad flag, URL or file is one line and status 2; a link or vehicle failure (no heartbeat,
+timeout, NACK, verify mismatch) is one line and status 3.
+
+Examples::
+
+    quicknav-mav download --connect udpin:0.0.0.0:14550 -o mission.plan
+    quicknav-mav upload --connect tcp:127.0.0.1:5760 mission.waypoints
+    quicknav-mav rewrite --connect udpout:127.0.0.1:14550 --obstacles site.yaml --report r.json
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import logging
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
 from typing import Any
+
+from ..errors import ConfigError, ProtocolError
+from ..formats import fence_obstacles, read_flight_plan, read_obstacles, write_flight_plan, write_text_atomic
+from ..mavlink.client import MissionClient, UploadReport
+from ..mavlink.codec import Flavour
+from ..mavlink.link import RealClock
+from ..mavlink.link_url import open_link, parse_link_url
+from ..mavlink.messages import MavAutopilot
+from ..mavlink.protocol import TransferConfig
+from ..mavlink.tlog import TlogWriter
+from ..mission.model import FlightPlan, Mission, MissionType, PlanSettings
+from ..mission.obstacles import ObstacleSet
+
+log = logging.getLogger(__name__)
+
+_TYPES = {"mission": MissionType.MISSION, "fence": MissionType.FENCE, "rally": MissionType.RALLY}
+_FIRMWARE = {Flavour.ARDUPILOT: int(MavAutopilot.ARDUPILOTMEGA), Flavour.PX4: int(MavAutopilot.PX4)}
 
 
 def register(subparsers: argparse._SubParsersAction[Any]) -> None:
-    """Adds nothing yet."""
+    """Add ``download``, ``upload`` and ``rewrite``."""
+    download = subparsers.add_parser(
+        "download", help="read a mission, fence or rally list from a vehicle into a file"
+    )
+    _link_options(download)
+    download.add_argument(
+        "-o", "--output", required=True, metavar="FILE", help=".plan or .waypoints file to write"
+    )
+    download.add_argument(
+        "--type", choices=sorted(_TYPES), default="mission", help="which list (default: mission)"
+    )
+    download.set_defaults(handler=run_download)
+
+    upload = subparsers.add_parser("upload", help="upload a .plan or .waypoints file to a vehicle, verified")
+    _link_options(upload)
+    upload.add_argument("file", metavar="FILE", help=".plan or .waypoints file")
+    upload.add_argument(
+        "--type", choices=[*sorted(_TYPES), "all"], default="all",
+        help="which list of the file to upload (default: every list the file has items for)",
+    )  # fmt: skip
+    upload.add_argument("--no-verify", action="store_true", help="skip the read-back (not recommended)")
+    upload.set_defaults(handler=run_upload)
+
+    rewrite = subparsers.add_parser(
+        "rewrite", help="download the vehicle's mission, route it around obstacles, upload and verify it"
+    )
+    _link_options(rewrite)
+    rewrite.add_argument(
+        "--obstacles", action="append", default=[], metavar="FILE", help="obstacle YAML (repeatable)"
+    )
+    rewrite.add_argument(
+        "--obstacles-from-fence", action="store_true", help="also avoid the vehicle's fence exclusion zones"
+    )
+    rewrite.add_argument("--planner", choices=["quicknav", "shortest", "bruteforce"], default="quicknav")
+    rewrite.add_argument(
+        "--altitude", default=None, help="avoidance waypoint altitude above home, m, or 'leg'"
+    )
+    rewrite.add_argument(
+        "--clearance", type=float, default=0.0, metavar="M", help="extra clearance around zones, m"
+    )
+    rewrite.add_argument("--report", metavar="FILE", help="write a JSON report of what was done")
+    rewrite.add_argument("--dry-run", action="store_true", help="download and rewrite, but do not upload")
+    rewrite.set_defaults(handler=run_rewrite)
+
+
+def _link_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("vehicle link")
+    group.add_argument(
+        "--connect",
+        required=True,
+        metavar="URL",
+        help="udpin:HOST:PORT, udpout:, tcp:, tcpin:, serial:DEV[:BAUD]",
+    )
+    group.add_argument("--flavour", choices=["auto", "ardupilot", "px4"], default="auto",
+                       help="mission numbering; auto reads HEARTBEAT.autopilot (default)")  # fmt: skip
+    group.add_argument(
+        "--timeout", type=float, default=1.5, metavar="S", help="protocol timeout, s (default 1.5)"
+    )
+    group.add_argument(
+        "--item-timeout", type=float, default=0.25, metavar="S", help="item re-request, s (default 0.25)"
+    )
+    group.add_argument("--retries", type=int, default=5, help="retries per step (default 5)")
+    group.add_argument(
+        "--attempts", type=int, default=3, help="whole-upload attempts before restoring (default 3)"
+    )
+    group.add_argument("--sysid", type=int, default=1, help="the autopilot's system id (default 1)")
+    group.add_argument("--compid", type=int, default=1, help="the autopilot's component id (default 1)")
+    group.add_argument("--our-sysid", type=int, default=255, help="our system id (default 255)")
+    group.add_argument("--our-compid", type=int, default=190, help="our component id (default 190)")
+    group.add_argument("--mavlink1", action="store_true", help="send MAVLink 1 (missions only)")
+    group.add_argument("--tlog", metavar="FILE", help="record the session's traffic to a .tlog")
+
+
+@dataclass(frozen=True)
+class _Options:
+    config: TransferConfig
+    flavour: Flavour | None
+
+
+def _check(args: argparse.Namespace) -> _Options:
+    """Flag values that argparse cannot check, as one-line ConfigErrors (status 2)."""
+    parse_link_url(args.connect)
+    for name in ("sysid", "compid", "our_sysid", "our_compid"):
+        value = getattr(args, name)
+        if not 0 < value < 256:
+            raise ConfigError(f"must be 1..255, got {value}", field=f"--{name.replace('_', '-')}")
+    if args.attempts < 1:
+        raise ConfigError(f"must be at least 1, got {args.attempts}", field="--attempts")
+    try:
+        config = TransferConfig(
+            timeout_s=args.timeout, item_timeout_s=args.item_timeout, retries=args.retries
+        )
+    except ValueError as exc:
+        raise ConfigError(
+            f"{exc}: --timeout {args.timeout:g}, --item-timeout {args.item_timeout:g}, --retries {args.retries}"
+        ) from exc
+    flavour = None if args.flavour == "auto" else Flavour(args.flavour)
+    return _Options(config=config, flavour=flavour)
+
+
+def _progress(phase: str, done: int, total: int) -> None:
+    if done == total:
+        log.info("%s: %d items", phase, total)
+    else:
+        log.debug("%s: %d/%d", phase, done, total)
+
+
+@contextmanager
+def _client(args: argparse.Namespace) -> Iterator[MissionClient]:
+    options = _check(args)
+    tap = TlogWriter(args.tlog) if args.tlog else None
+    link = open_link(args.connect)
+    try:
+        yield MissionClient(
+            link, RealClock(), flavour=options.flavour, target_system=args.sysid, target_component=args.compid,
+            source_system=args.our_sysid, source_component=args.our_compid, config=options.config,
+            attempts=args.attempts, mavlink1=args.mavlink1, tap=tap, progress=_progress,
+        )  # fmt: skip
+    finally:
+        link.close()
+        if tap is not None:
+            tap.close()
+
+
+def _warn_losses(losses: tuple[str, ...]) -> None:
+    for loss in losses:
+        log.warning("%s", loss)
+
+
+def run_download(args: argparse.Namespace) -> int:
+    mission_type = _TYPES[args.type]
+    with _client(args) as client:
+        listed = client.download(mission_type)
+        flavour = client.flavour
+    plan = _plan_with(FlightPlan(settings=PlanSettings(firmware_type=_FIRMWARE[flavour])), listed)
+    _warn_losses(write_flight_plan(args.output, plan))
+    print(f"downloaded {len(listed)} {mission_type.name} items ({flavour.value}) to {args.output}")
+    return 0
+
+
+def _plan_with(plan: FlightPlan, listed: Mission) -> FlightPlan:
+    if listed.mission_type == MissionType.FENCE:
+        return replace(plan, fence=listed)
+    if listed.mission_type == MissionType.RALLY:
+        return replace(plan, rally=listed)
+    return replace(plan, mission=listed)
+
+
+def _lists_to_upload(plan: FlightPlan, choice: str, path: str) -> list[Mission]:
+    lists = {"mission": plan.mission, "fence": plan.fence, "rally": plan.rally}
+    if choice != "all":
+        return [lists[choice]]
+    chosen = [listed for listed in lists.values() if listed.items]
+    if not chosen:
+        raise ConfigError(
+            f"{path} holds no items; to clear the vehicle's mission, upload it with --type mission"
+        )
+    return chosen
+
+
+def run_upload(args: argparse.Namespace) -> int:
+    plan = read_flight_plan(args.file)
+    lists = _lists_to_upload(plan, args.type, args.file)
+    with _client(args) as client:
+        for listed in lists:
+            report = client.upload(listed, verify=not args.no_verify)
+            print(_upload_line(report, listed))
+    return 0
+
+
+def _upload_line(report: UploadReport, listed: Mission) -> str:
+    checked = "verified" if report.verified else "NOT verified"
+    tries = "" if report.attempts == 1 else f" after {report.attempts} attempts"
+    return (
+        f"uploaded {len(listed)} {listed.mission_type.name} items ({report.flavour.value}), {checked}{tries}"
+    )
+
+
+def _obstacles(args: argparse.Namespace, fence: Mission | None) -> ObstacleSet:
+    merged: ObstacleSet | None = None
+    for path in args.obstacles:
+        loaded = read_obstacles(path)
+        merged = loaded if merged is None else merged.merged_with(loaded)
+    if fence is not None:
+        from_fence = fence_obstacles(fence, source="vehicle fence")
+        merged = from_fence if merged is None else merged.merged_with(from_fence)
+    assert merged is not None
+    return merged
+
+
+def run_rewrite(args: argparse.Namespace) -> int:
+    if not args.obstacles and not args.obstacles_from_fence:
+        raise ConfigError("give --obstacles FILE and/or --obstacles-from-fence", field="--obstacles")
+    if args.clearance < 0:
+        raise ConfigError(f"must be >= 0, got {args.clearance:g}", field="--clearance")
+    from ..rewrite import DEFAULT_ALTITUDE_M, rewrite_mission  # the planner stack, only when needed
+
+    altitude: float | str = DEFAULT_ALTITUDE_M if args.altitude is None else _altitude(args.altitude)
+    file_obstacles = (
+        _obstacles(args, None) if args.obstacles else None
+    )  # bad files fail before the link opens
+    with _client(args) as client:
+        original = client.download(MissionType.MISSION)
+        fence = client.download(MissionType.FENCE) if args.obstacles_from_fence else None
+        obstacles = _obstacles(args, fence) if fence is not None else file_obstacles
+        assert obstacles is not None
+        result = rewrite_mission(
+            original, obstacles, planner=args.planner, altitude=altitude, clearance_m=args.clearance
+        )
+        report: dict[str, Any] = _rewrite_report(args, client.flavour, result)
+        if not result.changed or args.dry_run:
+            report["upload"] = None
+            _write_report(args, report)
+            why = "dry run" if args.dry_run and result.changed else "no leg crosses an obstacle"
+            print(f"{_rewrite_line(result)}; nothing uploaded ({why})")
+            return 0
+        try:
+            uploaded = client.upload(result.mission)
+        except ProtocolError as exc:
+            report["upload"] = {"error": str(exc), "error_type": type(exc).__name__}
+            _write_report(args, report)
+            raise
+    report["upload"] = {
+        "attempts": uploaded.attempts,
+        "verified": uploaded.verified,
+        "opaque_id": uploaded.opaque_id,
+    }
+    _write_report(args, report)
+    print(f"{_rewrite_line(result)}; {_upload_line(uploaded, result.mission)}")
+    return 0
+
+
+def _altitude(text: str) -> float | str:
+    if text == "leg":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise ConfigError(f"expected metres or 'leg', got {text!r}", field="--altitude") from None
+
+
+def _rewrite_line(result: Any) -> str:
+    rewritten = sum(1 for leg in result.legs if leg.status.value == "rewritten")
+    return f"rewrote {rewritten} of {len(result.legs)} legs ({result.inserted_count} avoidance waypoints)"
+
+
+def _rewrite_report(args: argparse.Namespace, flavour: Flavour, result: Any) -> dict[str, Any]:
+    return {
+        "connect": args.connect,
+        "flavour": flavour.value,
+        "planner": args.planner,
+        "clearance_m": args.clearance,
+        "original_items": len(result.original.items),
+        "rewritten_items": len(result.mission.items),
+        "inserted": result.inserted_count,
+        "changed": result.changed,
+        "legs": [
+            {
+                "from_seq": leg.from_seq, "to_seq": leg.to_seq, "status": leg.status.value,
+                "detected": list(leg.detected), "straight_length_m": round(leg.straight_length_m, 3),
+                "length_m": round(leg.length_m, 3),
+                "inserted": [{"seq": p.seq, "lat_deg": p.lat_deg, "lon_deg": p.lon_deg, "alt_m": p.alt_m}
+                             for p in leg.inserted],
+            }
+            for leg in result.legs
+        ],
+        "warnings": [{"code": w.code, "message": w.message, "seq": w.seq} for w in result.warnings],
+    }  # fmt: skip
+
+
+def _write_report(args: argparse.Namespace, report: dict[str, Any]) -> None:
+    if args.report:
+        write_text_atomic(args.report, json.dumps(report, indent=2) + "\n")

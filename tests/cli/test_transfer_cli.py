@@ -1,0 +1,165 @@
+"""``quicknav-mav download | upload | rewrite --connect`` end to end, against the mock autopilot
+over real loopback UDP."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from quicknav_mav.cli import main
+from quicknav_mav.formats import read_flight_plan, write_flight_plan
+from quicknav_mav.mavlink.codec import quantize_item
+from quicknav_mav.mavlink.link import RealClock
+from quicknav_mav.mavlink.link_udp import UdpLink
+from quicknav_mav.mavlink.tlog import iter_tlog
+from quicknav_mav.mission.model import Command, FlightPlan, Frame, Mission, MissionItem, MissionType
+from quicknav_mav.testing.autopilot import MockAutopilot
+from quicknav_mav.testing.autopilot_runner import AutopilotThread
+
+FAST = ["--timeout", "0.3", "--item-timeout", "0.08"]
+HOME = (-35.3632621, 149.1652374)
+
+
+def leg_mission() -> Mission:
+    """Takeoff, then a leg due east straight through the mast in ``OBSTACLES``."""
+    lat, lon = HOME
+    items = (
+        MissionItem(command=Command.NAV_TAKEOFF, frame=Frame.GLOBAL_RELATIVE_ALT, x=lat, y=lon, z=10.0),
+        MissionItem(
+            command=Command.NAV_WAYPOINT, frame=Frame.GLOBAL_RELATIVE_ALT, x=lat, y=lon + 0.0005, z=10.0
+        ),
+        MissionItem(
+            command=Command.NAV_WAYPOINT, frame=Frame.GLOBAL_RELATIVE_ALT, x=lat, y=lon + 0.0015, z=10.0
+        ),
+    )
+    return Mission(items=items)
+
+
+OBSTACLES = f"""
+safe_margin_m: 5.0
+obstacles:
+  - id: mast
+    lat: {HOME[0]}
+    lon: {HOME[1] + 0.001}
+"""
+
+
+def fields(m: Mission) -> list[tuple]:
+    return [quantize_item(i).wire_fields() for i in m.items]
+
+
+@pytest.fixture(params=["ardupilot", "px4"])
+def vehicle(request) -> Iterator[tuple[str, MockAutopilot]]:
+    link = UdpLink.listen("127.0.0.1", 0)
+    autopilot = MockAutopilot([link], RealClock(), flavour=request.param, mission=leg_mission())
+    with AutopilotThread(autopilot):
+        yield f"udpout:127.0.0.1:{link.local_address[1]}", autopilot
+
+
+def test_download_writes_the_vehicles_mission(vehicle, tmp_path: Path, capsys) -> None:
+    url, _ = vehicle
+    out = tmp_path / "got.plan"
+    assert main(["download", "--connect", url, "-o", str(out), *FAST]) == 0
+    assert fields(read_flight_plan(out).mission) == fields(leg_mission())
+    assert "downloaded 3 MISSION items" in capsys.readouterr().out
+
+
+def test_upload_a_file_then_download_it_back(vehicle, tmp_path: Path, capsys) -> None:
+    url, autopilot = vehicle
+    new = Mission(items=leg_mission().items[:2])
+    source = tmp_path / "new.waypoints"
+    write_flight_plan(source, FlightPlan(mission=new))
+    assert main(["upload", "--connect", url, str(source), *FAST]) == 0
+    out = capsys.readouterr().out
+    assert "uploaded 2 MISSION items" in out and "verified" in out
+    assert fields(autopilot.mission()) == fields(read_flight_plan(source).mission)
+
+
+def test_rewrite_detours_uploads_verifies_and_reports(vehicle, tmp_path: Path, capsys) -> None:
+    url, autopilot = vehicle
+    obstacles = tmp_path / "site.yaml"
+    obstacles.write_text(OBSTACLES)
+    report = tmp_path / "report.json"
+    tlog = tmp_path / "session.tlog"
+    status = main(["rewrite", "--connect", url, "--obstacles", str(obstacles), "--report", str(report),
+                   "--tlog", str(tlog), *FAST])  # fmt: skip
+    assert status == 0
+    out = capsys.readouterr().out
+    assert "rewrote 1 of" in out and "verified" in out
+    data = json.loads(report.read_text())
+    assert data["changed"] and data["inserted"] >= 1 and data["upload"]["verified"]
+    stored = autopilot.mission()
+    assert len(stored.items) == 3 + data["inserted"]
+    assert any(record for record in iter_tlog(tlog))
+
+
+def test_rewrite_dry_run_uploads_nothing(vehicle, tmp_path: Path, capsys) -> None:
+    url, autopilot = vehicle
+    obstacles = tmp_path / "site.yaml"
+    obstacles.write_text(OBSTACLES)
+    assert main(["rewrite", "--connect", url, "--obstacles", str(obstacles), "--dry-run", *FAST]) == 0
+    assert "nothing uploaded (dry run)" in capsys.readouterr().out
+    assert fields(autopilot.mission()) == fields(leg_mission())
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["download", "--connect", "udp:nowhere", "-o", "x.plan"],
+            "bad connection URL 'udp:nowhere': no port",
+        ),
+        (
+            ["download", "--connect", "udpout:127.0.0.1:9", "-o", "x.plan", "--sysid", "0"],
+            "--sysid: must be 1..255",
+        ),
+        (
+            ["download", "--connect", "udpout:127.0.0.1:9", "-o", "x.plan", "--timeout", "0"],
+            "timeouts must be positive",
+        ),
+        (["upload", "--connect", "udpout:127.0.0.1:9", "missing.plan"], "missing.plan"),
+        (
+            ["rewrite", "--connect", "udpout:127.0.0.1:9"],
+            "give --obstacles FILE and/or --obstacles-from-fence",
+        ),
+    ],
+)
+def test_user_errors_are_one_line_and_status_2(argv, message, tmp_path: Path, capsys, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "x.plan").exists()
+
+
+def test_a_silent_vehicle_is_status_3_and_writes_nothing(tmp_path: Path, capsys) -> None:
+    silent = UdpLink.listen("127.0.0.1", 0)  # bound, but nobody answers
+    out = tmp_path / "never.plan"
+    argv = ["download", "--connect", f"udpout:127.0.0.1:{silent.local_address[1]}", "-o", str(out),
+            "--flavour", "px4", "--timeout", "0.05", "--retries", "1"]  # fmt: skip
+    try:
+        assert main(argv) == 3
+    finally:
+        silent.close()
+    err = capsys.readouterr().err.strip()
+    assert "timed out: no MISSION_COUNT" in err and len(err.splitlines()) == 1
+    assert not out.exists()
+
+
+def test_download_fence_to_waypoints(tmp_path: Path) -> None:
+    link = UdpLink.listen("127.0.0.1", 0)
+    fence_items = tuple(
+        MissionItem(command=5004, frame=Frame.GLOBAL, param1=25.0, x=-35.36 - k / 1000, y=149.16, z=0.0,
+                    mission_type=MissionType.FENCE)
+        for k in range(2)
+    )  # fmt: skip
+    fence = Mission(items=fence_items, mission_type=MissionType.FENCE)
+    autopilot = MockAutopilot([link], RealClock(), flavour="ardupilot", fence=fence)
+    out = tmp_path / "fence.waypoints"
+    with AutopilotThread(autopilot):
+        url = f"udpout:127.0.0.1:{link.local_address[1]}"
+        assert main(["download", "--connect", url, "--type", "fence", "-o", str(out), *FAST]) == 0
+    assert fields(read_flight_plan(out).fence) == fields(fence)
