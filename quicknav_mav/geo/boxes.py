@@ -15,7 +15,7 @@ so a query costs O(cells crossed + boxes found), not O(all boxes).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .shapes import EPS_M, Box
@@ -23,6 +23,7 @@ from .shapes import EPS_M, Box
 __all__ = ["GridIndex", "PlannedBox", "merge_overlapping"]
 
 BoxTuple = tuple[float, float, float, float]
+_OFF = 1 << 31
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,17 +49,25 @@ class PlannedBox:
 def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
     """Merge boxes whose interiors overlap into their bounding box, until no two overlap.
 
-    Each round finds every overlapping pair with a sweep over xmin (O(n log n + pairs)) and
-    joins connected groups with union-find; a round that merges nothing ends it. Boxes with no
-    interior (zero width or height) are kept as they are and never merged.
+    Each round finds every overlapping pair with one sweep over xmin (O(n log n + pairs)) and
+    joins connected groups with union-find; a round that merges nothing ends it (a merged box
+    is bigger and may overlap boxes its members did not). Boxes with no interior (zero width or
+    height) are kept as they are and never merged.
+
+    Args:
+        boxes: each with a single obstacle or already merged; ``order`` is the input index.
 
     Returns:
         The boxes in order of their first obstacle; ``obstacle_ids`` of a merged box lists
         every covered id in input order.
     """
-    current = list(boxes)
+    # Work on plain lists: (xmin, ymin, xmax, ymax) and the members' (order, id) pairs.
+    rects = [b.box.as_tuple() for b in boxes]
+    members: list[list[tuple[int, str]]] = [[(b.order, oid) for oid in b.obstacle_ids] for b in boxes]
+    originals: list[PlannedBox | None] = list(boxes)
     while True:
-        parent = list(range(len(current)))
+        n = len(rects)
+        parent = list(range(n))
 
         def find(i: int, parent: list[int] = parent) -> int:
             while parent[i] != i:
@@ -66,44 +75,74 @@ def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
                 i = parent[i]
             return i
 
-        by_x = sorted(range(len(current)), key=lambda i: current[i].box.xmin)
-        active: list[int] = []
         merged_any = False
-        for i in by_x:
-            bi = current[i].box
-            if bi.xmax <= bi.xmin or bi.ymax <= bi.ymin:
+        # Sweep over xmin within horizontal strips about two box heights tall (each box in
+        # every strip it spans): the active list stays short however wide the area is.
+        heights = sorted(r[3] - r[1] for r in rects) or [1.0]
+        inv = 1.0 / max(2.0 * heights[len(heights) // 2], 1e-6)
+        strips: dict[int, list[int]] = {}
+        for i, r in enumerate(rects):
+            if r[2] <= r[0] or r[3] <= r[1]:
                 continue
-            active = [j for j in active if current[j].box.xmax > bi.xmin]
-            for j in active:
-                bj = current[j].box
-                if bj.ymin < bi.ymax and bi.ymin < bj.ymax and bj.xmin < bi.xmax:
-                    ri, rj = find(i), find(j)
-                    if ri != rj:
-                        parent[ri] = rj
-                        merged_any = True
-            active.append(i)
+            for k in range(math.floor(r[1] * inv), math.floor(r[3] * inv) + 1):
+                got = strips.get(k)
+                if got is None:
+                    strips[k] = [i]
+                else:
+                    got.append(i)
+        for strip in strips.values():
+            if len(strip) < 2:
+                continue
+            strip.sort(key=rects.__getitem__)
+            active: list[int] = []
+            for i in strip:
+                xmin, ymin, xmax, ymax = rects[i]
+                still: list[int] = []
+                for j in active:
+                    rj = rects[j]
+                    if rj[2] > xmin:
+                        still.append(j)
+                        if rj[1] < ymax and ymin < rj[3]:
+                            ri, rr = find(i), find(j)
+                            if ri != rr:
+                                parent[ri] = rr
+                                merged_any = True
+                still.append(i)
+                active = still
         if not merged_any:
-            return tuple(sorted(current, key=lambda b: b.order))
-        groups: dict[int, list[PlannedBox]] = {}
-        for i, pb in enumerate(current):
-            groups.setdefault(find(i), []).append(pb)
-        nxt: list[PlannedBox] = []
-        for members in groups.values():
-            if len(members) == 1:
-                nxt.append(members[0])
+            break
+        groups: dict[int, list[int]] = {}
+        for i in range(n):
+            groups.setdefault(find(i), []).append(i)
+        nrects: list[tuple[float, float, float, float]] = []
+        nmembers: list[list[tuple[int, str]]] = []
+        noriginals: list[PlannedBox | None] = []
+        for group in groups.values():
+            if len(group) == 1:
+                i = group[0]
+                nrects.append(rects[i])
+                nmembers.append(members[i])
+                noriginals.append(originals[i])
                 continue
-            box = members[0].box
-            for m in members[1:]:
-                box = box.union(m.box)
-            pairs = sorted((o, oid) for m in members for o, oid in _ids_with_order(m))
-            ids = tuple(oid for _, oid in pairs)
-            nxt.append(PlannedBox(box=box, obstacle_ids=ids, order=min(m.order for m in members)))
-        current = nxt
-
-
-def _ids_with_order(pb: PlannedBox) -> Iterable[tuple[int, str]]:
-    # Ids of a merged box are already in input order; keep their relative order stable.
-    return ((pb.order, oid) for oid in pb.obstacle_ids)
+            nrects.append(
+                (
+                    min(rects[i][0] for i in group),
+                    min(rects[i][1] for i in group),
+                    max(rects[i][2] for i in group),
+                    max(rects[i][3] for i in group),
+                )
+            )
+            nmembers.append(sorted(m for i in group for m in members[i]))
+            noriginals.append(None)
+        rects, members, originals = nrects, nmembers, noriginals
+    out: list[PlannedBox] = []
+    for rect, mem, orig in zip(rects, members, originals, strict=True):
+        if orig is not None:
+            out.append(orig)
+        else:
+            out.append(PlannedBox(box=Box(*rect), obstacle_ids=tuple(oid for _, oid in mem), order=mem[0][0]))
+    out.sort(key=lambda b: b.order)
+    return tuple(out)
 
 
 class GridIndex:
@@ -122,13 +161,22 @@ class GridIndex:
         self.cell_m = cell_m
         inv = 1.0 / cell_m
         self._inv = inv
-        cells: dict[tuple[int, int], list[int]] = {}
+        # Cells are keyed by one int, (i << 32) + j + 2**31: hashing an int is cheaper than a
+        # tuple, and |i|, |j| < 2**31 cells covers any Earth-sized frame.
+        cells: dict[int, list[int]] = {}
         for idx, (xmin, ymin, xmax, ymax) in enumerate(self.boxes):
             if xmax - xmin <= 2 * EPS_M or ymax - ymin <= 2 * EPS_M:
                 continue
+            j0 = math.floor(ymin * inv) + _OFF
+            j1 = math.floor(ymax * inv) + _OFF + 1
             for i in range(math.floor(xmin * inv), math.floor(xmax * inv) + 1):
-                for j in range(math.floor(ymin * inv), math.floor(ymax * inv) + 1):
-                    cells.setdefault((i, j), []).append(idx)
+                base = i << 32
+                for j in range(j0, j1):
+                    got = cells.get(base + j)
+                    if got is None:
+                        cells[base + j] = [idx]
+                    else:
+                        got.append(idx)
         self._cells = cells
 
     def query_point(self, x: float, y: float) -> list[int]:
@@ -137,15 +185,15 @@ class GridIndex:
         inv = self._inv
         i0 = math.floor((x - EPS_M) * inv)
         i1 = math.floor((x + EPS_M) * inv)
-        j0 = math.floor((y - EPS_M) * inv)
-        j1 = math.floor((y + EPS_M) * inv)
+        j0 = math.floor((y - EPS_M) * inv) + _OFF
+        j1 = math.floor((y + EPS_M) * inv) + _OFF
         cells = self._cells
         if i0 == i1 and j0 == j1:
-            return list(cells.get((i0, j0), ()))
+            return list(cells.get((i0 << 32) + j0, ()))
         found: set[int] = set()
         for i in range(i0, i1 + 1):
             for j in range(j0, j1 + 1):
-                found.update(cells.get((i, j), ()))
+                found.update(cells.get((i << 32) + j, ()))
         return list(found)
 
     def query_box(self, xmin: float, ymin: float, xmax: float, ymax: float) -> set[int]:
@@ -153,9 +201,12 @@ class GridIndex:
         inv = self._inv
         cells = self._cells
         found: set[int] = set()
+        j0 = math.floor((ymin - EPS_M) * inv) + _OFF
+        j1 = math.floor((ymax + EPS_M) * inv) + _OFF + 1
         for i in range(math.floor((xmin - EPS_M) * inv), math.floor((xmax + EPS_M) * inv) + 1):
-            for j in range(math.floor((ymin - EPS_M) * inv), math.floor((ymax + EPS_M) * inv) + 1):
-                got = cells.get((i, j))
+            base = i << 32
+            for j in range(j0, j1):
+                got = cells.get(base + j)
                 if got:
                     found.update(got)
         return found
@@ -168,26 +219,41 @@ class GridIndex:
         inv = self._inv
         cs = self.cell_m
         cells = self._cells
+        floor = math.floor
         found: set[int] = set()
         if ax > bx:
             ax, ay, bx, by = bx, by, ax, ay
-        xlo = ax - pad
-        xhi = bx + pad
         dx = bx - ax
-        slope = (by - ay) / dx if dx > 0.0 else None
-        for i in range(math.floor(xlo * inv), math.floor(xhi * inv) + 1):
+        i0 = floor((ax - pad) * inv)
+        i1 = floor((bx + pad) * inv)
+        if i0 == i1 or dx == 0.0:
+            y0, y1 = (ay, by) if ay <= by else (by, ay)
+            j0 = floor((y0 - pad) * inv) + _OFF
+            j1 = floor((y1 + pad) * inv) + _OFF + 1
+            for i in range(i0, i1 + 1):
+                base = i << 32
+                for j in range(j0, j1):
+                    got = cells.get(base + j)
+                    if got:
+                        found.update(got)
+            return found
+        slope = (by - ay) / dx
+        for i in range(i0, i1 + 1):
             # The part of the segment whose x lies within pad of this column (never empty: the
             # column range starts and ends within pad of the segment's ends).
-            cx0 = max(i * cs - pad, ax)
-            cx1 = min((i + 1) * cs + pad, bx)
-            if slope is None:
-                y0, y1 = (ay, by) if ay <= by else (by, ay)
-            else:
-                ya = ay + slope * (cx0 - ax)
-                yb = ay + slope * (cx1 - ax)
-                y0, y1 = (ya, yb) if ya <= yb else (yb, ya)
-            for j in range(math.floor((y0 - pad) * inv), math.floor((y1 + pad) * inv) + 1):
-                got = cells.get((i, j))
+            cx0 = i * cs - pad
+            if cx0 < ax:
+                cx0 = ax
+            cx1 = (i + 1) * cs + pad
+            if cx1 > bx:
+                cx1 = bx
+            ya = ay + slope * (cx0 - ax)
+            yb = ay + slope * (cx1 - ax)
+            if ya > yb:
+                ya, yb = yb, ya
+            base = i << 32
+            for j in range(floor((ya - pad) * inv) + _OFF, floor((yb + pad) * inv) + _OFF + 1):
+                got = cells.get(base + j)
                 if got:
                     found.update(got)
         return found

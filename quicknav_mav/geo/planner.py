@@ -179,12 +179,15 @@ class Planner:
         )
         safety = [pb.box.as_tuple() for pb in self.safety_boxes]
         self._safety_tuples = safety
-        self._safety_grid = GridIndex(safety)
         self._checker = PathChecker(safety)
-        self._shortest = ShortestPlanner(safety, self._safety_grid)
+        # Built on first use for quicknav/bruteforce: only a fallback leg or a waypoint inside
+        # a merged box needs them.
+        self._safety_grid_cache: GridIndex | None = None
+        self._shortest_cache: ShortestPlanner | None = None
         if planner == "shortest":
             self.boxes = self.safety_boxes
             self._qn_tuples = safety
+            self._qn_grid = self._safety_grid
             self._quicknav: QuickNavPlanner | None = None
             self._brute: BruteForcePlanner | None = None
         else:
@@ -196,6 +199,18 @@ class Planner:
             self._brute = BruteForcePlanner(self._qn_tuples, grid) if planner == "bruteforce" else None
         self.merged: tuple[PlannedBox, ...] = tuple(pb for pb in self.boxes if pb.merged)
         self.prepare_time_s: float | None = (timer() - t0) if timer else None
+
+    @property
+    def _safety_grid(self) -> GridIndex:
+        if self._safety_grid_cache is None:
+            self._safety_grid_cache = GridIndex(self._safety_tuples)
+        return self._safety_grid_cache
+
+    @property
+    def _shortest(self) -> ShortestPlanner:
+        if self._shortest_cache is None:
+            self._shortest_cache = ShortestPlanner(self._safety_tuples, self._safety_grid)
+        return self._shortest_cache
 
     # -- endpoints ----------------------------------------------------------------------
 
@@ -216,6 +231,10 @@ class Planner:
 
     def obstacles_containing(self, point: Point2) -> tuple[str, ...]:
         """Ids of the obstacles whose (grown) safe box contains ``point`` in its interior."""
+        if self._quicknav is not None and not self._containing(
+            point, self._qn_tuples, self._qn_grid, self.boxes
+        ):
+            return ()  # every obstacle lies inside its merged box
         return self._containing(point, self._safety_tuples, self._safety_grid, self.safety_boxes)
 
     def _check_end(self, p: Point2, what: str, item: int | None) -> None:

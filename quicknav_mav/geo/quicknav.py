@@ -30,11 +30,12 @@ against the few nearby boxes only, not all of them.
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_left, bisect_right
 from collections.abc import Sequence
 
 from .boxes import GridIndex
 from .segment import dist_point_segment, hits_box, intercepted_half_diagonals
-from .shapes import EPS_M
 from .shortest import LegSolution
 
 __all__ = ["GreedyFailure", "QuickNavPlanner"]
@@ -83,24 +84,27 @@ class QuickNavPlanner:
             i for i in self._grid.query_segment(ax, ay, bx, by) if hits_box(ax, ay, bx, by, boxes[i])
         )
 
-    def _corridor(self, sx: float, sy: float, gx: float, gy: float, r: float) -> list[tuple[int, BoxTuple]]:
-        found = self._grid.query_segment(sx, sy, gx, gy, pad=r)
-        return [(i, self._boxes[i]) for i in sorted(found)]
+    def _corridor(self, sx: float, sy: float, gx: float, gy: float, r: float) -> _Corridor:
+        return _Corridor(self._boxes, self._grid.query_segment(sx, sy, gx, gy, pad=r), sx, sy, gx, gy)
 
     def plan(self, sx: float, sy: float, gx: float, gy: float) -> LegSolution:
         """Plan the leg s-g; raises :class:`GreedyFailure` when the greedy rule cannot."""
-        first = self.blocking(sx, sy, gx, gy)
+        boxes = self._boxes
+        radius = self._grid.cell_m
+        local = self._corridor(sx, sy, gx, gy, radius)
+        first = [b for b, box in local.near(0.0, local.length) if hits_box(sx, sy, gx, gy, box)]
         if not first:
             return LegSolution([(sx, sy), (gx, gy)], [], [])
-        boxes = self._boxes
-        radius = EPS_M
+        need = 0.0
         for b in first:
-            for k in (1, 2, 3, 4):
-                cx, cy = _corner_xy(boxes[b], k)
-                radius = max(radius, dist_point_segment(cx, cy, sx, sy, gx, gy))
-        radius += 1e-3
-        local = self._corridor(sx, sy, gx, gy, radius)
-        budget = 8 * len(local) + 64
+            xmin, ymin, xmax, ymax = boxes[b]
+            half_diagonal = 0.5 * math.hypot(xmax - xmin, ymax - ymin)
+            centre = dist_point_segment((xmin + xmax) * 0.5, (ymin + ymax) * 0.5, sx, sy, gx, gy)
+            need = max(need, centre + half_diagonal + 1e-3)
+        if need > radius:
+            radius = need
+            local = self._corridor(sx, sy, gx, gy, radius)
+        budget = 8 * len(local.boxes) + 64
         detected: list[int] = []
         seen_detected: set[int] = set()
         points: list[tuple[float, float]] = [(sx, sy)]
@@ -120,7 +124,9 @@ class QuickNavPlanner:
             hit_any = False
             x0, x1 = (px, dx_) if px <= dx_ else (dx_, px)
             y0, y1 = (py, dy_) if py <= dy_ else (dy_, py)
-            for b, box in local:
+            tp = (px - sx) * local.ux + (py - sy) * local.uy
+            td = (dx_ - sx) * local.ux + (dy_ - sy) * local.uy
+            for b, box in local.near(tp, td) if tp <= td else local.near(td, tp):
                 if box[0] >= x1 or box[2] <= x0 or box[1] >= y1 or box[3] <= y0:
                     continue
                 if not hits_box(px, py, dx_, dy_, box):
@@ -159,7 +165,45 @@ class QuickNavPlanner:
             if dist_point_segment(cx, cy, sx, sy, gx, gy) > radius - 1e-9:
                 radius = 2.0 * max(radius, dist_point_segment(cx, cy, sx, sy, gx, gy))
                 local = self._corridor(sx, sy, gx, gy, radius)
-                budget = max(budget, 8 * len(local) + 64)
+                budget = max(budget, 8 * len(local.boxes) + 64)
             stack.append((cx, cy, b, k))
             pending.add((cx, cy))
         return LegSolution(points, corners, detected)
+
+
+class _Corridor:
+    """The boxes near one leg, sorted by where they start along the leg's direction.
+
+    A sub-leg between parameters t0 <= t1 (metres along the leg from its start) can only meet
+    boxes whose projection [lo, hi] overlaps [t0, t1]: bisect on ``lo`` bounds the scan.
+    """
+
+    __slots__ = ("boxes", "length", "los", "ux", "uy", "widest")
+
+    def __init__(
+        self, boxes: Sequence[BoxTuple], found: set[int], sx: float, sy: float, gx: float, gy: float
+    ) -> None:
+        length = math.hypot(gx - sx, gy - sy)
+        self.length = length
+        self.ux = (gx - sx) / length if length > 0 else 1.0
+        self.uy = (gy - sy) / length if length > 0 else 0.0
+        ax = abs(self.ux)
+        ay = abs(self.uy)
+        rows: list[tuple[float, int, BoxTuple]] = []
+        widest = 0.0
+        for i in sorted(found):
+            box = boxes[i]
+            half = 0.5 * ((box[2] - box[0]) * ax + (box[3] - box[1]) * ay)
+            mid = ((box[0] + box[2]) * 0.5 - sx) * self.ux + ((box[1] + box[3]) * 0.5 - sy) * self.uy
+            rows.append((mid - half, i, box))
+            widest = max(widest, 2 * half)
+        rows.sort()
+        self.los = [r[0] for r in rows]
+        self.boxes = [(r[1], r[2]) for r in rows]
+        self.widest = widest + 1e-6
+
+    def near(self, t0: float, t1: float) -> list[tuple[int, BoxTuple]]:
+        """Boxes whose projection may overlap [t0, t1] (t0 <= t1), in ascending lo."""
+        lo = bisect_left(self.los, t0 - self.widest)
+        hi = bisect_right(self.los, t1 + 1e-6)
+        return self.boxes[lo:hi]

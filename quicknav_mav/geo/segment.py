@@ -69,39 +69,33 @@ def intercepted_half_diagonals(ax: float, ay: float, bx: float, by: float, box: 
     """The k (1..4) whose half-diagonal f_k the segment a-b intercepts away from ap_k.
 
     f1 runs to ap1 (xmin, ymax), f2 to ap2 (xmax, ymax), f3 to ap3 (xmin, ymin), f4 to ap4
-    (xmax, ymin). A segment along a diagonal intercepts the half-diagonals it overlaps.
+    (xmax, ymin).
+
+    Precondition (QuickNav guarantees it): the segment enters the box's open interior and
+    neither end lies inside it. Then the segment contains the whole chord of its line through
+    the box, so f_k is intercepted exactly when the centre and ap_k lie strictly on opposite
+    sides of the line, or the line passes through the centre (which is on every f_k); a line
+    through ap_k itself only touches that corner. Five cross products, no division.
     """
     xmin, ymin, xmax, ymax = box
-    cx = (xmin + xmax) * 0.5
-    cy = (ymin + ymax) * 0.5
     dx = bx - ax
     dy = by - ay
-    seg_len = math.hypot(dx, dy)
+    sc = dx * ((ymin + ymax) * 0.5 - ay) - dy * ((xmin + xmax) * 0.5 - ax)
+    if sc == 0.0:
+        return [1, 2, 3, 4]
     out: list[int] = []
-    for k, kx, ky in ((1, xmin, ymax), (2, xmax, ymax), (3, xmin, ymin), (4, xmax, ymin)):
-        ex = kx - cx
-        ey = ky - cy
-        e_len = math.hypot(ex, ey)
-        if e_len == 0.0:
-            continue
-        u_max = 1.0 - PLAN_EPS_M / e_len  # stop short of the corner itself
-        den = dx * ey - dy * ex
-        wx = cx - ax
-        wy = cy - ay
-        if abs(den) > 1e-12 * seg_len * e_len:
-            t = (wx * ey - wy * ex) / den
-            u = (wx * dy - wy * dx) / den
-            if 0.0 <= t <= 1.0 and 0.0 <= u <= u_max:
-                out.append(k)
-        elif seg_len > 0.0 and abs(wx * dy - wy * dx) <= PLAN_EPS_M * seg_len:
-            # Collinear: overlap of [centre, corner) with the segment, in the segment's parameter.
-            tc = (wx * dx + wy * dy) / (seg_len * seg_len)
-            tk = ((kx - ax) * dx + (ky - ay) * dy) / (seg_len * seg_len)
-            t_far = tc + (tk - tc) * u_max
-            lo = min(tc, t_far)
-            hi = max(tc, t_far)
-            if lo <= 1.0 and hi >= 0.0:
-                out.append(k)
+    top = dx * (ymax - ay)
+    bottom = dx * (ymin - ay)
+    left = dy * (xmin - ax)
+    right = dy * (xmax - ax)
+    if sc * (top - left) < 0.0:
+        out.append(1)
+    if sc * (top - right) < 0.0:
+        out.append(2)
+    if sc * (bottom - left) < 0.0:
+        out.append(3)
+    if sc * (bottom - right) < 0.0:
+        out.append(4)
     return out
 
 

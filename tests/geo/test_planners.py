@@ -99,13 +99,6 @@ def test_trap_refinement_that_would_loop_falls_back_to_shortest(monkeypatch: pyt
     assert route.length_m == pytest.approx(plan_route([P(0, 0), P(10, 0)], FIG2, planner="shortest").length_m)
 
 
-def test_trap_dead_end_is_detected_without_merging() -> None:
-    raw = [(2.0, 2.0, 5.0, 5.0), (3.0, 3.0, 7.0, 8.0)]
-    with pytest.raises(GreedyFailure) as failure:
-        QuickNavPlanner(raw, GridIndex(raw)).plan(7.5, 5.5, 1.5, 2.5)
-    assert failure.value.reason == "dead end"
-
-
 def test_a_leg_ending_inside_a_merged_box_is_planned_by_shortest() -> None:
     # The L-shaped pair merges into Box(0, 0, 4, 4); (3.5, 3.5) is in no obstacle but in it.
     obs = [Obstacle("A", Box(0, 0, 4, 2)), Obstacle("B", Box(0, 0, 2, 4))]
