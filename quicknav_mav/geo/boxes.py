@@ -65,6 +65,13 @@ def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
     rects = [b.box.as_tuple() for b in boxes]
     members: list[list[tuple[int, str]]] = [[(b.order, oid) for oid in b.obstacle_ids] for b in boxes]
     originals: list[PlannedBox | None] = list(boxes)
+    # Sweep over xmin within horizontal strips about two box heights tall (each box in every
+    # strip it spans): the active list stays short however wide the area is.
+    heights = sorted(r[3] - r[1] for r in rects) or [1.0]
+    inv = 1.0 / max(2.0 * heights[len(heights) // 2], 1e-6)
+    # After the first round only the new (merged) boxes can overlap anything: pairs of
+    # unchanged boxes were tested already. ``dirty`` marks the new ones (None: all).
+    dirty: list[bool] | None = None
     while True:
         n = len(rects)
         parent = list(range(n))
@@ -76,15 +83,19 @@ def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
             return i
 
         merged_any = False
-        # Sweep over xmin within horizontal strips about two box heights tall (each box in
-        # every strip it spans): the active list stays short however wide the area is.
-        heights = sorted(r[3] - r[1] for r in rects) or [1.0]
-        inv = 1.0 / max(2.0 * heights[len(heights) // 2], 1e-6)
+        wanted: set[int] | None = None
+        if dirty is not None:
+            wanted = set()
+            for i, r in enumerate(rects):
+                if dirty[i]:
+                    wanted.update(range(math.floor(r[1] * inv), math.floor(r[3] * inv) + 1))
         strips: dict[int, list[int]] = {}
         for i, r in enumerate(rects):
             if r[2] <= r[0] or r[3] <= r[1]:
                 continue
             for k in range(math.floor(r[1] * inv), math.floor(r[3] * inv) + 1):
+                if wanted is not None and k not in wanted:
+                    continue
                 got = strips.get(k)
                 if got is None:
                     strips[k] = [i]
@@ -97,12 +108,13 @@ def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
             active: list[int] = []
             for i in strip:
                 xmin, ymin, xmax, ymax = rects[i]
+                di = dirty is None or dirty[i]
                 still: list[int] = []
                 for j in active:
                     rj = rects[j]
                     if rj[2] > xmin:
                         still.append(j)
-                        if rj[1] < ymax and ymin < rj[3]:
+                        if rj[1] < ymax and ymin < rj[3] and (di or dirty[j]):  # type: ignore[index]
                             ri, rr = find(i), find(j)
                             if ri != rr:
                                 parent[ri] = rr
@@ -117,7 +129,9 @@ def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
         nrects: list[tuple[float, float, float, float]] = []
         nmembers: list[list[tuple[int, str]]] = []
         noriginals: list[PlannedBox | None] = []
+        ndirty: list[bool] = []
         for group in groups.values():
+            ndirty.append(len(group) > 1)
             if len(group) == 1:
                 i = group[0]
                 nrects.append(rects[i])
@@ -134,7 +148,7 @@ def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
             )
             nmembers.append(sorted(m for i in group for m in members[i]))
             noriginals.append(None)
-        rects, members, originals = nrects, nmembers, noriginals
+        rects, members, originals, dirty = nrects, nmembers, noriginals, ndirty
     out: list[PlannedBox] = []
     for rect, mem, orig in zip(rects, members, originals, strict=True):
         if orig is not None:

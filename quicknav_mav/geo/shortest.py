@@ -175,7 +175,8 @@ class ShortestPlanner:
         kind: list[tuple[int, int]] = [(-1, 0), (-1, 0)]  # (box, corner k) per node
         sxs = [0, 0]
         sys_ = [0, 0]
-        prunable = [False, False]
+        # sx * sy of a prunable corner, 0 where no pruning applies (start, goal, touching corners)
+        wss = [0, 0]
         local_set = set(local)
         for b in local:
             for x, y, k, cx, cy, pr, inside in self._corners(b):
@@ -186,16 +187,20 @@ class ShortestPlanner:
                 kind.append((b, k))
                 sxs.append(cx)
                 sys_.append(cy)
-                prunable.append(pr)
+                wss.append(cx * cy if pr else 0)
         n = len(xs)
         local_boxes = [boxes[b] for b in local]
         closed = [False] * n
         parent = [-1] * n
+        open_nodes = list(range(1, n))
         heap: list[tuple[float, float, int, int]] = [(math.hypot(gx - sx, gy - sy), 0.0, 0, -1)]
         hs = [math.hypot(gx - xs[i], gy - ys[i]) for i in range(n)]
         tol = _PRUNE_TOL
+        sqrt = math.sqrt
+        push = heapq.heappush
+        pop = heapq.heappop
         while heap:
-            _, gv, v, u = heapq.heappop(heap)
+            _, gv, v, u = pop(heap)
             if closed[v]:
                 continue
             vx = xs[v]
@@ -218,16 +223,17 @@ class ShortestPlanner:
             parent[v] = u
             if v == 1:
                 break
-            prune_out = v >= 2 and prunable[v] and u >= 0
-            if prune_out:
+            if v != 0:
+                open_nodes.remove(v)
+            vss = wss[v] if u >= 0 else 0
+            if vss:
                 ax = vx - xs[u]
                 ay = vy - ys[u]
-                vsx = sxs[v]
-                vsy = sys_[v]
-                side = ay * vsx - ax * vsy  # > 0: the box lies to the left of the incoming line
-                na = math.hypot(ax, ay)
-                vss = vsx * vsy
-            for w in range(1, n):
+                side = ay * sxs[v] - ax * sys_[v]  # > 0: the box lies left of the incoming line
+                turn_tol2 = tol * tol * (ax * ax + ay * ay) * side * side
+            else:
+                ax = ay = side = turn_tol2 = 0.0
+            for w in open_nodes:
                 if closed[w]:
                     continue
                 dx = xs[w] - vx
@@ -235,16 +241,18 @@ class ShortestPlanner:
                 nb2 = dx * dx + dy * dy
                 if nb2 == 0.0:
                     continue
-                nb = math.sqrt(nb2)
-                if prune_out:
-                    if dx * dy * vss > tol * nb2:
-                        continue  # leaving v on a line that cuts its box
-                    if (ax * dy - ay * dx) * side < -tol * na * nb * abs(side):
-                        continue  # turning away from v's box: cutting the corner is shorter
-                if w >= 2 and prunable[w] and dx * dy * sxs[w] * sys_[w] > tol * nb2:
-                    continue  # arriving at w on a line that cuts w's box
-                g2 = gv + nb
-                heapq.heappush(heap, (g2 + hs[w], g2, w, v))
+                along = dx * dy
+                slack = tol * nb2
+                # Leaving v, or arriving at w, on a line that cuts that corner's box: a bend
+                # there could be shortened, so no shortest path uses this edge that way.
+                if along * vss > slack or along * wss[w] > slack:
+                    continue
+                # Turning away from v's box: cutting the corner would be shorter.
+                turn = (ax * dy - ay * dx) * side
+                if turn < 0.0 and turn * turn > turn_tol2 * nb2:
+                    continue
+                g2 = gv + sqrt(nb2)
+                push(heap, (g2 + hs[w], g2, w, v))
         if not closed[1]:
             return None
         chain = [1]
