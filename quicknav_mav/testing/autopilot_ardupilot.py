@@ -163,13 +163,13 @@ class ArduPilotEngine(Engine):
         for mission_type, rx in self._receivers.items():
             if rx is None:
                 continue
-            if now - rx.last_receive > self.timeouts.upload_timeout_s:
+            if now >= rx.last_receive + self.timeouts.upload_timeout_s:
                 self._receivers[mission_type] = None
                 what = {MISSION: "Mission", FENCE: "Fence", RALLY: "Rally"}[mission_type]
                 out.append(self._text(rx.peer, Severity.WARNING, f"{what} upload timeout"))
                 out.append(self._ack(rx.peer, mission_type, Result.OPERATION_CANCELLED))
                 self._finished(mission_type, rx.peer, Result.OPERATION_CANCELLED)
-            elif now - rx.last_request > self.timeouts.item_retry_s:
+            elif now >= rx.last_request + self.timeouts.item_retry_s:
                 out.extend(self._send_request(mission_type, rx, now))
         return out
 

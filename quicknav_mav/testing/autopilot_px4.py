@@ -159,10 +159,10 @@ class Px4Engine(Engine):
         out: list[Outgoing] = []
         for mgr in self._links.values():
             retry_due = (
-                mgr.time_last_sent is not None and now - mgr.time_last_sent > self.timeouts.item_retry_s
+                mgr.time_last_sent is not None and now >= mgr.time_last_sent + self.timeouts.item_retry_s
             )
             stale = (
-                mgr.time_last_recv is not None and now - mgr.time_last_recv > self.timeouts.upload_timeout_s
+                mgr.time_last_recv is not None and now >= mgr.time_last_recv + self.timeouts.upload_timeout_s
             )
             if mgr.state is _State.GETLIST and retry_due and not stale:
                 out.extend(self._send_request(mgr, now))

@@ -74,6 +74,9 @@ class FakeClockDriver:
             return  # superseded by an earlier wake-up
         self._scheduled_at = math.inf
         self.autopilot.tick()
+        if self.autopilot.next_wakeup() <= self.clock.monotonic():
+            # A timer that does not move after firing would spin the fake clock forever.
+            raise RuntimeError(f"mock autopilot timer stuck at {self.clock.monotonic()}")
         self._schedule()
 
     def stop(self) -> None:

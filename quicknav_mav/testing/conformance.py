@@ -157,6 +157,7 @@ def _check_bidirectional(pair: LinkPair, count: int) -> None:
 
     def side(name: str, link: Link, outgoing: list[bytes], incoming: list[bytes]) -> None:
         try:
+
             def send_all() -> None:
                 for frame in outgoing:
                     link.send(frame)
