@@ -1,0 +1,246 @@
+"""The daemon's settings: defaults, a YAML file, then command-line flags (flags win).
+
+Layer: edge (daemon). Reads the YAML file (PyYAML's ``safe_load``); knows nothing of argparse:
+the CLI passes the flags it was given as a mapping of the same keys.
+
+Every key (a flag's long name with ``_`` for ``-``; ``-`` is accepted too):
+
+======================  ==========  =====================================================
+key                     default     meaning
+======================  ==========  =====================================================
+connect                 (required)  link URL: ``udpin:0.0.0.0:14550``, ``serial:/dev/ttyS1:921600``...
+obstacles               []          obstacle YAML file(s): a string or a list
+obstacles_from_fence    false       the vehicle's fence exclusion zones are obstacles too
+planner                 quicknav    ``quicknav`` or ``shortest``
+altitude                10          avoidance waypoint altitude above home, m (or ``leg``)
+clearance               0           extra growth of every safe zone, m
+poll_interval           5           period of the fallback download-and-compare, s
+idle                    0.5         quiet time on the mission protocol before reading, s
+allow_armed             false       also rewrite while the vehicle is armed
+once                    false       handle the current mission, then exit
+dry_run                 false       say what would be uploaded; upload nothing
+sysid                   1           our MAVLink system id (a companion shares the vehicle's)
+compid                  191         our component id (MAV_COMP_ID_ONBOARD_COMPUTER)
+target_system           (any)       the autopilot's system id; default: the first found
+flavour                 (auto)      ``ardupilot`` or ``px4``; default: from HEARTBEAT.autopilot
+timeout                 1.5         mission protocol timeout, s (devguide default)
+item_timeout            0.25        item re-request timeout, s
+retries                 5           retries per protocol step
+reconnect_after         10          re-open the link after this long without a HEARTBEAT, s
+backoff_max             30          cap of the exponential back-off (DENIED, link errors), s
+signing_key             (none)      key file: 32 raw bytes or 64 hex characters
+signing_passphrase_file (none)      file whose first line is a passphrase (key = SHA-256)
+require_signing         false       drop unsigned frames (RADIO_STATUS and RADIO excepted)
+signing_state           (none)      file keeping the signing timestamp across restarts
+link_id                 0           MAVLink 2 signing link id of our link
+======================  ==========  =====================================================
+
+Relative paths in a config file are relative to the file's directory. An unknown key, a value
+of the wrong type or out of range is a ``ConfigError`` naming the file and the key.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+
+__all__ = ["DaemonSettings", "load_settings", "read_config_file"]
+
+PLANNERS = ("quicknav", "shortest")
+FLAVOURS = ("ardupilot", "px4")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DaemonSettings:
+    """Everything the daemon needs to know (see the module docstring for each key)."""
+
+    connect: str
+    obstacles: tuple[str, ...] = ()
+    obstacles_from_fence: bool = False
+    planner: str = "quicknav"
+    altitude: float | str = 10.0
+    clearance: float = 0.0
+    poll_interval: float = 5.0
+    idle: float = 0.5
+    allow_armed: bool = False
+    once: bool = False
+    dry_run: bool = False
+    sysid: int = 1
+    compid: int = 191
+    target_system: int | None = None
+    flavour: str | None = None
+    timeout: float = 1.5
+    item_timeout: float = 0.25
+    retries: int = 5
+    reconnect_after: float = 10.0
+    backoff_max: float = 30.0
+    signing_key: str | None = None
+    signing_passphrase_file: str | None = None
+    require_signing: bool = False
+    signing_state: str | None = None
+    link_id: int = 0
+
+
+_KEYS = tuple(f.name for f in fields(DaemonSettings))
+_PATH_KEYS = {"signing_key", "signing_passphrase_file", "signing_state"}
+_BOOL_KEYS = {"obstacles_from_fence", "allow_armed", "once", "dry_run", "require_signing"}
+_INT_RANGES = {
+    "sysid": (1, 255),
+    "compid": (1, 255),
+    "target_system": (1, 255),
+    "retries": (0, 100),
+    "link_id": (0, 255),
+}
+_POSITIVE = {"poll_interval", "timeout", "item_timeout", "reconnect_after", "backoff_max"}
+_NON_NEGATIVE = {"clearance", "idle"}
+
+
+def _error(message: str, key: str, source: str | None) -> ConfigError:
+    return ConfigError(message, path=source, field=key)
+
+
+def read_config_file(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The keys of a YAML config file, paths made absolute against the file's directory.
+
+    Raises:
+        ConfigError: unreadable file, bad YAML, not a mapping, an unknown key (named).
+    """
+    import yaml
+
+    source = os.fspath(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read the config file: {exc}", path=source) from exc
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = None if mark is None else mark.line + 1
+        raise ConfigError(f"not valid YAML: {getattr(exc, 'problem', exc)}", path=source, line=line) from exc
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError("a config file is a mapping of keys to values", path=source)
+    base = Path(source).resolve().parent
+    values: dict[str, Any] = {}
+    for raw_key, value in data.items():
+        key = str(raw_key).replace("-", "_")
+        if key not in _KEYS:
+            raise _error(f"unknown key {raw_key!r}; known keys: {', '.join(_KEYS)}", str(raw_key), source)
+        if key in _PATH_KEYS and isinstance(value, str):
+            value = str(base / value)
+        elif key == "obstacles":
+            value = _obstacle_paths(value, base, source)
+        values[key] = value
+    return values
+
+
+def _obstacle_paths(value: Any, base: Path, source: str) -> tuple[str, ...]:
+    items = [value] if isinstance(value, str) else value
+    if not isinstance(items, list | tuple) or not all(isinstance(v, str) for v in items):
+        raise _error("obstacles must be a file name or a list of file names", "obstacles", source)
+    return tuple(str(base / v) for v in items)
+
+
+def load_settings(
+    flags: Mapping[str, Any], *, config_path: str | os.PathLike[str] | None = None
+) -> DaemonSettings:
+    """Defaults, overridden by the config file (if any), overridden by the flags given.
+
+    Args:
+        flags: the command-line values that were given (keys as in the table; None = not given).
+        config_path: the YAML config file, if any.
+
+    Raises:
+        ConfigError: an unknown key, a bad value, or no ``connect`` anywhere.
+    """
+    merged: dict[str, Any] = {}
+    file_source: dict[str, str] = {}
+    if config_path is not None:
+        for key, value in read_config_file(config_path).items():
+            merged[key] = value
+            file_source[key] = os.fspath(config_path)
+    for key, value in flags.items():
+        key = key.replace("-", "_")
+        if key not in _KEYS:
+            raise ConfigError(f"unknown setting {key!r}", field=key)
+        if value is None:
+            continue
+        if key == "obstacles":
+            value = tuple(value) if isinstance(value, list | tuple) else (value,)
+        merged[key] = value
+        file_source.pop(key, None)
+    if "connect" not in merged:
+        raise ConfigError(
+            "no link to the autopilot; give --connect URL (or 'connect:' in the config file)",
+            path=None if config_path is None else os.fspath(config_path),
+            field="connect",
+        )
+    for key, value in merged.items():
+        merged[key] = _checked(key, value, file_source.get(key))
+    settings = DaemonSettings(**merged)
+    if settings.signing_key and settings.signing_passphrase_file:
+        raise ConfigError("give either signing_key or signing_passphrase_file, not both", field="signing_key")
+    if settings.require_signing and not (settings.signing_key or settings.signing_passphrase_file):
+        raise ConfigError(
+            "require_signing needs a signing_key or signing_passphrase_file", field="require_signing"
+        )
+    if not settings.obstacles and not settings.obstacles_from_fence:
+        raise ConfigError(
+            "no obstacles; give --obstacles FILE and/or --obstacles-from-fence", field="obstacles"
+        )
+    return settings
+
+
+def _checked(key: str, value: Any, source: str | None) -> Any:  # noqa: PLR0911, PLR0912
+    name = f"{key} {value!r}"
+    if key in _BOOL_KEYS:
+        if not isinstance(value, bool):
+            raise _error(f"{name} must be true or false", key, source)
+        return value
+    if key in _INT_RANGES:
+        low, high = _INT_RANGES[key]
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise _error(f"{name} must be a whole number from {low} to {high}", key, source)
+        return value
+    if key in _POSITIVE or key in _NON_NEGATIVE:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise _error(f"{name} must be a number", key, source)
+        if key in _POSITIVE and value <= 0:
+            raise _error(f"{name} must be greater than 0", key, source)
+        if value < 0:
+            raise _error(f"{name} must not be negative", key, source)
+        return float(value)
+    if key == "altitude":
+        if value == "leg":
+            return value
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise _error(f"{name} must be metres above home or 'leg'", key, source)
+        return float(value)
+    if key == "planner":
+        if value not in PLANNERS:
+            raise _error(f"{name}: choose one of {', '.join(PLANNERS)}", key, source)
+        return value
+    if key == "flavour":
+        if value not in FLAVOURS:
+            raise _error(f"{name}: choose one of {', '.join(FLAVOURS)}", key, source)
+        return value
+    if key == "obstacles":
+        return tuple(str(v) for v in value)
+    if key in ("connect", *_PATH_KEYS):
+        if not isinstance(value, str) or not value:
+            raise _error(f"{key} must be a non-empty string", key, source)
+        return value
+    return value
+
+
+def with_changes(settings: DaemonSettings, **changes: Any) -> DaemonSettings:
+    """A copy with some settings replaced (tests and tools)."""
+    return replace(settings, **changes)

@@ -1,0 +1,305 @@
+"""One check: download, compare, rewrite, upload and verify, tell the ground station.
+
+Layer: edge (daemon). Uses the ``MissionClient`` (mavlink), ``rewrite_mission`` (use case) and
+the fence-to-obstacles conversion (formats); no sockets or files of its own.
+
+The outcome of a check is one of ``Outcome``; the service loop turns it into back-off, retries
+and (with ``--once``) the exit status. The safety rules live here:
+
+* nothing is uploaded when the rewrite changes nothing, or in a dry run;
+* nothing is uploaded while the vehicle is armed (unless allowed): the check is retried later;
+* a rewrite that is impossible leaves the mission as it is and sends a WARNING naming the item;
+* an upload is only reported once the read-back matches (``MissionClient.upload(verify=True)``,
+  which restores the original on failure);
+* on a forced stop in the middle of the upload the transfer is cut, and the mission read at the
+  start of the check is put back (verified) before the daemon exits.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import Enum
+
+from ..errors import (
+    LinkClosed,
+    LinkError,
+    MissionResultError,
+    MissionStateUnknown,
+    PlanningError,
+    QuicknavError,
+    RemoteProtocolError,
+    UserInputError,
+)
+from ..formats import fence_obstacles
+from ..mavlink.client import MissionClient
+from ..mavlink.messages import MissionResult, StatusText
+from ..mission.model import Mission, MissionType
+from ..mission.obstacles import ObstacleSet
+from ..rewrite import RewriteResult, rewrite_mission
+from .config import DaemonSettings
+from .hashing import plan_hash
+from .lifecycle import GuardLink, StopRequest
+from .notify import SEVERITY_WARNING, armed_text, blocked_text, failure_text, rewritten_text, summary
+from .watcher import Check, MissionWatcher
+
+__all__ = ["CheckRunner", "Outcome"]
+
+log = logging.getLogger("quicknav_mav.daemon")
+
+SEVERITY_CRITICAL = 2
+
+
+class Outcome(Enum):
+    """What one check ended with."""
+
+    UNCHANGED = "unchanged"
+    """The vehicle's list is the one already handled (or our own upload)."""
+    CLEAR = "clear"
+    """A new list that crosses no obstacle: nothing uploaded."""
+    UPLOADED = "uploaded"
+    """The rewritten list was uploaded and verified."""
+    DRY_RUN = "dry_run"
+    """A dry run: what would be uploaded was reported."""
+    IMPOSSIBLE = "impossible"
+    """The rewrite is impossible; the list was left as it is and the ground station warned."""
+    REJECTED = "rejected"
+    """The autopilot refused the rewritten list for good (NO_SPACE, INVALID...); left as it was."""
+    RETRY = "retry"
+    """DENIED or a timeout: try again after the back-off."""
+    ARMED = "armed"
+    """A new list arrived while the vehicle is armed: left alone until it is disarmed."""
+    ABORTED = "aborted"
+    """A forced stop cut the upload; the original was put back."""
+
+
+@dataclass(frozen=True, slots=True)
+class CheckReport:
+    """What a check did, for logs and tests."""
+
+    outcome: Outcome
+    items_before: int = 0
+    items_after: int = 0
+    inserted: int = 0
+    added_m: float = 0.0
+
+
+class CheckRunner:
+    """Runs checks for one connection to the autopilot.
+
+    Args:
+        client: the transfer client on the guarded link.
+        guard: that link (for aborts).
+        settings: the daemon's settings.
+        obstacles: the obstacles from files.
+        watcher: told what each check found.
+        stop: the stop request (a forced stop aborts an upload).
+        send_text: sends a STATUSTEXT to the ground station.
+        armed: whether the vehicle is armed now.
+    """
+
+    def __init__(
+        self,
+        client: MissionClient,
+        guard: GuardLink,
+        settings: DaemonSettings,
+        obstacles: ObstacleSet,
+        watcher: MissionWatcher,
+        stop: StopRequest,
+        send_text: Callable[[StatusText], None],
+        armed: Callable[[], bool],
+    ) -> None:
+        self.client = client
+        self.guard = guard
+        self.settings = settings
+        self.obstacles = obstacles
+        self.watcher = watcher
+        self.stop = stop
+        self.send_text = send_text
+        self.armed = armed
+        self._armed_told: str | None = None
+
+    def run(self, check: Check) -> CheckReport:
+        """Download, compare and, for a new list, rewrite and upload it.
+
+        Raises:
+            LinkError: the link failed (the service re-opens it); never for a forced stop.
+        """
+        try:
+            mission, fence = self._download()
+        except (MissionResultError, RemoteProtocolError) as exc:
+            self.watcher.retry()
+            log.warning("cannot read the mission: %s", exc, extra={"event": "download_failed"})
+            return CheckReport(Outcome.RETRY)
+        except LinkClosed:
+            if self.stop.forced:
+                return CheckReport(Outcome.ABORTED)  # nothing was changed yet
+            raise
+        content = plan_hash(mission, fence)
+        if not self.watcher.is_new(content):
+            log.debug("mission unchanged", extra={"event": "unchanged", "reasons": _reasons(check)})
+            return CheckReport(Outcome.UNCHANGED, items_before=len(mission.items))
+        log.info(
+            "new mission on the vehicle: %d items",
+            len(mission.items),
+            extra={"event": "new_mission", "items": len(mission.items), "reasons": _reasons(check)},
+        )
+        return self._rewrite_and_upload(mission, fence, content)
+
+    def _download(self) -> tuple[Mission, Mission | None]:
+        mission = self.client.download(MissionType.MISSION)
+        fence = self.client.download(MissionType.FENCE) if self.settings.obstacles_from_fence else None
+        return mission, fence
+
+    def _obstacles(self, fence: Mission | None) -> ObstacleSet:
+        if fence is None:
+            return self.obstacles
+        from_fence = fence_obstacles(
+            fence, source="vehicle fence", safe_margin_m=self.obstacles.safe_margin_m
+        )
+        return self.obstacles.merged_with(from_fence) if self.obstacles.obstacles else from_fence
+
+    def _rewrite_and_upload(self, mission: Mission, fence: Mission | None, content: str) -> CheckReport:
+        before = len(mission.items)
+        try:
+            result = rewrite_mission(
+                mission,
+                self._obstacles(fence),
+                planner=self.settings.planner,
+                altitude=self.settings.altitude,
+                clearance_m=self.settings.clearance,
+            )
+        except (UserInputError, PlanningError) as exc:
+            self.watcher.handled(content)  # warn once, not at every poll
+            self.send_text(failure_text(exc))
+            log.warning(
+                "mission left unchanged: %s",
+                exc,
+                extra={"event": "rewrite_impossible", "item": _item(exc), "error": type(exc).__name__},
+            )
+            return CheckReport(Outcome.IMPOSSIBLE, items_before=before)
+        for warning in result.warnings:
+            log.warning("%s", warning.message, extra={"event": "rewrite_warning", "code": warning.code})
+        blocked = blocked_text(result)
+        if blocked is not None:
+            self.send_text(blocked)
+        points, added = summary(result)
+        report = CheckReport(
+            Outcome.CLEAR,
+            items_before=before,
+            items_after=len(result.mission.items),
+            inserted=points,
+            added_m=added,
+        )
+        if not result.changed:
+            self.watcher.handled(content)
+            log.info("route clear of obstacles: nothing to upload", extra={"event": "clear", "items": before})
+            return report
+        fields = {"items_before": before, "items_after": len(result.mission.items), "inserted": points}
+        if self.settings.dry_run:
+            self.watcher.handled(content)
+            self.send_text(rewritten_text(result, dry_run=True))
+            log.info(
+                "dry run: would upload %d items (%d avoidance points, +%.0f m)",
+                len(result.mission.items),
+                points,
+                added,
+                extra={"event": "dry_run", **fields, "added_m": round(added, 1)},
+            )
+            return _with(report, Outcome.DRY_RUN)
+        if self.armed() and not self.settings.allow_armed:
+            # Checked after the download and rewrite, so that the ground station learns at once
+            # that its new mission was not rewritten; the service re-checks on disarming.
+            if self._armed_told != content:
+                self._armed_told = content
+                self.send_text(armed_text())
+                log.warning("vehicle armed: new mission not rewritten", extra={"event": "armed"})
+            return _with(report, Outcome.ARMED)
+        return self._upload(mission, fence, result, report)
+
+    def _upload(
+        self, mission: Mission, fence: Mission | None, result: RewriteResult, report: CheckReport
+    ) -> CheckReport:
+        try:
+            uploaded = self.client.upload(result.mission, verify=True)
+        except LinkClosed:
+            if not self.stop.forced:
+                raise
+            self._restore(mission)
+            return _with(report, Outcome.ABORTED)
+        except MissionStateUnknown as exc:
+            self.watcher.retry()
+            self.send_text(
+                StatusText(severity=SEVERITY_CRITICAL, text="QuickNav: upload failed; CHECK MISSION")
+            )
+            log.critical("%s", exc, extra={"event": "mission_state_unknown"})
+            return _with(report, Outcome.RETRY)
+        except MissionResultError as exc:
+            if exc.result == MissionResult.DENIED:
+                self.watcher.retry()
+                log.warning("upload denied: %s", exc, extra={"event": "denied"})
+                return _with(report, Outcome.RETRY)
+            self.watcher.handled(plan_hash(mission, fence))
+            self.send_text(
+                StatusText(severity=SEVERITY_WARNING, text=f"QuickNav: upload refused ({exc.result})")
+            )
+            log.error("upload refused: %s", exc, extra={"event": "rejected", "result": exc.result})
+            return _with(report, Outcome.REJECTED)
+        except RemoteProtocolError as exc:
+            self.watcher.retry()
+            log.warning("upload failed: %s", exc, extra={"event": "upload_failed"})
+            return _with(report, Outcome.RETRY)
+        read_back = uploaded.read_back if uploaded.read_back is not None else result.mission
+        self.watcher.uploaded(plan_hash(read_back, fence), uploaded.opaque_id)
+        self.send_text(rewritten_text(result))
+        log.info(
+            "uploaded the rewritten mission: %d avoidance points, +%.0f m",
+            report.inserted,
+            report.added_m,
+            extra={
+                "event": "uploaded",
+                "items_before": report.items_before,
+                "items_after": report.items_after,
+                "inserted": report.inserted,
+                "added_m": round(report.added_m, 1),
+                "attempts": uploaded.attempts,
+                "opaque_id": uploaded.opaque_id,
+            },
+        )
+        return _with(report, Outcome.UPLOADED)
+
+    def _restore(self, original: Mission) -> None:
+        """After a cut upload: put back the list read at the start of the check, verified."""
+        self.guard.abortable = False
+        try:
+            current = self.client.download(MissionType.MISSION)
+            if plan_hash(current, None) == plan_hash(original, None):
+                log.warning(
+                    "upload cut by shutdown; the vehicle still has its mission", extra={"event": "aborted"}
+                )
+                return
+            self.client.upload(original, verify=True)
+            log.warning(
+                "upload cut by shutdown; the original mission was put back", extra={"event": "restored"}
+            )
+        except (QuicknavError, LinkError) as exc:
+            log.critical(
+                "upload cut by shutdown and restoring failed: %s; CHECK THE MISSION",
+                exc,
+                extra={"event": "restore_failed"},
+            )
+        finally:
+            self.guard.abortable = True
+
+
+def _with(report: CheckReport, outcome: Outcome) -> CheckReport:
+    return CheckReport(outcome, report.items_before, report.items_after, report.inserted, report.added_m)
+
+
+def _reasons(check: Check) -> str:
+    return ",".join(sorted(reason.value for reason in check.reasons))
+
+
+def _item(error: QuicknavError) -> str | None:
+    return None if error.item is None else str(error.item)

@@ -1,0 +1,76 @@
+"""What the daemon tells the ground station: short STATUSTEXT lines (at most 50 characters).
+
+Layer: edge (daemon), but pure: builds ``StatusText`` messages from rewrite results and errors.
+
+MAVLink 1 STATUSTEXT holds 50 characters, and ground stations show them in a one-line banner,
+so every text starts with "QuickNav" and names the item (seq in the vehicle's numbering as
+the ground station shows it: the model's seq, where home is 0).
+"""
+
+from __future__ import annotations
+
+from ..errors import NoPathError, QuicknavError, WaypointInObstacleError
+from ..mavlink.messages import StatusText
+from ..rewrite import LegStatus, RewriteResult
+
+__all__ = [
+    "SEVERITY_INFO",
+    "SEVERITY_NOTICE",
+    "SEVERITY_WARNING",
+    "armed_text",
+    "blocked_text",
+    "failure_text",
+    "rewritten_text",
+    "summary",
+]
+
+SEVERITY_WARNING = 4
+SEVERITY_NOTICE = 5
+SEVERITY_INFO = 6
+MAX_TEXT = 50
+
+
+def _text(severity: int, text: str) -> StatusText:
+    return StatusText(severity=severity, text=text[:MAX_TEXT])
+
+
+def summary(result: RewriteResult) -> tuple[int, float]:
+    """(avoidance points inserted, metres added to the route)."""
+    added = sum(leg.length_m - leg.straight_length_m for leg in result.legs)
+    return result.inserted_count, added
+
+
+def rewritten_text(result: RewriteResult, *, dry_run: bool = False) -> StatusText:
+    """ "QuickNav: 6 avoidance points, +23 m" (or what a dry run would have done)."""
+    points, added = summary(result)
+    noun = "point" if points == 1 else "points"
+    if dry_run:
+        return _text(SEVERITY_NOTICE, f"QuickNav dry run: would add {points} {noun}, +{added:.0f} m")
+    return _text(SEVERITY_INFO, f"QuickNav: {points} avoidance {noun}, +{added:.0f} m")
+
+
+def failure_text(error: QuicknavError) -> StatusText:
+    """A WARNING naming the item when a rewrite is impossible; the mission is left as it is."""
+    item = f"item {error.item}" if error.item is not None else "a leg"
+    if isinstance(error, WaypointInObstacleError):
+        ids = ",".join(error.obstacle_ids) or "?"
+        text = f"QuickNav: {item} inside {ids}; unchanged"
+    elif isinstance(error, NoPathError):
+        text = f"QuickNav: no path at {item}; unchanged"
+    else:
+        text = f"QuickNav: cannot rewrite {item}; unchanged"
+    return _text(SEVERITY_WARNING, text)
+
+
+def blocked_text(result: RewriteResult) -> StatusText | None:
+    """A WARNING for the first leg that crosses an obstacle but cannot be rewritten, if any."""
+    for leg in result.legs:
+        if leg.status is LegStatus.BLOCKED:
+            ids = ",".join(leg.detected) or "?"
+            return _text(SEVERITY_WARNING, f"QuickNav: leg to item {leg.to_seq} crosses {ids}")
+    return None
+
+
+def armed_text() -> StatusText:
+    """Sent once when a new mission arrives while the vehicle is armed."""
+    return _text(SEVERITY_WARNING, "QuickNav: armed; mission not rewritten")

@@ -1,0 +1,368 @@
+"""``Daemon``: the companion-computer service loop.
+
+Layer: edge (daemon). Owns one link at a time (opened by an injected factory), one clock, and
+nothing else: no threads, no signal handlers (the CLI installs those and calls
+``stop.request()``). The loop is a plain ``recv(timeout)`` loop (STYLE section 6):
+
+1. Open the link (``open_link()``); on failure back off (exponential, capped) and try again.
+2. Identify as MAV_TYPE_ONBOARD_CONTROLLER (sysid/compid from the settings, 191 by default) with
+   a HEARTBEAT every second, also during transfers (``GuardLink``).
+3. Find the autopilot: a HEARTBEAT from component 1 (and ``target_system``, if set) whose
+   ``autopilot`` is not MAV_AUTOPILOT_INVALID. Its ``autopilot`` field gives the flavour (home at
+   seq 0 or not) unless the settings force one; its ``base_mode`` says whether it is armed.
+4. Feed every message to the ``MissionWatcher``; when it hands out a check, run it
+   (``cycle.CheckRunner``): download, compare, rewrite, upload, verify, STATUSTEXT.
+5. No HEARTBEAT from the autopilot for ``reconnect_after`` seconds, or a link error: close the
+   link and go back to 1. A stop request ends the loop after the transfer under way.
+
+With ``once`` the first check that reaches an outcome ends the run; its outcome gives the exit
+status (0 done, 2 rewrite impossible or refused, 3 link failure).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from ..errors import EXIT_LINK, EXIT_USER, LinkClosed, LinkError, LinkTimeout
+from ..mavlink.client import MissionClient
+from ..mavlink.codec import Flavour
+from ..mavlink.connection import MavConnection
+from ..mavlink.link import Clock, Link
+from ..mavlink.messages import Heartbeat, MavAutopilot, Message, StatusText
+from ..mavlink.protocol import TransferConfig
+from ..mavlink.signing import LinkSigning, SigningConfig
+from ..mission.obstacles import ObstacleSet
+from .backoff import Backoff
+from .config import DaemonSettings
+from .cycle import CheckReport, CheckRunner, Outcome
+from .lifecycle import GuardLink, StopRequest
+from .watcher import MissionWatcher
+
+__all__ = ["Daemon", "DaemonStats"]
+
+log = logging.getLogger("quicknav_mav.daemon")
+
+MAV_TYPE_ONBOARD_CONTROLLER = 18
+MAV_STATE_ACTIVE = 4
+MAV_MODE_FLAG_SAFETY_ARMED = 128
+AUTOPILOT_COMPONENT = 1
+_MAX_WAIT_S = 1.0
+_EXIT = {
+    Outcome.UNCHANGED: 0,
+    Outcome.CLEAR: 0,
+    Outcome.UPLOADED: 0,
+    Outcome.DRY_RUN: 0,
+    Outcome.ABORTED: 0,
+    Outcome.IMPOSSIBLE: EXIT_USER,
+    Outcome.ARMED: EXIT_USER,
+    Outcome.REJECTED: EXIT_LINK,
+}
+
+
+@dataclass(slots=True)
+class DaemonStats:
+    """What the daemon did so far (for tests, logs and the demo)."""
+
+    connections: int = 0
+    checks: int = 0
+    outcomes: list[CheckReport] = field(default_factory=list)
+    texts: list[StatusText] = field(default_factory=list)
+
+    def count(self, outcome: Outcome) -> int:
+        return sum(1 for report in self.outcomes if report.outcome is outcome)
+
+
+class _Session:
+    """One opened link: its guard, connection, and (once found) the autopilot and client."""
+
+    def __init__(self, link: Link, guard: GuardLink, connection: MavConnection, now: float) -> None:
+        self.link = link
+        self.guard = guard
+        self.connection = connection
+        self.client: MissionClient | None = None
+        self.runner: CheckRunner | None = None
+        self.autopilot: Heartbeat | None = None
+        self.flavour: Flavour | None = None
+        self.last_heard = now
+        self.armed = False
+
+
+class Daemon:
+    """Watch the autopilot's mission and rewrite every new one around the obstacles.
+
+    Args:
+        settings: what to do (``config.DaemonSettings``).
+        obstacles: the obstacles read from the settings' files.
+        open_link: opens the link to the autopilot (called again to reconnect).
+        clock: the clock the links time their ``recv`` with.
+        signing: MAVLink 2 signing of our link, if any.
+        stop: the stop request the CLI's signal handlers set.
+        wall_time: Unix time in seconds, for signing timestamps.
+        sleep: waits between reconnection attempts (default: the stop request's interruptible
+            wait; a test on a fake clock passes ``clock.advance``).
+    """
+
+    def __init__(
+        self,
+        settings: DaemonSettings,
+        obstacles: ObstacleSet,
+        *,
+        open_link: Callable[[], Link],
+        clock: Clock,
+        signing: SigningConfig | None = None,
+        stop: StopRequest | None = None,
+        wall_time: Callable[[], float] = time.time,
+        sleep: Callable[[float], object] | None = None,
+    ) -> None:
+        self.settings = settings
+        self.obstacles = obstacles
+        self.open_link = open_link
+        self.clock = clock
+        self.stop = stop or StopRequest()
+        self.wall_time = wall_time
+        self._sleep = sleep or self.stop.wait
+        self.signing = None if signing is None else LinkSigning(signing, unix_time_s=wall_time())
+        now = clock.monotonic()
+        self.watcher = MissionWatcher(
+            now,
+            poll_interval_s=settings.poll_interval,
+            idle_s=settings.idle,
+            autopilot=(settings.target_system or 1, AUTOPILOT_COMPONENT),
+            own=(settings.sysid, settings.compid),
+            watch_fence=settings.obstacles_from_fence,
+        )
+        self.transfer_backoff = Backoff(initial_s=1.0, max_s=settings.backoff_max)
+        self.link_backoff = Backoff(initial_s=0.5, max_s=settings.backoff_max)
+        self.stats = DaemonStats()
+        self._session: _Session | None = None
+
+    # -- the outer loop: links -------------------------------------------------------------------
+
+    def run(self) -> int:
+        """Serve until stopped (or, with ``once``, until the current mission is handled).
+
+        Returns:
+            The exit status: 0, or with ``once`` 2 (rewrite impossible) / 3 (link failure).
+        """
+        log.info(
+            "quicknav-mav daemon starting",
+            extra={
+                "event": "start",
+                "connect": self.settings.connect,
+                "sysid": self.settings.sysid,
+                "compid": self.settings.compid,
+                "dry_run": self.settings.dry_run,
+                "signing": self.signing is not None,
+            },
+        )
+        status = 0
+        try:
+            while not self.stop.requested:
+                try:
+                    link = self.open_link()
+                except LinkError as exc:
+                    if self.settings.once:
+                        log.error("cannot open the link: %s", exc, extra={"event": "link_error"})
+                        return EXIT_LINK
+                    self._wait_before_reconnect(exc)
+                    continue
+                self.stats.connections += 1
+                try:
+                    result = self._serve(link)
+                except LinkError as exc:
+                    if self.settings.once:
+                        log.error("link failed: %s", exc, extra={"event": "link_error"})
+                        return EXIT_LINK
+                    self._wait_before_reconnect(exc)
+                    continue
+                finally:
+                    link.close()
+                    self._session = None
+                if result is not None:
+                    status = result
+                    break
+        finally:
+            if self.signing is not None:
+                self.signing.close(self.wall_time())
+            log.info("quicknav-mav daemon stopped", extra={"event": "stop", "reason": self.stop.reason})
+        return status
+
+    def _wait_before_reconnect(self, error: LinkError) -> None:
+        until = self.link_backoff.failed(self.clock.monotonic())
+        delay = max(until - self.clock.monotonic(), 0.0)
+        log.warning(
+            "link trouble: %s; reconnecting in %.1f s",
+            error,
+            delay,
+            extra={"event": "reconnect", "delay_s": round(delay, 2)},
+        )
+        self._sleep(delay)
+
+    # -- one link --------------------------------------------------------------------------------
+
+    def _serve(self, link: Link) -> int | None:
+        """Run on one link until stopped (None), or the ``once`` check is done (its status).
+
+        Raises:
+            LinkError: the link failed or the autopilot went silent (re-open).
+        """
+        guard = GuardLink(link, self.clock, self._beat, self.stop)
+        connection = self._connection(guard)
+        session = _Session(link, guard, connection, self.clock.monotonic())
+        self._session = session
+        self.watcher.reset_link()
+        while not self.stop.requested:
+            now = self.clock.monotonic()
+            if now - session.last_heard > self.settings.reconnect_after:
+                raise LinkTimeout(f"no HEARTBEAT from the autopilot in {self.settings.reconnect_after:g} s")
+            report = self._maybe_check(session, now)
+            if report is not None:
+                if self.settings.once and report.outcome is not Outcome.RETRY:
+                    return _EXIT.get(report.outcome, 0)
+                if report.outcome is Outcome.ABORTED:
+                    return 0
+                continue
+            try:
+                batch = session.connection.recv(self._wait_s(session, now))
+            except LinkTimeout:
+                continue
+            except LinkClosed:
+                if self.stop.forced:
+                    return 0
+                raise
+            for message in batch:
+                self._on_message(session, message)
+        return 0
+
+    def _connection(self, link: Link) -> MavConnection:
+        connection = MavConnection(
+            link, self.clock, source_system=self.settings.sysid, source_component=self.settings.compid
+        )
+        if self.signing is not None:
+            self.signing.attach(connection.codec)
+        return connection
+
+    def _wait_s(self, session: _Session, now: float) -> float:
+        wake = session.last_heard + self.settings.reconnect_after
+        if session.runner is not None:
+            wake = min(wake, max(self.watcher.next_deadline(now), self.transfer_backoff.not_before))
+        return min(max(wake - now, 0.0), _MAX_WAIT_S)
+
+    def _maybe_check(self, session: _Session, now: float) -> CheckReport | None:
+        if session.runner is None or not self.transfer_backoff.ready(now):
+            return None
+        check = self.watcher.due(now)
+        if check is None:
+            return None
+        self.stats.checks += 1
+        report = session.runner.run(check)
+        self.stats.outcomes.append(report)
+        if report.outcome is Outcome.ARMED:
+            pass  # no back-off: disarming triggers the next check
+        elif report.outcome is Outcome.RETRY:
+            until = self.transfer_backoff.failed(self.clock.monotonic())
+            log.info("retrying in %.1f s", until - self.clock.monotonic(), extra={"event": "backoff"})
+        else:
+            self.transfer_backoff.succeeded()
+        return report
+
+    # -- messages --------------------------------------------------------------------------------
+
+    def _on_message(self, session: _Session, message: Message) -> None:
+        now = self.clock.monotonic()
+        if isinstance(message, Heartbeat) and self._is_autopilot(message):
+            session.last_heard = now
+            was_armed = session.armed
+            session.armed = bool(message.base_mode & MAV_MODE_FLAG_SAFETY_ARMED)
+            if was_armed and not session.armed and session.runner is not None:
+                self.watcher.retry()  # a mission left alone while armed is handled now
+            flavour = self._flavour_of(message)
+            if session.client is None or flavour is not session.flavour:
+                self._found_autopilot(session, message, flavour)
+        self.watcher.observe(message, now)
+
+    def _is_autopilot(self, heartbeat: Heartbeat) -> bool:
+        if heartbeat.src_component != AUTOPILOT_COMPONENT or heartbeat.autopilot == MavAutopilot.INVALID:
+            return False
+        wanted = self.settings.target_system
+        if wanted is not None:
+            return heartbeat.src_system == wanted
+        found = self._session.autopilot if self._session is not None else None
+        return found is None or heartbeat.src_system == found.src_system
+
+    def _flavour_of(self, heartbeat: Heartbeat) -> Flavour:
+        if self.settings.flavour is not None:
+            return Flavour(self.settings.flavour)
+        return Flavour.from_autopilot(heartbeat.autopilot)
+
+    def _found_autopilot(self, session: _Session, heartbeat: Heartbeat, flavour: Flavour) -> None:
+        session.autopilot = heartbeat
+        session.flavour = flavour
+        config = TransferConfig(
+            timeout_s=self.settings.timeout,
+            item_timeout_s=self.settings.item_timeout,
+            retries=self.settings.retries,
+        )
+        client = MissionClient(
+            session.guard,
+            self.clock,
+            flavour=flavour,
+            target_system=heartbeat.src_system,
+            target_component=AUTOPILOT_COMPONENT,
+            source_system=self.settings.sysid,
+            source_component=self.settings.compid,
+            config=config,
+        )
+        if self.signing is not None:
+            self.signing.attach(client.connection.codec)
+        session.client = client
+        session.connection = client.connection
+        self.watcher.autopilot = (heartbeat.src_system, AUTOPILOT_COMPONENT)
+        session.runner = CheckRunner(
+            client,
+            session.guard,
+            self.settings,
+            self.obstacles,
+            self.watcher,
+            self.stop,
+            self.send_text,
+            lambda: session.armed,
+        )
+        log.info(
+            "autopilot found: system %d, %s numbering",
+            heartbeat.src_system,
+            flavour.value,
+            extra={"event": "autopilot", "system": heartbeat.src_system, "flavour": flavour.value},
+        )
+
+    # -- sending ---------------------------------------------------------------------------------
+
+    def _beat(self) -> None:
+        session = self._session
+        if session is None:
+            return
+        session.connection.send(
+            Heartbeat(
+                type=MAV_TYPE_ONBOARD_CONTROLLER,
+                autopilot=MavAutopilot.INVALID,
+                base_mode=0,
+                custom_mode=0,
+                system_status=MAV_STATE_ACTIVE,
+            )
+        )
+        if self.signing is not None:
+            self.signing.tick(self.wall_time())
+
+    def send_text(self, text: StatusText) -> None:
+        """Send a STATUSTEXT to the ground station (through the autopilot's links)."""
+        self.stats.texts.append(text)
+        log.info("STATUSTEXT %s", text.text, extra={"event": "statustext", "severity": text.severity})
+        session = self._session
+        if session is not None:
+            try:
+                session.connection.send(text)
+            except LinkError as exc:
+                log.warning("cannot send STATUSTEXT: %s", exc)

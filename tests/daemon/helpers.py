@@ -1,0 +1,111 @@
+"""Missions, obstacles and rigs shared by the daemon tests.
+
+The missions sit at ArduPilot SITL's default home (CMAC, Canberra), which is where the mock
+autopilot puts its home, so the rewriter's local frame is centred on it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from quicknav_mav.daemon.config import DaemonSettings
+from quicknav_mav.daemon.lifecycle import StopRequest
+from quicknav_mav.daemon.service import Daemon
+from quicknav_mav.mavlink.link import FakeClock, Link
+from quicknav_mav.mavlink.link_memory import memory_link_pair
+from quicknav_mav.mission.model import Frame, Mission, MissionItem
+from quicknav_mav.mission.obstacles import ObstacleSet, ObstacleSpec, PointShape
+from quicknav_mav.testing.autopilot import MockAutopilot
+from quicknav_mav.testing.autopilot_runner import drive_on_fake_clock
+
+HOME_LAT, HOME_LON = -35.363262, 149.165237
+M_LAT = 1 / 111_000  # about one metre of latitude, degrees
+M_LON = 1 / 90_600  # about one metre of longitude at -35 degrees
+
+
+def at(north_m: float, east_m: float) -> tuple[float, float]:
+    return HOME_LAT + north_m * M_LAT, HOME_LON + east_m * M_LON
+
+
+def waypoint(north_m: float, east_m: float, alt_m: float = 20.0) -> MissionItem:
+    lat, lon = at(north_m, east_m)
+    return MissionItem(command=16, frame=Frame.GLOBAL_RELATIVE_ALT, x=round(lat, 7), y=round(lon, 7), z=alt_m)
+
+
+def line_mission(*points: tuple[float, float]) -> Mission:
+    return Mission(items=tuple(waypoint(n, e) for n, e in points))
+
+
+CROSSING = line_mission((0, 0), (200, 0))
+"""Flies north through the tower at 100 m north."""
+OTHER_CROSSING = line_mission((0, 0), (0, 200), (200, 200))
+"""Flies east through the mast at 100 m east, then north."""
+CLEAR = line_mission((0, -100), (200, -100))
+"""West of everything."""
+INSIDE = line_mission((0, 0), (100, 0), (200, 0))
+"""Its second waypoint is inside the tower."""
+
+OBSTACLES = ObstacleSet(
+    obstacles=(
+        ObstacleSpec(id="tower", shape=PointShape(*at(100, 0)), half_size_m=10.0),
+        ObstacleSpec(id="mast", shape=PointShape(*at(0, 100)), half_size_m=10.0),
+    ),
+    safe_margin_m=2.0,
+)
+
+
+def settings(**changes: Any) -> DaemonSettings:
+    base = DaemonSettings(connect="memory:", obstacles=("test",), poll_interval=1.0, idle=0.2)
+    return replace(base, **changes)
+
+
+@dataclass
+class FakeRig:
+    """A mock autopilot with a ground-station port and a companion port, on a fake clock."""
+
+    clock: FakeClock
+    mock: MockAutopilot
+    gcs: Link
+    companion_links: list[Link] = field(default_factory=list)
+    stop: StopRequest = field(default_factory=StopRequest)
+
+    def daemon(self, **changes: Any) -> Daemon:
+        opened = iter(self.companion_links)
+
+        def open_link() -> Link:
+            return next(opened)
+
+        return Daemon(
+            settings(**changes),
+            OBSTACLES,
+            open_link=open_link,
+            clock=self.clock,
+            stop=self.stop,
+            wall_time=lambda: 1_750_000_000.0 + self.clock.monotonic(),
+            sleep=self.clock.advance,
+        )
+
+    def at_time(self, when_s: float, action: Callable[[], None]) -> None:
+        self.clock.call_at(self.clock.monotonic() + when_s, action)
+
+
+@contextmanager
+def fake_rig(flavour: str = "ardupilot", mission: Mission | None = None, **kwargs: Any) -> Iterator[FakeRig]:
+    clock = FakeClock()
+    gcs, gcs_port = memory_link_pair(clock, names=("gcs", "telem1"))
+    companion, companion_port = memory_link_pair(clock, names=("companion", "telem2"))
+    mock = MockAutopilot([gcs_port, companion_port], clock, flavour=flavour, mission=mission, **kwargs)
+    driver = drive_on_fake_clock(mock, clock)
+    try:
+        yield FakeRig(clock, mock, gcs, [companion])
+    finally:
+        driver.stop()
+        for link in (gcs, gcs_port, companion, companion_port):
+            link.close()
+
+
+def inserted_points(before: Mission, after: Mission) -> int:
+    return len(after.items) - len(before.items)

@@ -1,0 +1,124 @@
+"""The daemon loop against the mock autopilot on a fake clock: detection, rewrite, safety."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from quicknav_mav.daemon.cycle import Outcome
+from quicknav_mav.mavlink.messages import Heartbeat
+
+from .helpers import CLEAR, CROSSING, INSIDE, OTHER_CROSSING, fake_rig
+
+
+def strip(mission):  # compare flown content only
+    return [item.wire_fields() for item in mission.items]
+
+
+@pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+def test_once_rewrites_the_current_mission_and_exits(flavour: str) -> None:
+    with fake_rig(flavour, mission=CROSSING) as rig:
+        daemon = rig.daemon(once=True)
+        assert daemon.run() == 0
+        held = rig.mock.mission()
+        assert len(held.items) > len(CROSSING.items)
+        assert daemon.stats.count(Outcome.UPLOADED) == 1
+        texts = [t.text for t in daemon.stats.texts]
+        assert any(t.startswith("QuickNav: ") and "avoidance point" in t for t in texts)
+
+
+def test_a_new_upload_is_noticed_by_polling_and_rewritten_and_never_loops() -> None:
+    with fake_rig("ardupilot", mission=CLEAR) as rig:
+        daemon = rig.daemon()
+        rig.at_time(3.0, lambda: rig.mock.load(CROSSING))
+        rig.at_time(12.0, lambda: rig.mock.load(OTHER_CROSSING))
+        rig.at_time(25.0, rig.stop.request)
+        assert daemon.run() == 0
+        outcomes = [r.outcome for r in daemon.stats.outcomes]
+        assert outcomes.count(Outcome.UPLOADED) == 2
+        assert Outcome.CLEAR in outcomes
+        held = rig.mock.mission()
+        assert len(held.items) > len(OTHER_CROSSING.items)
+        # Our own rewritten list is recognised: every later check finds it unchanged.
+        last_upload = max(i for i, o in enumerate(outcomes) if o is Outcome.UPLOADED)
+        assert set(outcomes[last_upload + 1 :]) <= {Outcome.UNCHANGED}
+        uploads = [c for c in rig.mock.completed if c[1].compid == 191]
+        assert len(uploads) == 2
+
+
+def test_nothing_is_uploaded_when_nothing_would_change() -> None:
+    with fake_rig("px4", mission=CLEAR) as rig:
+        daemon = rig.daemon()
+        rig.at_time(8.0, rig.stop.request)
+        daemon.run()
+        assert rig.mock.completed == []
+        assert daemon.stats.count(Outcome.CLEAR) == 1
+        assert daemon.stats.count(Outcome.UPLOADED) == 0
+
+
+def test_dry_run_reports_and_uploads_nothing() -> None:
+    with fake_rig("ardupilot", mission=CROSSING) as rig:
+        daemon = rig.daemon(once=True, dry_run=True)
+        assert daemon.run() == 0
+        assert rig.mock.completed == []
+        assert strip(rig.mock.mission()) == strip(CROSSING)
+        assert daemon.stats.outcomes[-1].outcome is Outcome.DRY_RUN
+        assert daemon.stats.outcomes[-1].inserted > 0
+        assert any("dry run" in t.text for t in daemon.stats.texts)
+
+
+def test_impossible_rewrite_leaves_the_mission_and_warns_naming_the_item() -> None:
+    with fake_rig("ardupilot", mission=INSIDE) as rig:
+        daemon = rig.daemon(once=True)
+        assert daemon.run() == 2
+        assert rig.mock.completed == []
+        warnings = [t for t in daemon.stats.texts if t.severity == 4]
+        assert warnings and "item 2" in warnings[0].text and "tower" in warnings[0].text
+        assert len(warnings[0].text) <= 50
+
+
+def test_impossible_rewrite_warns_once_not_at_every_poll() -> None:
+    with fake_rig("ardupilot", mission=INSIDE) as rig:
+        daemon = rig.daemon()
+        rig.at_time(10.0, rig.stop.request)
+        daemon.run()
+        assert daemon.stats.checks >= 5
+        assert sum(1 for t in daemon.stats.texts if t.severity == 4) == 1
+
+
+class ArmedMock:
+    """Makes the mock report MAV_MODE_FLAG_SAFETY_ARMED in its HEARTBEAT while ``armed``."""
+
+    def __init__(self, mock) -> None:
+        self.armed = True
+        original = mock._heartbeat  # the mock has no arming hook; see the report
+
+        def heartbeat() -> Heartbeat:
+            beat = original()
+            return dataclasses.replace(beat, base_mode=beat.base_mode | (128 if self.armed else 0))
+
+        mock._heartbeat = heartbeat
+
+
+def test_armed_vehicle_is_not_touched_until_disarmed() -> None:
+    with fake_rig("ardupilot", mission=CLEAR) as rig:
+        arming = ArmedMock(rig.mock)
+        daemon = rig.daemon()
+        rig.at_time(3.0, lambda: rig.mock.load(CROSSING))
+        seen_while_armed: list[int] = []
+        rig.at_time(9.0, lambda: seen_while_armed.append(len(rig.mock.completed)))
+        rig.at_time(9.5, lambda: setattr(arming, "armed", False))
+        rig.at_time(16.0, rig.stop.request)
+        daemon.run()
+        assert seen_while_armed == [0]
+        assert len(rig.mock.completed) == 1
+        assert any("armed" in t.text for t in daemon.stats.texts)
+
+
+def test_allow_armed_rewrites_while_armed() -> None:
+    with fake_rig("ardupilot", mission=CROSSING) as rig:
+        ArmedMock(rig.mock)
+        daemon = rig.daemon(once=True, allow_armed=True)
+        assert daemon.run() == 0
+        assert len(rig.mock.completed) == 1
