@@ -1,0 +1,209 @@
+"""The rewrite report: per leg what was found and done, totals, flight time, warnings.
+
+Layer: use case (presentation of a ``RewriteResult``). Imports ``rewriting`` and the standard
+library only; pure (builds strings and JSON-ready dicts, never writes them).
+
+The JSON field names are a stable interface, documented in ``docs/rewrite.md``; a change that
+renames or removes one bumps ``REPORT_VERSION``.
+
+Flight time is distance / speed per leg at the speed in effect on that leg (DO_CHANGE_SPEED,
+else the plan's hover or cruise speed, else 5 m/s), each leg counted once (a loop's legs once,
+whatever its repeat count), without acceleration, hold times or loiters: a comparison between
+the straight and the rewritten mission, not a flight plan's endurance figure.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from typing import Any
+
+from .mission.legs import LegKind
+from .rewriting.result import LegOutcome, LegStatus, RewriteResult
+
+__all__ = ["REPORT_FORMAT", "REPORT_VERSION", "dump_report_json", "format_report", "report_dict"]
+
+REPORT_FORMAT = "quicknav-mav rewrite report"
+REPORT_VERSION = 1
+
+_ASSUMPTIONS = (
+    "distances are geodesic (WGS84) between the positions the vehicle flies to",
+    "flight time = distance / the speed in effect on each leg, each leg counted once (loops once), "
+    "without acceleration, hold times or loiters",
+    "RTL legs fly straight home from the last position, at least at that position's altitude",
+)
+
+
+def _round(value: float | None, digits: int = 3) -> float | None:
+    return None if value is None else round(value, digits)
+
+
+def _leg_time_s(leg: LegOutcome, length_m: float) -> float:
+    return length_m / leg.speed_m_s
+
+
+def _leg_dict(leg: LegOutcome) -> dict[str, Any]:
+    return {
+        "kind": leg.kind.value,
+        "from_seq": leg.from_seq,
+        "to_seq": leg.to_seq,
+        "via_seq": leg.via_seq,
+        "new_from_seq": leg.new_from_seq,
+        "new_to_seq": leg.new_to_seq,
+        "new_via_seq": leg.new_via_seq,
+        "status": leg.status.value,
+        "detected": list(leg.detected),
+        "inserted": [
+            {
+                "seq": p.seq,
+                "lat": p.lat_deg,
+                "lon": p.lon_deg,
+                "alt_m": p.alt_m,
+                "frame": p.frame,
+                "x_m": _round(p.x_m),
+                "y_m": _round(p.y_m),
+                "obstacle_ids": list(p.obstacle_ids),
+                "corner": p.corner,
+            }
+            for p in leg.inserted
+        ],
+        "straight_length_m": _round(leg.straight_length_m),
+        "length_m": _round(leg.length_m),
+        "added_m": _round(leg.length_m - leg.straight_length_m),
+        "speed_m_s": leg.speed_m_s,
+        "straight_time_s": _round(_leg_time_s(leg, leg.straight_length_m), 2),
+        "time_s": _round(_leg_time_s(leg, leg.length_m), 2),
+        "altitude_m": _round(leg.altitude_m),
+        "fallback": leg.fallback,
+    }
+
+
+def _totals(result: RewriteResult) -> dict[str, Any]:
+    legs = result.legs
+    straight = sum(leg.straight_length_m for leg in legs)
+    flown = sum(leg.length_m for leg in legs)
+    detected = {oid for leg in legs for oid in leg.detected}
+    return {
+        "legs": len(legs),
+        "rewritten": sum(leg.status is LegStatus.REWRITTEN for leg in legs),
+        "blocked": sum(leg.status is LegStatus.BLOCKED for leg in legs),
+        "inserted": result.inserted_count,
+        "obstacles": len(result.zones),
+        "obstacles_detected": len(detected),
+        "straight_length_m": _round(straight),
+        "length_m": _round(flown),
+        "added_m": _round(flown - straight),
+        "straight_time_s": _round(sum(_leg_time_s(leg, leg.straight_length_m) for leg in legs), 2),
+        "time_s": _round(sum(_leg_time_s(leg, leg.length_m) for leg in legs), 2),
+    }
+
+
+def report_dict(
+    result: RewriteResult, *, source: str | None = None, output: str | None = None
+) -> dict[str, Any]:
+    """One mission's report as JSON-ready data (field names: ``docs/rewrite.md``).
+
+    Args:
+        source: the input file, for the report.
+        output: the file the mission was written to, if any.
+    """
+    settings = result.settings
+    frame = result.frame
+    return {
+        "input": source,
+        "output": output,
+        "planner": settings.planner,
+        "altitude": settings.altitude,
+        "clearance_m": settings.clearance_m,
+        "rounding_margin_m": settings.rounding_margin_m,
+        "speed": {"default_m_s": settings.default_speed_m_s, "source": settings.speed_source},
+        "frame": None
+        if frame is None
+        else {
+            "projection": "aeqd",
+            "origin": {"lat": frame.origin_lat_deg, "lon": frame.origin_lon_deg},
+            "origin_name": frame.origin_name,
+            "max_radius_m": frame.max_radius_m,
+        },
+        "obstacles": [
+            {
+                "id": zone.id,
+                "source": zone.source,
+                "height_m": zone.height_m,
+                "box_m": [_round(v) for v in zone.box.as_tuple()],
+            }
+            for zone in result.zones
+        ],
+        "legs": [_leg_dict(leg) for leg in result.legs],
+        "unchecked": [{"seq": gap.seq, "reason": gap.reason} for gap in result.gaps],
+        "totals": _totals(result),
+        "warnings": [
+            {"code": w.code, "message": w.message, "seq": w.seq, "obstacle_ids": list(w.obstacle_ids)}
+            for w in result.warnings
+        ],
+        "assumptions": list(_ASSUMPTIONS),
+    }
+
+
+def dump_report_json(reports: Sequence[dict[str, Any]]) -> str:
+    """The ``--report`` file: every mission's ``report_dict`` in one JSON document."""
+    document = {"format": REPORT_FORMAT, "version": REPORT_VERSION, "missions": list(reports)}
+    return json.dumps(document, indent=2, allow_nan=False) + "\n"
+
+
+def _duration(seconds: float) -> str:
+    minutes, secs = divmod(round(seconds), 60)
+    hours, minutes = divmod(minutes, 60)
+    if hours:
+        return f"{hours} h {minutes:02d} min"
+    return f"{minutes} min {secs:02d} s" if minutes else f"{secs} s"
+
+
+def _leg_name(leg: LegOutcome) -> str:
+    to = "home" if leg.kind is LegKind.RETURN else str(leg.to_seq)
+    via = f" ({leg.kind.value} {leg.via_seq})" if leg.via_seq is not None else ""
+    return f"{leg.from_seq} -> {to}{via}"
+
+
+def format_report(result: RewriteResult, *, source: str | None = None, output: str | None = None) -> str:
+    """The report as text for a terminal: the legs that are not clear, totals, warnings."""
+    settings = result.settings
+    totals = _totals(result)
+    altitude = "follow each leg" if settings.altitude == "leg" else f"{settings.altitude:g} m above home"
+    head = f"{source or 'mission'}" + (f" -> {output}" if output else "")
+    lines = [
+        f"{head}: {totals['rewritten']} of {totals['legs']} legs rewritten, {totals['inserted']} waypoints inserted, "
+        f"{totals['obstacles_detected']} of {totals['obstacles']} obstacles on the route",
+        f"  planner {settings.planner}, clearance {settings.clearance_m:g} m, avoidance altitude {altitude}",
+    ]
+    shown = [leg for leg in result.legs if leg.status is not LegStatus.CLEAR]
+    if shown:
+        lines.append(
+            f"  {'leg':<22} {'status':<10} {'obstacles':<28} {'inserted seq':<13} {'before m':>9} {'after m':>9}"
+        )
+        for leg in shown:
+            seqs = [p.seq for p in leg.inserted]
+            inserted = "-" if not seqs else (f"{seqs[0]}" if len(seqs) == 1 else f"{seqs[0]}-{seqs[-1]}")
+            obstacles = ", ".join(leg.detected)
+            if len(obstacles) > 28:
+                obstacles = obstacles[:25] + "..."
+            lines.append(
+                f"  {_leg_name(leg):<22} {leg.status.value:<10} {obstacles:<28} {inserted:<13} "
+                f"{leg.straight_length_m:>9.1f} {leg.length_m:>9.1f}"
+            )
+    clear = len(result.legs) - len(shown)
+    if clear:
+        lines.append(f"  {clear} clear leg(s) not shown")
+    added = totals["added_m"]
+    percent = f", {100 * added / totals['straight_length_m']:+.1f}%" if totals["straight_length_m"] else ""
+    lines.append(
+        f"  distance {totals['straight_length_m']:,.1f} m -> {totals['length_m']:,.1f} m ({added:+,.1f} m{percent}); "
+        f"flight time {_duration(totals['straight_time_s'])} -> {_duration(totals['time_s'])} "
+        f"from {settings.default_speed_m_s:g} m/s ({settings.speed_source})"
+    )
+    for gap in result.gaps:
+        if not any(w.code == "leg-unchecked" and w.seq == gap.seq for w in result.warnings):
+            lines.append(f"  note: the leg into item {gap.seq} is not checked: {gap.reason}")
+    for warning in result.warnings:
+        lines.append(f"  warning [{warning.code}]: {warning.message}")
+    return "\n".join(lines) + "\n"
