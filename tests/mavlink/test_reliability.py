@@ -1,0 +1,64 @@
+"""100 seeded upload-then-download runs of 100 items at 20 % loss, 5 % duplicates, 5 % reordering.
+
+Each run: the mock autopilot (ArduPilot for even seeds, PX4 for odd ones) holds an old mission;
+``MissionClient`` behind a ``FaultyLink`` (the faults in both directions) uploads a new one and
+downloads it. The promises checked for every run (see ``testing.reliability``):
+
+* success only with the new mission really on the vehicle and a matching download;
+* otherwise a typed ``QuicknavError``, never another exception and never a hang;
+* the vehicle ends with the old or the new mission (PX4 replaces atomically; on ArduPilot the
+  client finishes the upload or restores the original).
+
+Memory runs use the firmwares' own timers on a fake clock (free). UDP runs are real loopback
+sockets in real time with timers 20 times shorter (``UDP_TIMING``: 20 ms item timeouts), 25 at
+a time, so the whole file takes well under a minute.
+"""
+
+from __future__ import annotations
+
+import collections
+
+import pytest
+
+from quicknav_mav.errors import MissionStateUnknown
+from quicknav_mav.testing.autopilot_items import Flavour
+from quicknav_mav.testing.reliability import FIRMWARE_TIMING, UDP_TIMING, TrialOutcome, run_trials
+
+RUNS = 100
+ITEMS = 100
+
+
+def summary(outcomes: list[TrialOutcome]) -> str:
+    counts = collections.Counter(
+        (o.flavour.value, "ok" if o.ok else type(o.error or o.unexpected).__name__, o.vehicle)
+        for o in outcomes
+    )
+    return ", ".join(f"{f}/{what}/vehicle {v}: {n}" for (f, what, v), n in sorted(counts.items()))
+
+
+def check(outcomes: list[TrialOutcome], budget_s: float, *, allow_unknown: bool) -> None:
+    assert len(outcomes) == RUNS
+    broken = []
+    for o in outcomes:
+        honest_unknown = allow_unknown and isinstance(o.error, MissionStateUnknown)
+        if not (o.promise_kept or honest_unknown):
+            broken.append(str(o))
+        assert o.elapsed_s <= budget_s, f"{o}: took {o.elapsed_s:.1f} s, budget {budget_s:.0f} s"
+    assert not broken, "\n".join(broken) + "\n" + summary(outcomes)
+    for flavour in Flavour:
+        mine = [o for o in outcomes if o.flavour is flavour]
+        # Not a target, a guard: a mock that refused everything would keep the other promises.
+        assert sum(o.ok for o in mine) >= len(mine) // 10, summary(outcomes)
+
+
+def test_lossy_memory_link_keeps_every_promise() -> None:
+    outcomes = run_trials("memory", range(RUNS), items=ITEMS)
+    check(outcomes, FIRMWARE_TIMING.budget_s(ITEMS), allow_unknown=False)
+
+
+@pytest.mark.timeout(300)
+def test_lossy_udp_link_keeps_every_promise() -> None:
+    outcomes = run_trials("udp", range(RUNS), items=ITEMS, parallel=25)
+    # Real time on a shared machine: a restore that runs out of retries is reported as
+    # MissionStateUnknown ("check it before flying"), which is honest, if not what we want.
+    check(outcomes, UDP_TIMING.budget_s(ITEMS), allow_unknown=True)
