@@ -25,7 +25,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from quicknav_mav.errors import PlannerLimitError
+from quicknav_mav.errors import NoPathError, PlannerLimitError
 from quicknav_mav.formats.scenario import Scenario
 from quicknav_mav.geo import Box, Obstacle, Point2, RoutePlan, make_planner
 
@@ -120,16 +120,34 @@ def generate(n_waypoints: int, n_obstacles: int, route_m: float, *, seed: int, p
     )
 
 
-def _time(scenario: Scenario, planner: str, repeats: int) -> tuple[RoutePlan, float]:
-    """The route and the median wall time of make_planner + plan_route, milliseconds."""
-    times: list[float] = []
+class Timing:
+    """Median wall and CPU milliseconds of repeated runs; prints as "wall (cpu)"."""
+
+    def __init__(self, wall_ms: list[float], cpu_ms: list[float]) -> None:
+        self.wall_ms = statistics.median(wall_ms)
+        self.cpu_ms = statistics.median(cpu_ms)
+
+    def __format__(self, spec: str) -> str:
+        return f"{format(self.wall_ms, spec)} ({format(self.cpu_ms, spec)})"
+
+
+def _time(scenario: Scenario, planner: str, repeats: int) -> tuple[RoutePlan, Timing]:
+    """The route and the median time of make_planner + plan_route.
+
+    Wall time is what a user waits; CPU time (``process_time``) is shown beside it because the
+    shared 2-core machine is often busy with other work, which inflates wall time only.
+    """
+    wall: list[float] = []
+    cpu: list[float] = []
     route: RoutePlan | None = None
     for _ in range(repeats):
         t0 = time.perf_counter()
+        c0 = time.process_time()
         route = make_planner(scenario.obstacles, planner=planner).plan_route(scenario.waypoints)
-        times.append((time.perf_counter() - t0) * 1000.0)
+        cpu.append((time.process_time() - c0) * 1000.0)
+        wall.append((time.perf_counter() - t0) * 1000.0)
     assert route is not None
-    return route, statistics.median(times)
+    return route, Timing(wall, cpu)
 
 
 def _pct(value: float, base: float) -> str:
@@ -137,7 +155,7 @@ def _pct(value: float, base: float) -> str:
 
 
 def _table1(repeats: int, seed: int) -> None:
-    print("### Table 1 rows (p = 1 m), ours beside the paper's\n")
+    print("### Table 1 rows (p = 1 m), ours beside the paper's; times are median wall ms (CPU ms)\n")
     print(
         "| row | wp/obst | detected | merged | un-avoided m (paper) | quicknav m (+%) | shortest m (+%) | bruteforce m (+%) "
         "| paper quicknav m (+%) | paper bruteforce m (+%) | quicknav ms | shortest ms | bruteforce ms | paper s | fallback legs |"
@@ -166,7 +184,7 @@ def _table1(repeats: int, seed: int) -> None:
 
 
 def _scaling(repeats: int, seed: int, largest: int) -> None:
-    print("\n### Scaling at constant density (10 m of route per obstacle, p = 1 m)\n")
+    print("\n### Scaling at constant density (10 m of route per obstacle, p = 1 m); wall ms (CPU ms)\n")
     print(
         "| wp/obst | route km | detected | quicknav ms | shortest ms | quicknav us/m | shortest us/m | quicknav +% | shortest +% | fallback legs |"
     )
@@ -181,17 +199,21 @@ def _scaling(repeats: int, seed: int, largest: int) -> None:
         u = qn.unavoided_length_m
         print(
             f"| {n_wp}/{n_obs} | {u / 1000:.2f} | {len(qn.detected)} | {qn_ms:.1f} | {sp_ms:.1f} "
-            f"| {1000 * qn_ms / u:.2f} | {1000 * sp_ms / u:.2f} | {_pct(qn.length_m, u)} | {_pct(sp.length_m, u)} "
+            f"| {1000 * qn_ms.wall_ms / u:.2f} | {1000 * sp_ms.wall_ms / u:.2f} | {_pct(qn.length_m, u)} | {_pct(sp.length_m, u)} "
             f"| {len(qn.fallback_legs)} |"
         )
     print("\n### Growth with obstacles at a fixed route (100 waypoints, 1 km)\n")
-    print("| obstacles | quicknav ms | shortest ms |")
-    print("|---|---|---|")
-    for n_obs in (100, 300, 1_000, 3_000):
+    print("| obstacles | per km of route | quicknav ms | shortest ms |")
+    print("|---|---|---|---|")
+    for n_obs in (100, 200, 500, 1_000):
         scenario = generate(100, n_obs, 1_000.0, seed=seed + 7 * n_obs)
-        _, qn_ms = _time(scenario, "quicknav", max(1, repeats // 2))
-        _, sp_ms = _time(scenario, "shortest", max(1, repeats // 2))
-        print(f"| {n_obs} | {qn_ms:.1f} | {sp_ms:.1f} |")
+        try:
+            _, qn_ms = _time(scenario, "quicknav", max(1, repeats // 2))
+            _, sp_ms = _time(scenario, "shortest", max(1, repeats // 2))
+        except NoPathError:
+            print(f"| {n_obs} | {n_obs} | no path (a waypoint is walled in) | - |")
+            continue
+        print(f"| {n_obs} | {n_obs} | {qn_ms:.1f} | {sp_ms:.1f} |")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

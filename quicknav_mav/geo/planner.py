@@ -231,14 +231,19 @@ class Planner:
 
     def obstacles_containing(self, point: Point2) -> tuple[str, ...]:
         """Ids of the obstacles whose (grown) safe box contains ``point`` in its interior."""
-        if self._quicknav is not None and not self._containing(
-            point, self._qn_tuples, self._qn_grid, self.boxes
-        ):
+        if self._quicknav is not None and not self._in_merged(point):
             return ()  # every obstacle lies inside its merged box
         return self._containing(point, self._safety_tuples, self._safety_grid, self.safety_boxes)
 
-    def _check_end(self, p: Point2, what: str, item: int | None) -> None:
-        ids = self.obstacles_containing(p)
+    def _in_merged(self, p: Point2) -> bool:
+        return bool(self._containing(p, self._qn_tuples, self._qn_grid, self.boxes))
+
+    def _check_end(self, p: Point2, what: str, item: int | None) -> bool:
+        """Raise if ``p`` is inside an obstacle; return whether it is inside a planned box."""
+        inside_planned = self._in_merged(p)
+        if not inside_planned:
+            return False
+        ids = self._containing(p, self._safety_tuples, self._safety_grid, self.safety_boxes)
         if ids:
             raise WaypointInObstacleError(
                 f"{what} at ({p.x:.3f}, {p.y:.3f}) lies inside the safe box of obstacle(s) "
@@ -246,6 +251,7 @@ class Planner:
                 obstacle_ids=ids,
                 item=item,
             )
+        return True
 
     # -- planning -----------------------------------------------------------------------
 
@@ -257,19 +263,17 @@ class Planner:
             NoPathError: the boxes enclose an end.
             PlannerLimitError: bruteforce refuses a leg this large.
         """
-        self._check_end(start, "leg start", None)
-        self._check_end(goal, "leg goal", None)
-        return self._plan_leg(start, goal)
+        start_in = self._check_end(start, "leg start", None)
+        goal_in = self._check_end(goal, "leg goal", None)
+        return self._plan_leg(start, goal, start_in or goal_in)
 
-    def _plan_leg(self, start: Point2, goal: Point2) -> LegPlan:
+    def _plan_leg(self, start: Point2, goal: Point2, end_in_merged: bool) -> LegPlan:
         sx, sy, gx, gy = start.x, start.y, goal.x, goal.y
         if sx == gx and sy == gy:
             return self._leg(start, goal, LegSolution([(sx, sy), (gx, gy)], [], []), self.boxes, None)
         if self._quicknav is None:
             return self._leg(start, goal, self._run_shortest(sx, sy, gx, gy), self.safety_boxes, None)
-        if self._containing(start, self._qn_tuples, self._qn_grid, self.boxes) or self._containing(
-            goal, self._qn_tuples, self._qn_grid, self.boxes
-        ):
+        if end_in_merged:
             return self._fallback(start, goal, "end inside merged box")
         try:
             sol = self._quicknav.plan(sx, sy, gx, gy)
@@ -344,9 +348,10 @@ class Planner:
         wps = tuple(waypoints)
         if len(wps) < 2:
             raise ValueError(f"a route needs at least two waypoints, got {len(wps)}")
-        for i, p in enumerate(wps):
-            self._check_end(p, f"waypoint {i}", i)
-        legs = tuple(self._plan_leg(wps[i], wps[i + 1]) for i in range(len(wps) - 1))
+        inside = [self._check_end(p, f"waypoint {i}", i) for i, p in enumerate(wps)]
+        legs = tuple(
+            self._plan_leg(wps[i], wps[i + 1], inside[i] or inside[i + 1]) for i in range(len(wps) - 1)
+        )
         path: list[Point2] = [wps[0]]
         inserted: list[AvoidancePoint] = []
         detected: list[str] = []

@@ -42,6 +42,7 @@ __all__ = ["GreedyFailure", "QuickNavPlanner"]
 
 BoxTuple = tuple[float, float, float, float]
 _TIE_ABS_M = 1e-9
+_SMALL = 64
 _TIE_REL = 1e-12
 
 
@@ -76,6 +77,9 @@ class QuickNavPlanner:
     def __init__(self, boxes: Sequence[BoxTuple], grid: GridIndex) -> None:
         self._boxes = boxes
         self._grid = grid
+        # With few boxes a scan of all of them beats walking the grid (Table 1 has <= 44).
+        self._all: set[int] | None = set(range(len(boxes))) if len(boxes) <= _SMALL else None
+        self._everything = _AllBoxes(boxes)
 
     def blocking(self, ax: float, ay: float, bx: float, by: float) -> list[int]:
         """Indices of the boxes whose interior the segment a-b enters, in index order."""
@@ -90,9 +94,21 @@ class QuickNavPlanner:
     def plan(self, sx: float, sy: float, gx: float, gy: float) -> LegSolution:
         """Plan the leg s-g; raises :class:`GreedyFailure` when the greedy rule cannot."""
         boxes = self._boxes
-        radius = self._grid.cell_m
-        local = self._corridor(sx, sy, gx, gy, radius)
-        first = [b for b, box in local.near(0.0, local.length) if hits_box(sx, sy, gx, gy, box)]
+        if self._all is not None:
+            x0, x1 = (sx, gx) if sx <= gx else (gx, sx)
+            y0, y1 = (sy, gy) if sy <= gy else (gy, sy)
+            first = [
+                b
+                for b, box in enumerate(boxes)
+                if not (box[0] >= x1 or box[2] <= x0 or box[1] >= y1 or box[3] <= y0)
+                and hits_box(sx, sy, gx, gy, box)
+            ]
+            local = self._everything
+            radius = math.inf
+        else:
+            radius = self._grid.cell_m
+            local = self._corridor(sx, sy, gx, gy, radius)
+            first = [b for b, box in local.near(0.0, local.length) if hits_box(sx, sy, gx, gy, box)]
         if not first:
             return LegSolution([(sx, sy), (gx, gy)], [], [])
         need = 0.0
@@ -207,3 +223,18 @@ class _Corridor:
         lo = bisect_left(self.los, t0 - self.widest)
         hi = bisect_right(self.los, t1 + 1e-6)
         return self.boxes[lo:hi]
+
+
+class _AllBoxes(_Corridor):
+    """Every box, unsorted: for a handful of boxes the bisection costs more than it saves."""
+
+    def __init__(self, boxes: Sequence[BoxTuple]) -> None:  # noqa: D107
+        self.boxes = list(enumerate(boxes))
+        self.length = math.inf
+        self.ux = 1.0
+        self.uy = 0.0
+        self.los = []
+        self.widest = 0.0
+
+    def near(self, t0: float, t1: float) -> list[tuple[int, BoxTuple]]:
+        return self.boxes
