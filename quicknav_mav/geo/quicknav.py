@@ -103,7 +103,7 @@ class QuickNavPlanner:
                 if not (box[0] >= x1 or box[2] <= x0 or box[1] >= y1 or box[3] <= y0)
                 and hits_box(sx, sy, gx, gy, box)
             ]
-            local = self._everything
+            local: _Corridor = self._everything
             radius = math.inf
         else:
             radius = self._grid.cell_m
