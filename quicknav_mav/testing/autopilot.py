@@ -160,6 +160,8 @@ class MockAutopilot:
         system_id: our MAVLink system id.
         component_id: our component id.
         heartbeat_period_s: period of HEARTBEAT and MISSION_CURRENT.
+        capabilities: the MAV_PROTOCOL_CAPABILITY bits in AUTOPILOT_VERSION (MAVSDK refuses to
+            download without MISSION_INT once it has seen an AUTOPILOT_VERSION).
     """
 
     def __init__(
@@ -177,8 +179,10 @@ class MockAutopilot:
         system_id: int = 1,
         component_id: int = 1,
         heartbeat_period_s: float = 1.0,
+        capabilities: int = CAPABILITIES,
     ) -> None:
         self.flavour = Flavour(flavour)
+        self.capabilities = capabilities
         self.clock = clock
         self.links = list(links)
         self.system_id = system_id
@@ -477,7 +481,7 @@ class MockAutopilot:
 
     def _version(self) -> AutopilotVersion:
         return AutopilotVersion(
-            capabilities=CAPABILITIES,
+            capabilities=self.capabilities,
             flight_sw_version=(4 << 24) | (5 << 16) | (0 << 8) | 255,  # 4.5.0 official
             vendor_id=0x1209,
             product_id=0x5740,
