@@ -52,6 +52,15 @@ def _check_lat_lon(lat_deg: float, lon_deg: float, what: str) -> None:
         raise ProjectionError(f"{what}: latitude/longitude ({lat_deg}, {lon_deg}) is out of range")
 
 
+def _wrap_lon(lon_deg: float) -> float:
+    # The inverse projection may return 180.000000000009 next to the antimeridian.
+    if lon_deg > 180.0:
+        return lon_deg - 360.0
+    if lon_deg < -180.0:
+        return lon_deg + 360.0
+    return lon_deg
+
+
 def geodesic_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float) -> float:
     """Geodesic distance on the WGS84 ellipsoid between two positions, metres.
 
@@ -134,7 +143,7 @@ class LocalFrame:
             lon, lat = self._inverse.transform(x_m, y_m, errcheck=True)
         except ProjError as exc:  # pragma: no cover - every point inside the radius inverts
             raise ProjectionError(f"cannot unproject ({x_m}, {y_m}): {exc}") from exc
-        return float(lat), float(lon)
+        return float(lat), _wrap_lon(float(lon))
 
     def to_local_many(self, positions: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
         """:meth:`to_local` for many (lat, lon) pairs at once (one PROJ call)."""
@@ -149,6 +158,21 @@ class LocalFrame:
         except ProjError as exc:
             raise ProjectionError(f"cannot project {len(positions)} positions: {exc}") from exc
         return [(float(x), float(y)) for x, y in zip(xs, ys, strict=True)]
+
+    def to_geodetic_many(self, points: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
+        """:meth:`to_geodetic` for many (x, y) points at once (one PROJ call)."""
+        if not points:
+            return []
+        for x, y in points:
+            if not (math.isfinite(x) and math.isfinite(y)) or math.hypot(x, y) > self.max_radius_m:
+                return [self.to_geodetic(x, y) for x, y in points]  # raises the precise error
+        try:
+            lons, lats = self._inverse.transform(
+                [x for x, _ in points], [y for _, y in points], errcheck=True
+            )
+        except ProjError as exc:  # pragma: no cover - every point inside the radius inverts
+            raise ProjectionError(f"cannot unproject {len(points)} points: {exc}") from exc
+        return [(float(lat), _wrap_lon(float(lon))) for lat, lon in zip(lats, lons, strict=True)]
 
     def distance_from_origin_m(self, lat_deg: float, lon_deg: float) -> float:
         """Geodesic distance of a position from the origin, metres."""

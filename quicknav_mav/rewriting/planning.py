@@ -13,10 +13,13 @@ result again never finds them inside a zone or a leg crossing one.
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_left
 from dataclasses import dataclass
 
 from ..errors import WaypointInObstacleError
 from ..geo import LegPlan, Obstacle, Planner, Point2, make_planner
+from ..geo.boxes import GridIndex
 from ..geo.shapes import PLAN_EPS_M
 from ..mission.legs import Leg
 from ..mission.model import HOME_SEQ, Mission
@@ -42,6 +45,10 @@ def item_label(mission: Mission, seq: int) -> str:
 class PlannerPool:
     """Prepared planners, one per (set of zones, margin), built on first use.
 
+    Which zones block a leg depends only on its altitude (zones at least that tall, or of
+    unknown height) and on the zones its ends fly above; the pool keys its planners by those,
+    so a mission whose legs fly at a handful of altitudes prepares a handful of planners.
+
     Args:
         zones: every safe zone, in input order (the planners' tie-breaking order).
         planner: the planner's name.
@@ -52,22 +59,42 @@ class PlannerPool:
         self.zones = zones
         self.planner = planner
         self.clearance_m = clearance_m
-        self._pool: dict[tuple[tuple[int, ...], bool], Planner] = {}
-        # The clearance-grown boxes, for "is this waypoint inside a zone" checks.
+        self._pool: dict[tuple[int, frozenset[int], bool], Planner | None] = {}
+        # The clearance-grown boxes, indexed, for "is this waypoint inside a zone" checks.
         self._grown = tuple(zone.box.grown(clearance_m) if clearance_m else zone.box for zone in zones)
+        self._index = GridIndex([box.as_tuple() for box in self._grown])
+        self._heights = sorted({zone.height_m for zone in zones if zone.height_m is not None})
 
-    def get(self, indices: tuple[int, ...], *, detour: bool) -> Planner:
-        key = (indices, detour)
-        found = self._pool.get(key)
-        if found is None:
+    def rank(self, altitude: float | None) -> int:
+        """How many distinct obstacle heights lie below ``altitude`` (0 when it is unknown):
+        the zones that block at ``altitude`` are those taller than the first ``rank``."""
+        return 0 if altitude is None else bisect_left(self._heights, altitude)
+
+    def indices(self, rank: int, excluded: frozenset[int]) -> tuple[int, ...]:
+        """The zones blocking at altitude rank ``rank``, minus ``excluded``, in input order."""
+        floor = self._heights[rank] if rank < len(self._heights) else math.inf
+        return tuple(
+            i
+            for i, zone in enumerate(self.zones)
+            if i not in excluded and (zone.height_m is None or zone.height_m >= floor)
+        )
+
+    def get(self, rank: int, excluded: frozenset[int], *, detour: bool) -> Planner | None:
+        """The planner for that set of zones (None when the set is empty)."""
+        key = (rank, excluded, detour)
+        if key not in self._pool:
+            indices = self.indices(rank, excluded)
             margin = ROUNDING_MARGIN_M if detour else 0.0
-            found = make_planner(
-                [Obstacle(self.zones[i].id, self.zones[i].box) for i in indices],
-                planner=self.planner,
-                clearance_m=self.clearance_m + margin,
+            self._pool[key] = (
+                make_planner(
+                    [Obstacle(self.zones[i].id, self.zones[i].box) for i in indices],
+                    planner=self.planner,
+                    clearance_m=self.clearance_m + margin,
+                )
+                if indices
+                else None
             )
-            self._pool[key] = found
-        return found
+        return self._pool[key]
 
     def containing(self, point: Point2) -> tuple[int, ...]:
         """Indices of the zones (grown by the clearance) whose interior holds ``point``.
@@ -76,7 +103,8 @@ class PlannerPool:
         refuse is caught here first and reported with the item's seq.
         """
         eps = PLAN_EPS_M / 2
-        return tuple(i for i, box in enumerate(self._grown) if box.contains_point(point, eps))
+        found = self._index.query_point(point.x, point.y)
+        return tuple(i for i in sorted(set(found)) if self._grown[i].contains_point(point, eps))
 
 
 @dataclass(frozen=True, slots=True)
@@ -163,24 +191,25 @@ def plan_leg(
                 obstacle_ids=ids,
             )
         )
-    indices = _blocking(pool, altitude, excluded)
-    if not indices:  # nothing tall enough here: no planner needed
+    skip = frozenset(excluded)
+    detector = pool.get(pool.rank(altitude), skip, detour=False)
+    if detector is None:  # nothing tall enough here: no planner needed
         return LegPlanning(_straight(start, goal), None, altitude, tuple(warnings))
-    detection = pool.get(indices, detour=False).plan_leg(start, goal)
+    detection = detector.plan_leg(start, goal)
     if not (want_detour and detection.inserted):
         return LegPlanning(detection, None, altitude, tuple(warnings))
     # The detour may fly lower than the leg (a fixed avoidance altitude): plan it around every
     # zone that blocks its lowest part. Unknown altitudes block everything.
     detour_floor = None if altitude is None or detour_altitude_m is None else min(altitude, detour_altitude_m)
-    detour_indices = _blocking(pool, detour_floor, excluded)
+    rank = pool.rank(detour_floor)
     touching = False
     try:
-        detour = pool.get(detour_indices, detour=True).plan_leg(start, goal)
+        detour = _planner(pool, rank, skip, detour=True).plan_leg(start, goal)
     except WaypointInObstacleError:
         touching = True
         # An end lies within the rounding margin of a zone (but outside the zone): plan
         # around the zones themselves; the detour then touches a zone exactly.
-        detour = pool.get(detour_indices, detour=False).plan_leg(start, goal)
+        detour = _planner(pool, rank, skip, detour=False).plan_leg(start, goal)
         warnings.append(
             RewriteWarning(
                 code="touching-zone",
@@ -208,10 +237,10 @@ def _straight(start: Point2, goal: Point2) -> LegPlan:
     )
 
 
-def _blocking(pool: PlannerPool, altitude: float | None, excluded: set[int]) -> tuple[int, ...]:
-    return tuple(
-        i for i, zone in enumerate(pool.zones) if i not in excluded and blocks(zone.height_m, altitude)
-    )
+def _planner(pool: PlannerPool, rank: int, skip: frozenset[int], *, detour: bool) -> Planner:
+    planner = pool.get(rank, skip, detour=detour)
+    assert planner is not None  # the detour's zones include the detection's, which are not empty
+    return planner
 
 
 def _grown_by(clearance_m: float) -> str:

@@ -33,59 +33,77 @@ from ..mission.obstacles import (
 )
 from .result import SafeZone
 
-__all__ = ["safe_zones", "zone_ring"]
+__all__ = ["safe_zones"]
 
 
-def _local_box(spec: ObstacleSpec, margin_m: float, frame: LocalFrame) -> Box:
+def _anchors(spec: ObstacleSpec) -> list[tuple[float, float]]:
+    """The WGS84 positions that define a shape (none for local shapes)."""
     shape = spec.shape
-    what = f"obstacle {spec.id!r}"
-    if isinstance(shape, PointShape):
-        frame.check(shape.lat_deg, shape.lon_deg, what)
-        return Box.around(Point2(*frame.to_local(shape.lat_deg, shape.lon_deg)), margin_m)
-    if isinstance(shape, CircleShape):
-        frame.check(shape.lat_deg, shape.lon_deg, what)
-        return Box.around(Point2(*frame.to_local(shape.lat_deg, shape.lon_deg)), shape.radius_m + margin_m)
+    if isinstance(shape, PointShape | CircleShape):
+        return [(shape.lat_deg, shape.lon_deg)]
     if isinstance(shape, PolygonShape):
-        for lat, lon in shape.vertices:
-            frame.check(lat, lon, f"{what} vertex")
-        points = frame.to_local_many(list(shape.vertices))
+        return list(shape.vertices)
+    return []
+
+
+def _box(spec: ObstacleSpec, margin_m: float, points: list[tuple[float, float]]) -> Box:
+    shape = spec.shape
+    if isinstance(shape, PointShape):
+        return Box.around(Point2(*points[0]), margin_m)
+    if isinstance(shape, CircleShape):
+        return Box.around(Point2(*points[0]), shape.radius_m + margin_m)
+    if isinstance(shape, PolygonShape):
         xs = [x for x, _ in points]
         ys = [y for _, y in points]
         return Box(min(xs), min(ys), max(xs), max(ys)).grown(margin_m)
     if isinstance(shape, LocalPointShape):
-        box = Box.around(Point2(shape.x_m, shape.y_m), margin_m)
-    else:
-        assert isinstance(shape, LocalBoxShape)
-        box = Box(shape.xmin_m, shape.ymin_m, shape.xmax_m, shape.ymax_m).grown(margin_m)
-    for corner in box.corners():
-        if math.hypot(corner.x, corner.y) > frame.max_radius_m:
-            raise ProjectionError(
-                f"{what} reaches {math.hypot(corner.x, corner.y) / 1000:.1f} km from {frame.origin_name}, "
-                f"beyond the {frame.max_radius_m / 1000:.0f} km the local frame is faithful in"
-            )
-    return box
-
-
-def zone_ring(box: Box, frame: LocalFrame) -> tuple[tuple[float, float], ...]:
-    """The box's corners SW, SE, NE, NW as (lat, lon) degrees."""
-    return tuple(
-        frame.to_geodetic(x, y)
-        for x, y in ((box.xmin, box.ymin), (box.xmax, box.ymin), (box.xmax, box.ymax), (box.xmin, box.ymax))
-    )
+        return Box.around(Point2(shape.x_m, shape.y_m), margin_m)
+    assert isinstance(shape, LocalBoxShape)
+    return Box(shape.xmin_m, shape.ymin_m, shape.xmax_m, shape.ymax_m).grown(margin_m)
 
 
 def safe_zones(obstacles: ObstacleSet, frame: LocalFrame) -> tuple[SafeZone, ...]:
     """Every obstacle's safe zone in ``frame``, in input order.
 
+    All positions are projected in one PROJ call, and so are the zones' outlines back (a
+    mission with 10,000 obstacles takes tens of milliseconds, not seconds).
+
     Raises:
         ProjectionError: an obstacle lies beyond the frame's radius; the message names it.
     """
-    zones: list[SafeZone] = []
-    for spec in obstacles.obstacles:
-        box = _local_box(spec, obstacles.half_size_of(spec), frame)
-        zones.append(
-            SafeZone(
-                id=spec.id, box=box, ring=zone_ring(box, frame), height_m=spec.height_m, source=spec.source
-            )
+    specs = obstacles.obstacles
+    anchors = [_anchors(spec) for spec in specs]
+    projected = frame.to_local_many([p for group in anchors for p in group])
+    boxes: list[Box] = []
+    at = 0
+    for spec, group in zip(specs, anchors, strict=True):
+        points = projected[at : at + len(group)]
+        at += len(group)
+        # aeqd keeps distances from the origin exactly, so hypot is the geodesic distance.
+        for (lat, lon), (x, y) in zip(group, points, strict=True):
+            if math.hypot(x, y) > frame.max_radius_m:
+                frame.check(lat, lon, f"obstacle {spec.id!r}")
+        box = _box(spec, obstacles.half_size_of(spec), points)
+        for corner in box.corners():
+            if math.hypot(corner.x, corner.y) > frame.max_radius_m:
+                raise ProjectionError(
+                    f"obstacle {spec.id!r} reaches {math.hypot(corner.x, corner.y) / 1000:.1f} km from "
+                    f"{frame.origin_name}, beyond the {frame.max_radius_m / 1000:.0f} km the local frame is faithful in"
+                )
+        boxes.append(box)
+    corners = [
+        xy
+        for box in boxes
+        for xy in ((box.xmin, box.ymin), (box.xmax, box.ymin), (box.xmax, box.ymax), (box.xmin, box.ymax))
+    ]
+    rings = frame.to_geodetic_many(corners)
+    return tuple(
+        SafeZone(
+            id=spec.id,
+            box=box,
+            ring=tuple(rings[4 * k : 4 * k + 4]),
+            height_m=spec.height_m,
+            source=spec.source,
         )
-    return tuple(zones)
+        for k, (spec, box) in enumerate(zip(specs, boxes, strict=True))
+    )

@@ -89,6 +89,20 @@ def test_many_matches_one_by_one():
     assert frame.to_local_many(positions) == [frame.to_local(*p) for p in positions]
     assert frame.to_local_many([]) == []
     assert frame.to_local(*SITL_HOME) == pytest.approx((0.0, 0.0), abs=1e-9)
+    points = [(10.0, -20.0), (-3000.5, 250.25)]
+    assert frame.to_geodetic_many(points) == [frame.to_geodetic(*p) for p in points]
+    assert frame.to_geodetic_many([]) == []
+    with pytest.raises(ProjectionError, match="beyond"):
+        frame.to_geodetic_many([(0.0, 0.0), (MAX_RADIUS_M + 1, 0.0)])
+
+
+def test_longitudes_stay_in_range_next_to_the_antimeridian():
+    frame = LocalFrame(0.0, 180.0)
+    for x in (1e-6, 5.0, -5.0):
+        lat, lon = frame.to_geodetic(x, 1.0)
+        assert -180.0 <= lon <= 180.0
+        back = frame.to_local(lat, lon)
+        assert math.hypot(back[0] - x, back[1] - 1.0) < 1e-3
 
 
 def test_documented_accuracy_at_the_limit():
