@@ -49,22 +49,45 @@ class PlannedBox:
 def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
     """Merge boxes whose interiors overlap into their bounding box, until no two overlap.
 
-    Each round finds every overlapping pair with one sweep over xmin (O(n log n + pairs)) and
-    joins connected groups with union-find; a round that merges nothing ends it (a merged box
-    is bigger and may overlap boxes its members did not). Boxes with no interior (zero width or
-    height) are kept as they are and never merged.
-
     Args:
         boxes: each with a single obstacle or already merged; ``order`` is the input index.
 
     Returns:
         The boxes in order of their first obstacle; ``obstacle_ids`` of a merged box lists
-        every covered id in input order.
+        every covered id in input order. Unmerged boxes are returned as given.
     """
-    # Work on plain lists: (xmin, ymin, xmax, ymax) and the members' (order, id) pairs.
-    rects = [b.box.as_tuple() for b in boxes]
-    members: list[list[tuple[int, str]]] = [[(b.order, oid) for oid in b.obstacle_ids] for b in boxes]
-    originals: list[PlannedBox | None] = list(boxes)
+    rects, groups = merge_rects([b.box.as_tuple() for b in boxes])
+    out: list[PlannedBox] = []
+    for rect, group in zip(rects, groups, strict=True):
+        if len(group) == 1:
+            out.append(boxes[group[0]])
+            continue
+        pairs = sorted((boxes[i].order, k, oid) for i in group for k, oid in enumerate(boxes[i].obstacle_ids))
+        out.append(
+            PlannedBox(
+                box=Box(*rect),
+                obstacle_ids=tuple(oid for _, _, oid in pairs),
+                order=min(boxes[i].order for i in group),
+            )
+        )
+    out.sort(key=lambda b: b.order)
+    return tuple(out)
+
+
+def merge_rects(rects_in: Sequence[BoxTuple]) -> tuple[list[BoxTuple], list[tuple[int, ...]]]:
+    """Merge overlapping rectangles until no two overlap; plain tuples in, plain tuples out.
+
+    Each round finds every overlapping pair with one sweep over xmin (O(n log n + pairs)) and
+    joins connected groups with union-find; a round that merges nothing ends it (a merged box
+    is bigger and may overlap boxes its members did not). Boxes with no interior (zero width or
+    height) are kept as they are and never merged.
+
+    Returns:
+        (rectangles, members): ``members[k]`` are the input indices (ascending) that
+        rectangle k covers; the output is ordered by its first member.
+    """
+    rects = list(rects_in)
+    members: list[tuple[int, ...]] = [(i,) for i in range(len(rects))]
     # Sweep over xmin within horizontal strips about two box heights tall (each box in every
     # strip it spans): the active list stays short however wide the area is.
     heights = sorted(r[3] - r[1] for r in rects) or [1.0]
@@ -127,8 +150,7 @@ def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
         for i in range(n):
             groups.setdefault(find(i), []).append(i)
         nrects: list[tuple[float, float, float, float]] = []
-        nmembers: list[list[tuple[int, str]]] = []
-        noriginals: list[PlannedBox | None] = []
+        nmembers: list[tuple[int, ...]] = []
         ndirty: list[bool] = []
         for group in groups.values():
             ndirty.append(len(group) > 1)
@@ -136,7 +158,6 @@ def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
                 i = group[0]
                 nrects.append(rects[i])
                 nmembers.append(members[i])
-                noriginals.append(originals[i])
                 continue
             nrects.append(
                 (
@@ -146,17 +167,10 @@ def merge_overlapping(boxes: Sequence[PlannedBox]) -> tuple[PlannedBox, ...]:
                     max(rects[i][3] for i in group),
                 )
             )
-            nmembers.append(sorted(m for i in group for m in members[i]))
-            noriginals.append(None)
-        rects, members, originals, dirty = nrects, nmembers, noriginals, ndirty
-    out: list[PlannedBox] = []
-    for rect, mem, orig in zip(rects, members, originals, strict=True):
-        if orig is not None:
-            out.append(orig)
-        else:
-            out.append(PlannedBox(box=Box(*rect), obstacle_ids=tuple(oid for _, oid in mem), order=mem[0][0]))
-    out.sort(key=lambda b: b.order)
-    return tuple(out)
+            nmembers.append(tuple(sorted(m for i in group for m in members[i])))
+        rects, members, dirty = nrects, nmembers, ndirty
+    order = sorted(range(len(rects)), key=lambda k: members[k][0])
+    return [rects[k] for k in order], [members[k] for k in order]
 
 
 class GridIndex:

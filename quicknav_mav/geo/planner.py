@@ -15,12 +15,13 @@ no obstacle), is planned by ``shortest`` and marked as a fallback with the reaso
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from ..errors import NoPathError, WaypointInObstacleError
-from .boxes import GridIndex, PlannedBox, merge_overlapping
+from .boxes import GridIndex, PlannedBox, merge_rects
 from .bruteforce import BruteForcePlanner
 from .check import PathChecker
 from .quicknav import GreedyFailure, QuickNavPlanner
@@ -173,32 +174,56 @@ class Planner:
         self.name = planner
         self.clearance_m = clearance_m
         self._timer = timer
-        self.safety_boxes: tuple[PlannedBox, ...] = tuple(
-            PlannedBox(box=o.box.grown(clearance_m) if clearance_m else o.box, obstacle_ids=(o.id,), order=i)
-            for i, o in enumerate(obstacles)
-        )
-        safety = [pb.box.as_tuple() for pb in self.safety_boxes]
+        grown = [o.box.grown(clearance_m) if clearance_m else o.box for o in obstacles]
+        safety = [b.as_tuple() for b in grown]
+        self._grown = grown
         self._safety_tuples = safety
+        self._safety_ids: list[tuple[str, ...]] = [(o.id,) for o in obstacles]
         self._checker = PathChecker(safety)
         # Built on first use for quicknav/bruteforce: only a fallback leg or a waypoint inside
         # a merged box needs them.
         self._safety_grid_cache: GridIndex | None = None
         self._shortest_cache: ShortestPlanner | None = None
+        self._quicknav: QuickNavPlanner | None = None
+        self._brute: BruteForcePlanner | None = None
+        merged: list[PlannedBox] = []
         if planner == "shortest":
-            self.boxes = self.safety_boxes
             self._qn_tuples = safety
+            self._qn_ids = self._safety_ids
+            self._qn_orders = list(range(len(safety)))
             self._qn_grid = self._safety_grid
-            self._quicknav: QuickNavPlanner | None = None
-            self._brute: BruteForcePlanner | None = None
         else:
-            self.boxes = merge_overlapping(self.safety_boxes)
-            self._qn_tuples = [pb.box.as_tuple() for pb in self.boxes]
-            grid = GridIndex(self._qn_tuples)
+            rects, groups = merge_rects(safety)
+            self._qn_tuples = rects
+            self._qn_ids = [tuple(obstacles[i].id for i in group) for group in groups]
+            self._qn_orders = [group[0] for group in groups]
+            for rect, ids, order in zip(rects, self._qn_ids, self._qn_orders, strict=True):
+                if len(ids) > 1:
+                    merged.append(PlannedBox(box=Box(*rect), obstacle_ids=ids, order=order))
+            grid = GridIndex(rects)
             self._qn_grid = grid
-            self._quicknav = QuickNavPlanner(self._qn_tuples, grid)
-            self._brute = BruteForcePlanner(self._qn_tuples, grid) if planner == "bruteforce" else None
-        self.merged: tuple[PlannedBox, ...] = tuple(pb for pb in self.boxes if pb.merged)
+            self._quicknav = QuickNavPlanner(rects, grid)
+            self._brute = BruteForcePlanner(rects, grid) if planner == "bruteforce" else None
+        self.merged: tuple[PlannedBox, ...] = tuple(merged)
         self.prepare_time_s: float | None = (timer() - t0) if timer else None
+
+    @functools.cached_property
+    def safety_boxes(self) -> tuple[PlannedBox, ...]:
+        """The grown box of every obstacle, unmerged, in input order."""
+        return tuple(
+            PlannedBox(box=box, obstacle_ids=ids, order=i)
+            for i, (box, ids) in enumerate(zip(self._grown, self._safety_ids, strict=True))
+        )
+
+    @functools.cached_property
+    def boxes(self) -> tuple[PlannedBox, ...]:
+        """The boxes actually planned around (grown; merged for quicknav and bruteforce)."""
+        if self._quicknav is None:
+            return self.safety_boxes
+        return tuple(
+            PlannedBox(box=Box(*rect), obstacle_ids=ids, order=order)
+            for rect, ids, order in zip(self._qn_tuples, self._qn_ids, self._qn_orders, strict=True)
+        )
 
     @property
     def _safety_grid(self) -> GridIndex:
@@ -219,31 +244,31 @@ class Planner:
         p: Point2,
         tuples: Sequence[tuple[float, float, float, float]],
         grid: GridIndex,
-        boxes: Sequence[PlannedBox],
+        ids: Sequence[tuple[str, ...]],
     ) -> tuple[str, ...]:
         e = PLAN_EPS_M
-        ids: list[str] = []
+        found: list[str] = []
         for i in sorted(grid.query_point(p.x, p.y)):
             b = tuples[i]
             if b[0] + e < p.x < b[2] - e and b[1] + e < p.y < b[3] - e:
-                ids.extend(boxes[i].obstacle_ids)
-        return tuple(ids)
+                found.extend(ids[i])
+        return tuple(found)
 
     def obstacles_containing(self, point: Point2) -> tuple[str, ...]:
         """Ids of the obstacles whose (grown) safe box contains ``point`` in its interior."""
         if self._quicknav is not None and not self._in_merged(point):
             return ()  # every obstacle lies inside its merged box
-        return self._containing(point, self._safety_tuples, self._safety_grid, self.safety_boxes)
+        return self._containing(point, self._safety_tuples, self._safety_grid, self._safety_ids)
 
     def _in_merged(self, p: Point2) -> bool:
-        return bool(self._containing(p, self._qn_tuples, self._qn_grid, self.boxes))
+        return bool(self._containing(p, self._qn_tuples, self._qn_grid, self._qn_ids))
 
     def _check_end(self, p: Point2, what: str, item: int | None) -> bool:
         """Raise if ``p`` is inside an obstacle; return whether it is inside a planned box."""
         inside_planned = self._in_merged(p)
         if not inside_planned:
             return False
-        ids = self._containing(p, self._safety_tuples, self._safety_grid, self.safety_boxes)
+        ids = self._containing(p, self._safety_tuples, self._safety_grid, self._safety_ids)
         if ids:
             raise WaypointInObstacleError(
                 f"{what} at ({p.x:.3f}, {p.y:.3f}) lies inside the safe box of obstacle(s) "
@@ -270,9 +295,9 @@ class Planner:
     def _plan_leg(self, start: Point2, goal: Point2, end_in_merged: bool) -> LegPlan:
         sx, sy, gx, gy = start.x, start.y, goal.x, goal.y
         if sx == gx and sy == gy:
-            return self._leg(start, goal, LegSolution([(sx, sy), (gx, gy)], [], []), self.boxes, None)
+            return self._leg(start, goal, LegSolution([(sx, sy), (gx, gy)], [], []), self._qn_ids, None)
         if self._quicknav is None:
-            return self._leg(start, goal, self._run_shortest(sx, sy, gx, gy), self.safety_boxes, None)
+            return self._leg(start, goal, self._run_shortest(sx, sy, gx, gy), self._safety_ids, None)
         if end_in_merged:
             return self._fallback(start, goal, "end inside merged box")
         try:
@@ -289,10 +314,10 @@ class Planner:
             found = self._brute.plan(sx, sy, gx, gy, seeds)
             if found is None or self._checker.first_violation(found.points) is not None:
                 return self._fallback(start, goal, "no corner sequence")
-            return self._leg(start, goal, found, self.boxes, None)
+            return self._leg(start, goal, found, self._qn_ids, None)
         if qn_ok and self._checker.first_violation(sol.points) is not None:
             return self._fallback(start, goal, "unsafe")  # cannot happen; the check is the guard
-        return self._leg(start, goal, sol, self.boxes, None)
+        return self._leg(start, goal, sol, self._qn_ids, None)
 
     def _run_shortest(self, sx: float, sy: float, gx: float, gy: float) -> LegSolution:
         sol = self._shortest.plan(sx, sy, gx, gy)
@@ -300,27 +325,32 @@ class Planner:
         if bad is not None:
             raise NoPathError(
                 f"internal check failed: the shortest path from ({sx:.3f}, {sy:.3f}) to ({gx:.3f}, {gy:.3f}) "
-                f"enters obstacle {self.safety_boxes[bad[1]].obstacle_ids[0]}; please report this input"
+                f"enters obstacle {self._safety_ids[bad[1]][0]}; please report this input"
             )
         return sol
 
     def _fallback(self, start: Point2, goal: Point2, reason: str) -> LegPlan:
         sol = self._run_shortest(start.x, start.y, goal.x, goal.y)
-        return self._leg(start, goal, sol, self.safety_boxes, reason)
+        return self._leg(start, goal, sol, self._safety_ids, reason)
 
     def _leg(
-        self, start: Point2, goal: Point2, sol: LegSolution, boxes: Sequence[PlannedBox], reason: str | None
+        self,
+        start: Point2,
+        goal: Point2,
+        sol: LegSolution,
+        ids: Sequence[tuple[str, ...]],
+        reason: str | None,
     ) -> LegPlan:
         pts = sol.points
         inner = [Point2(x, y) for x, y in pts[1:-1]]
         path = (start, *inner, goal)
         inserted = tuple(
-            AvoidancePoint(point=p, obstacle_ids=boxes[b].obstacle_ids, corner=k)
+            AvoidancePoint(point=p, obstacle_ids=ids[b], corner=k)
             for p, (b, k) in zip(inner, sol.corners, strict=True)
         )
         detected: list[str] = []
         for b in sol.detected:
-            for oid in boxes[b].obstacle_ids:
+            for oid in ids[b]:
                 if oid not in detected:
                     detected.append(oid)
         return LegPlan(
