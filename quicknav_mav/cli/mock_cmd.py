@@ -1,10 +1,214 @@
-"""Subcommand module; its owner replaces this with the real command."""
+"""``quicknav-mav mock-autopilot``: an ArduPilot- or PX4-like autopilot on real links (edge layer).
+
+Opens every ``--listen`` link (any connection URL: ``udpin:``, ``udpout:``, ``tcpin:``, ``tcp:``,
+``serial:``), preloads the files given, wraps the links in the seeded faults asked for, and
+serves the mission protocol until SIGINT or SIGTERM, then exits 0 with a summary. Transfers are
+logged at INFO (shown unless ``-q``).
+
+Examples::
+
+    quicknav-mav mock-autopilot --listen udpin:127.0.0.1:14550
+    quicknav-mav mock-autopilot --listen udpout:127.0.0.1:14550 --flavour px4 --mission site.plan
+    quicknav-mav mock-autopilot --listen udpin:0.0.0.0:14550 --listen udpin:0.0.0.0:14551 \\
+        --drop 0.2 --duplicate 0.05 --reorder 0.05 --seed 7 --fail write-request-error-ack:3:NO_SPACE
+"""
 
 from __future__ import annotations
 
 import argparse
+import logging
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from types import FrameType
 from typing import Any
+
+from ..errors import ConfigError, QuicknavError
+from ..formats import read_fence, read_flight_plan
+from ..mavlink.link import Link, RealClock
+from ..mavlink.link_url import open_link, parse_link_url
+from ..mission.model import Mission
+from ..testing.autopilot import MockAutopilot
+from ..testing.autopilot_failures import FailureMode, parse_failure
+from ..testing.autopilot_items import Flavour, Timeouts
+from ..testing.autopilot_runner import AutopilotThread
+from ..testing.faults import Faults, FaultyLink
+
+__all__ = ["register", "run"]
+
+log = logging.getLogger(__name__)
 
 
 def register(subparsers: argparse._SubParsersAction[Any]) -> None:
-    """Adds nothing yet."""
+    """Add ``mock-autopilot``."""
+    modes = ", ".join(m.value for m in FailureMode)
+    parser = subparsers.add_parser(
+        "mock-autopilot",
+        help="run an ArduPilot- or PX4-like autopilot that serves the mission protocol",
+        description="Serve the MAVLink mission protocol as ArduPilot or PX4 do, on one or more links, "
+        "until interrupted. Point QGroundControl, MAVProxy, MAVSDK or quicknav-mav at it.",
+    )
+    parser.add_argument(
+        "--listen", action="append", required=True, metavar="URL",
+        help="a link, one per telemetry port (repeatable): udpin:HOST:PORT, udpout:HOST:PORT, tcpin:, tcp:, serial:",
+    )  # fmt: skip
+    parser.add_argument("--flavour", choices=[f.value for f in Flavour], default="ardupilot")
+    parser.add_argument(
+        "--mission", metavar="FILE", help="preload a .plan or .waypoints file (its fence and rally too)"
+    )
+    parser.add_argument(
+        "--fence", metavar="FILE", help="preload a fence file (.plan, .waypoints, lat lon list)"
+    )
+    parser.add_argument(
+        "--capacity", type=int, metavar="N", help="mission capacity in items (default: the firmware's)"
+    )
+    parser.add_argument(
+        "--fail", metavar="MODE", help=f"scripted failure MODE[:N][:RESULT][:once]; MODE one of {modes}"
+    )
+    faults = parser.add_argument_group("faults (seeded, on every link, both directions)")
+    faults.add_argument("--drop", type=float, default=0.0, metavar="P", help="drop probability")
+    faults.add_argument("--duplicate", type=float, default=0.0, metavar="P", help="duplicate probability")
+    faults.add_argument("--reorder", type=float, default=0.0, metavar="P", help="reorder probability")
+    faults.add_argument("--delay", type=float, default=0.0, metavar="S", help="added latency, seconds")
+    faults.add_argument("--seed", type=int, default=0, metavar="N", help="fault seed (default 0)")
+    timing = parser.add_argument_group("autopilot timers (default: the firmware's)")
+    timing.add_argument(
+        "--item-retry", type=float, metavar="S", help="re-request a missing item after S seconds"
+    )
+    timing.add_argument(
+        "--upload-timeout", type=float, metavar="S", help="abandon a silent upload after S seconds"
+    )
+    timing.add_argument(
+        "--heartbeat", type=float, default=1.0, metavar="S", help="HEARTBEAT period (default 1 s)"
+    )
+    parser.add_argument("--sysid", type=int, default=1, help="our system id (default 1)")
+    parser.set_defaults(handler=run)
+
+
+def _faults(args: argparse.Namespace) -> Faults:
+    try:
+        return Faults(drop=args.drop, duplicate=args.duplicate, reorder=args.reorder, delay_s=args.delay)
+    except ValueError as exc:
+        raise ConfigError(str(exc), field="--drop/--duplicate/--reorder/--delay") from None
+
+
+def _timeouts(args: argparse.Namespace) -> Timeouts | None:
+    if args.item_retry is None and args.upload_timeout is None:
+        return None
+    defaults = Timeouts.for_flavour(Flavour(args.flavour))
+    try:
+        return Timeouts(
+            item_retry_s=args.item_retry if args.item_retry is not None else defaults.item_retry_s,
+            upload_timeout_s=args.upload_timeout
+            if args.upload_timeout is not None
+            else defaults.upload_timeout_s,
+        )
+    except ValueError as exc:
+        raise ConfigError(str(exc), field="--item-retry/--upload-timeout") from None
+
+
+def _preloads(args: argparse.Namespace) -> list[Mission]:
+    lists: list[Mission] = []
+    if args.mission:
+        plan = read_flight_plan(args.mission)
+        lists.extend(m for m in (plan.mission, plan.fence, plan.rally) if m.items)
+    if args.fence:
+        fence = read_fence(args.fence)
+        lists = [m for m in lists if m.mission_type != fence.mission_type] + [fence]
+    return lists
+
+
+def _check(args: argparse.Namespace) -> None:
+    for url in args.listen:
+        parse_link_url(url)  # ConfigError names the bad URL
+    if args.capacity is not None and args.capacity < 1:
+        raise ConfigError(f"--capacity must be at least 1, not {args.capacity}", field="--capacity")
+    if args.heartbeat <= 0:
+        raise ConfigError("--heartbeat must be positive", field="--heartbeat")
+    if not 1 <= args.sysid <= 255:
+        raise ConfigError(f"--sysid must be 1-255, not {args.sysid}", field="--sysid")
+
+
+@contextmanager
+def _stop_on_signals(stop: threading.Event) -> Iterator[None]:
+    def handle(signum: int, _frame: FrameType | None) -> None:
+        log.info("%s: stopping", signal.Signals(signum).name)
+        stop.set()
+
+    previous = {sig: signal.signal(sig, handle) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve until SIGINT/SIGTERM; 0 on a clean stop, 2 for bad flags or files, 3 for links."""
+    _check(args)
+    faults = _faults(args)
+    timeouts = _timeouts(args)
+    try:
+        failure = parse_failure(args.fail) if args.fail else None
+    except ValueError as exc:
+        raise ConfigError(str(exc), field="--fail") from None
+    preloads = _preloads(args)
+    if not args.quiet:
+        logging.getLogger("quicknav_mav.testing").setLevel(logging.INFO)
+        log.setLevel(logging.INFO)
+    clock = RealClock()
+    opened: list[Link] = []
+    try:
+        for url in args.listen:
+            opened.append(open_link(url))
+        links: list[Link] = [
+            link
+            if faults.none
+            else FaultyLink(link, clock, outbound=faults, inbound=faults, seed=args.seed + index)
+            for index, link in enumerate(opened)
+        ]
+        mock = MockAutopilot(
+            links, clock, flavour=args.flavour, capacity=args.capacity, failure=failure, timeouts=timeouts,
+            system_id=args.sysid, heartbeat_period_s=args.heartbeat,
+        )  # fmt: skip
+        for preload in preloads:
+            mock.load(preload)
+    except QuicknavError:
+        for link in opened:
+            link.close()
+        raise
+    stop = threading.Event()
+    log.info(
+        "mock %s autopilot, system %d, on %s%s%s",
+        args.flavour, args.sysid, ", ".join(args.listen),
+        "" if faults.none else f"; faults {faults} seed {args.seed}",
+        f"; scripted failure {failure}" if failure else "",
+    )  # fmt: skip
+    for preload in preloads:
+        log.info("preloaded %s list: %d items", preload.mission_type.name.lower(), len(preload.items))
+    runner = AutopilotThread(mock)
+    with _stop_on_signals(stop):
+        runner.start()
+        try:
+            while not stop.wait(0.2):
+                if runner.error is not None:
+                    break
+        finally:
+            runner.stop()
+    if runner.error is not None:
+        raise runner.error
+    _summary(mock, links)
+    return 0
+
+
+def _summary(mock: MockAutopilot, links: list[Link]) -> None:
+    log.info("served %d peers; %d transfers finished", len(mock.peers), len(mock.completed))
+    for index, (link, stats) in enumerate(zip(links, mock.stats, strict=True)):
+        extra = ""
+        if isinstance(link, FaultyLink):
+            extra = f"; faults out {link.outbound}, in {link.inbound}"
+        log.info(
+            "link %d: %d messages, %d bad frames, %d bytes skipped%s",
+            index, stats.messages, stats.bad_frames, stats.skipped_bytes, extra,
+        )  # fmt: skip
