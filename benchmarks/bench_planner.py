@@ -186,7 +186,7 @@ def _table1(repeats: int, seed: int) -> None:
 def _scaling(repeats: int, seed: int, largest: int) -> None:
     print("\n### Scaling at constant density (10 m of route per obstacle, p = 1 m); wall ms (CPU ms)\n")
     print(
-        "| wp/obst | route km | detected | quicknav ms | shortest ms | quicknav us/m | shortest us/m | quicknav +% | shortest +% | fallback legs |"
+        "| wp/obst | route km | detected | quicknav ms | shortest ms | quicknav CPU us/m | shortest CPU us/m | quicknav +% | shortest +% | fallback legs |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for n_wp, n_obs in SCALING:
@@ -199,7 +199,7 @@ def _scaling(repeats: int, seed: int, largest: int) -> None:
         u = qn.unavoided_length_m
         print(
             f"| {n_wp}/{n_obs} | {u / 1000:.2f} | {len(qn.detected)} | {qn_ms:.1f} | {sp_ms:.1f} "
-            f"| {1000 * qn_ms.wall_ms / u:.2f} | {1000 * sp_ms.wall_ms / u:.2f} | {_pct(qn.length_m, u)} | {_pct(sp.length_m, u)} "
+            f"| {1000 * qn_ms.cpu_ms / u:.2f} | {1000 * sp_ms.cpu_ms / u:.2f} | {_pct(qn.length_m, u)} | {_pct(sp.length_m, u)} "
             f"| {len(qn.fallback_legs)} |"
         )
     print("\n### Growth with obstacles at a fixed route (100 waypoints, 1 km)\n")
