@@ -9,6 +9,8 @@ from hypothesis import strategies as st
 from quicknav_mav.mission.edit import SeqMap, insert_items
 from quicknav_mav.mission.model import ComplexBlock, Extras, Mission, MissionItem
 from quicknav_mav.mission.validate import seq_references as seq_reference_fields
+from quicknav_mav.mission.validate import validate_mission
+from tests.mission.strategies import missions
 from tests.rewrite.rows import do, home_item, wp
 
 NEW = MissionItem(command=16, frame=3, x=-35.0, y=149.0, z=10.0, param4=None)
@@ -142,3 +144,28 @@ def test_appending_and_an_empty_edit():
     assert insert_items(mission, {}) == mission
     assert insert_items(mission, {2: []}) == mission
     assert insert_items(mission, {2: [NEW]}).items == (mission.items[0], NEW)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.data())
+def test_edits_of_any_valid_mission_stay_valid(data):
+    """Over the shared mission strategy (any command, frame and number): an edited mission
+    still passes validation, keeps seq contiguous and every reference on its item."""
+    mission = data.draw(missions(min_items=1))
+    insertions = data.draw(insertions_for(mission))
+    edited = insert_items(mission, insertions)
+    validate_mission(edited)
+    seq_map = SeqMap.for_insertions(insertions)
+    for index, old in enumerate(mission.items):
+        new = edited.item_at(seq_map(Mission.seq_of(index)))
+        for name in seq_reference_fields(old):
+            value = getattr(old, name)
+            assert edited.item_at(int(getattr(new, name))) == _renumbered(
+                mission.item_at(int(value)), edited, seq_map, mission
+            )
+
+
+def _renumbered(item: MissionItem, edited: Mission, seq_map: SeqMap, mission: Mission) -> MissionItem:
+    """``item`` as it appears in ``edited`` (its own references renumbered)."""
+    index = mission.items.index(item)
+    return edited.item_at(seq_map(Mission.seq_of(index)))
