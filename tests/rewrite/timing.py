@@ -77,7 +77,7 @@ def main() -> None:
     )
     cases: list[tuple[str, object, ObstacleSet, int]] = [
         ("example.plan (13 items, 5 obstacles)", example, example_obstacles, 20),
-        ("Kingaroy-vlarge (529 items, obstacles on legs)", kingaroy, obstacles_on_legs(kingaroy.mission), 5),
+        ("Kingaroy-vlarge (529 items, 54 obstacles on legs)", kingaroy, obstacles_on_legs(kingaroy.mission), 5),
     ]
     sizes = [(100, 100), (1000, 1000)] if quick else [(100, 100), (1000, 1000), (1000, 10000), (4000, 4000)]
     for waypoints, count in sizes:
