@@ -97,13 +97,13 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     )
     where.add_argument("--out-dir", metavar="DIR", help="write each output here, under its input's name")
     where.add_argument("--in-place", action="store_true", help="replace each input, keeping IN.bak")
+    # One file per --obstacles (repeat it): "+" would swallow the inputs that follow it.
     parser.add_argument(
         "--obstacles",
         metavar="FILE",
-        nargs="+",
-        action="extend",
+        action="append",
         default=[],
-        help="obstacle YAML files, or fence files whose exclusion zones are obstacles",
+        help="an obstacle YAML file, or a fence file whose exclusion zones are obstacles (repeatable)",
     )
     parser.add_argument(
         "--obstacles-from-fence",
