@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..errors import (
     LinkTimeout,
@@ -98,6 +98,18 @@ class UploadReport:
     flavour: Flavour
 
 
+_TRANSIENT_RESULTS = frozenset(
+    {MissionResult.ERROR, MissionResult.INVALID_SEQUENCE, MissionResult.OPERATION_CANCELLED}
+)
+
+
+def _transient(error: RemoteProtocolError) -> bool:
+    """Could a new try of the same transfer succeed?"""
+    if isinstance(error, MissionResultError):
+        return error.result in _TRANSIENT_RESULTS
+    return True
+
+
 def _with_note(error: ProtocolError, note: str) -> ProtocolError:
     """The same kind of error with ``note`` appended to its message."""
     message = f"{error.message}; {note}"
@@ -119,7 +131,12 @@ class MissionClient:
         source_component: our component id (190, MAV_COMP_ID_MISSIONPLANNER).
         config: timeouts and retries per step (MAVLink devguide defaults).
         attempts: upload attempts before giving up and restoring.
+        download_attempts: download attempts (a download is cheap to start again, and PX4 ends
+            one with ERROR whenever a duplicated request arrives out of order).
         heartbeat_timeout_s: how long to wait for the autopilot's HEARTBEAT.
+        busy_wait_s: how long to wait before retrying when the vehicle refuses to start an
+            upload with ERROR (PX4 while its previous transfer runs; PX4 gives up on a dead
+            transfer after 5 s).
         verify_policy: tolerated read-back differences; None picks the flavour's.
         mavlink1: send MAVLink 1 (MISSION lists only; FENCE/RALLY need MAVLink 2).
         tap: records every frame both ways (a ``TlogWriter``).
@@ -138,13 +155,15 @@ class MissionClient:
         source_component: int = 190,
         config: TransferConfig | None = None,
         attempts: int = 3,
+        download_attempts: int = 5,
         heartbeat_timeout_s: float = 5.0,
+        busy_wait_s: float = 5.0,
         verify_policy: VerifyPolicy | None = None,
         mavlink1: bool = False,
         tap: PacketTap | None = None,
         progress: ProgressCallback | None = None,
     ) -> None:
-        if attempts < 1:
+        if attempts < 1 or download_attempts < 1:
             raise ValueError("attempts must be at least 1")
         self.connection = MavConnection(
             link,
@@ -161,7 +180,9 @@ class MissionClient:
         self.source_component = source_component
         self.config = config or TransferConfig()
         self.attempts = attempts
+        self.download_attempts = download_attempts
         self.heartbeat_timeout_s = heartbeat_timeout_s
+        self.busy_wait_s = busy_wait_s
         self.progress = progress
         self._flavour = flavour
         self._verify_policy = verify_policy
@@ -271,13 +292,36 @@ class MissionClient:
     ) -> Mission:
         """The list stored on the vehicle, in the model's numbering (home at seq 0).
 
+        A download that fails for a reason another try can fix (a timeout, a count that
+        changed, PX4 aborting on a reordered request with ERROR) is started again, up to
+        ``download_attempts`` times in all; DENIED and the other results are raised at once.
+
         Raises:
             TransferTimeout, MissionResultError, RemoteProtocolError, LinkError.
         """
         flavour = self.flavour
-        machine = DownloadMachine(int(mission_type), config=self.config, **self._targets())
-        self._run(machine, machine.start(self.clock.monotonic()), phase)
-        return mission_from_wire(machine.items, flavour, mission_type)
+        for attempt in range(1, self.download_attempts + 1):
+            machine = DownloadMachine(int(mission_type), config=self.config, **self._targets())
+            try:
+                self._run(machine, machine.start(self.clock.monotonic()), phase)
+            except RemoteProtocolError as exc:
+                if attempt == self.download_attempts or not _transient(exc):
+                    raise
+                log.info("%s attempt %d of %d: %s", phase, attempt, self.download_attempts, exc)
+                self._settle(self.config.timeout_s)
+                continue
+            return mission_from_wire(machine.items, flavour, mission_type)
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def _settle(self, seconds: float) -> None:
+        """Let the vehicle finish or time out a dead transfer: read and drop traffic for a while."""
+        deadline = self.clock.monotonic() + seconds
+        while (remaining := deadline - self.clock.monotonic()) > 0:
+            try:
+                for message in self.connection.recv(remaining):
+                    self._accept(message)
+            except LinkTimeout:
+                pass
 
     def clear(self, mission_type: MissionType = MissionType.MISSION) -> None:
         """Delete the list on the vehicle with MISSION_CLEAR_ALL (never part of an upload).
@@ -316,30 +360,18 @@ class MissionClient:
         expected = mission if home is None else Mission(
             items=mission.items, home=home, mission_type=mission_type, blocks=mission.blocks
         )  # fmt: skip
-        last_error: ProtocolError | None = None
-        for attempt in range(1, self.attempts + 1):
-            try:
-                opaque_id = self._upload_once(wire, mission_type)
-                read_back = self._verify(expected, flavour) if verify else None
-                return UploadReport(
-                    mission_type=mission_type, items=len(mission.items), attempts=attempt,
-                    verified=verify, opaque_id=opaque_id, original=original, read_back=read_back,
-                    flavour=flavour,
-                )  # fmt: skip
-            except MissionResultError as exc:
-                last_error = exc
-                log.warning("upload attempt %d of %d: %s", attempt, self.attempts, exc)
-                if exc.result == MissionResult.DENIED:
-                    raise _with_note(
-                        exc, "nothing was changed; retry when the other transfer is over"
-                    ) from exc
-                if exc.result in _FINAL_RESULTS:
-                    break
-            except RemoteProtocolError as exc:
-                last_error = exc
-                log.warning("upload attempt %d of %d: %s", attempt, self.attempts, exc)
-        assert last_error is not None
-        raise self._recover(original, last_error, flavour) from last_error
+        try:
+            attempts, opaque_id, read_back = self._upload_verified(wire, expected, flavour, verify=verify)
+        except MissionResultError as exc:
+            if exc.result == MissionResult.DENIED:
+                raise _with_note(exc, "nothing was changed; retry when the other transfer is over") from exc
+            raise self._recover(original, exc, flavour) from exc
+        except RemoteProtocolError as exc:
+            raise self._recover(original, exc, flavour) from exc
+        return UploadReport(
+            mission_type=mission_type, items=len(mission.items), attempts=attempts, verified=verify,
+            opaque_id=opaque_id, original=original, read_back=read_back, flavour=flavour,
+        )  # fmt: skip
 
     # -- upload helpers ------------------------------------------------------------------
 
@@ -350,19 +382,45 @@ class MissionClient:
             return None
         return original.home or mission.home
 
+    def _upload_verified(
+        self, wire: tuple[MissionItemInt, ...], expected: Mission, flavour: Flavour, *, verify: bool
+    ) -> tuple[int, int, Mission | None]:
+        """Upload (and read back) until it works: (attempts used, opaque id, read-back).
+
+        Raises the last attempt's error; DENIED and results a retry cannot change at once.
+        """
+        for attempt in range(1, self.attempts + 1):
+            try:
+                opaque_id = self._upload_once(wire, expected.mission_type)
+                read_back = self._verify(expected, flavour) if verify else None
+                return attempt, opaque_id, read_back
+            except MissionResultError as exc:
+                log.info("upload attempt %d of %d: %s", attempt, self.attempts, exc)
+                # ERROR before the first item was asked for is PX4's "busy" (its previous
+                # transfer, maybe our own dead one, has not timed out yet): wait, then retry.
+                busy = exc.result == MissionResult.ERROR and exc.item is None
+                if attempt == self.attempts or exc.result == MissionResult.DENIED:
+                    raise
+                if exc.result in _FINAL_RESULTS and not busy:
+                    raise
+                self._settle(self.busy_wait_s if busy else self.config.timeout_s)
+            except RemoteProtocolError as exc:
+                log.info("upload attempt %d of %d: %s", attempt, self.attempts, exc)
+                if attempt == self.attempts:
+                    raise
+                self._settle(self.config.timeout_s)
+        raise AssertionError("unreachable")  # pragma: no cover
+
     def _upload_once(self, wire: tuple[MissionItemInt, ...], mission_type: MissionType) -> int:
         machine = UploadMachine(wire, int(mission_type), config=self._upload_config(), **self._targets())
         self._run(machine, machine.start(self.clock.monotonic()), "upload")
         return machine.opaque_id
 
     def _upload_config(self) -> TransferConfig:
-        if self._flavour is Flavour.ARDUPILOT and not self.config.ignore_invalid_sequence:
-            return TransferConfig(
-                timeout_s=self.config.timeout_s,
-                item_timeout_s=self.config.item_timeout_s,
-                retries=self.config.retries,
-                ignore_invalid_sequence=True,
-            )
+        if self._flavour is Flavour.ARDUPILOT:
+            # ArduPilot's noise (INVALID_SEQUENCE for a duplicate item) is not an error, and an
+            # item it did not ask for is DENIED, so never re-send the last one to get the ACK.
+            return replace(self.config, ignore_invalid_sequence=True, ask_ack_again=False)
         return self.config
 
     def _policy(self, flavour: Flavour) -> VerifyPolicy:
@@ -386,20 +444,15 @@ class MissionClient:
             if not compare_missions(original, current, self._policy(flavour)):
                 return _with_note(error, f"the vehicle still has its original {kind} list ({count} items)")
         except ProtocolError as exc:
-            log.warning("cannot read the %s list after the failed upload: %s", kind, exc)
+            log.info("cannot read the %s list after the failed upload: %s", kind, exc)
         wire = mission_to_wire(
             original, flavour, target_system=self.target_system, target_component=self.target_component
         )
-        restore_error: ProtocolError | None = None
-        for _ in range(self.attempts):
-            try:
-                self._upload_once(wire, original.mission_type)
-                self._verify(original, flavour)
-                return _with_note(
-                    error, f"the original {kind} list ({count} items) was uploaded again and verified"
-                )
-            except RemoteProtocolError as exc:
-                restore_error = exc
+        try:
+            self._upload_verified(wire, original, flavour, verify=True)
+            return _with_note(error, f"the original {kind} list ({count} items) was uploaded again and verified")
+        except RemoteProtocolError as exc:
+            restore_error = exc
         return MissionStateUnknown(
             f"{error}; restoring the original {kind} list failed too ({restore_error}); the vehicle's "
             f"{kind} list is in an unknown state: check it before flying"

@@ -59,12 +59,16 @@ class TransferConfig:
         ignore_invalid_sequence: treat MISSION_ACK(INVALID_SEQUENCE) during an upload as noise.
             ArduPilot sends it for a duplicated item and keeps going (QGC ignores it too); PX4
             aborts, so there it is an error.
+        ask_ack_again: when the final ACK does not come, send the last item again (PX4 answers
+            with the ACK again; ArduPilot answers an item it did not ask for with DENIED, so the
+            client turns this off for ArduPilot).
     """
 
     timeout_s: float = 1.5
     item_timeout_s: float = 0.25
     retries: int = 5
     ignore_invalid_sequence: bool = False
+    ask_ack_again: bool = True
 
     def __post_init__(self) -> None:
         if self.timeout_s <= 0 or self.item_timeout_s <= 0:

@@ -236,18 +236,18 @@ def find_transfers(records: Iterable[TlogRecord]) -> list[Transfer]:
             transfer.count = m.count
             transfer.end_s = t
         elif isinstance(m, MissionItemInt):
-            transfer = open_.get(("download" if from_autopilot else "upload", peer, mission_type))
-            if transfer is not None:
-                transfer.items[m.seq] = m
-                transfer.end_s = t
+            receiving = open_.get(("download" if from_autopilot else "upload", peer, mission_type))
+            if receiving is not None:
+                receiving.items[m.seq] = m
+                receiving.end_s = t
         elif isinstance(m, MissionAck):
             for direction in ("upload", "clear") if from_autopilot else ("download",):
-                transfer = open_.pop((direction, peer, mission_type), None)
-                if transfer is not None:
-                    transfer.result = m.result
-                    transfer.end_s = t
+                ended = open_.pop((direction, peer, mission_type), None)
+                if ended is not None:
+                    ended.result = m.result
+                    ended.end_s = t
                     if from_autopilot:
-                        transfer.opaque_id = m.opaque_id
+                        ended.opaque_id = m.opaque_id
                     break
     return transfers
 

@@ -57,6 +57,8 @@ __all__ = [
     "SigningCounters",
     "SigningKey",
     "TimestampStore",
+    "is_signed_frame",
+    "load_signing_config",
     "ticks_from_unix",
 ]
 
@@ -435,3 +437,34 @@ class LinkSigning:
 def is_signed_frame(frame: bytes) -> bool:
     """True for a MAVLink 2 frame with the signed flag (used by replay to report signed logs)."""
     return len(frame) > 2 and frame[0] == 0xFD and bool(frame[2] & _SIGNED_FLAG)
+
+
+def load_signing_config(
+    *,
+    key_file: str | None = None,
+    passphrase_file: str | None = None,
+    require_signing: bool = False,
+    state_path: str | None = None,
+    link_id: int = 0,
+) -> SigningConfig | None:
+    """The signing settings a command line or config file names, or None when signing is off.
+
+    Raises:
+        SigningError: both a key file and a passphrase file, ``require_signing`` without a key,
+            or a key that cannot be read.
+    """
+    if key_file and passphrase_file:
+        raise SigningError("give a signing key file or a passphrase file, not both", field="--signing-key")
+    if not key_file and not passphrase_file:
+        if require_signing:
+            raise SigningError(
+                "--require-signing needs --signing-key FILE or --signing-passphrase-file FILE",
+                field="--require-signing",
+            )
+        return None
+    key = (
+        SigningKey.read_key_file(key_file)
+        if key_file
+        else SigningKey.read_passphrase_file(str(passphrase_file))
+    )
+    return SigningConfig(key=key, link_id=link_id, require_signing=require_signing, state_path=state_path)

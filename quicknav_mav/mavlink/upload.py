@@ -11,14 +11,21 @@ Rules (MAVLink devguide "Upload a Mission", MAVSDK's transfer client, QGroundCon
   to ``retries`` times. With n = 0 an ACCEPTED ACK is the answer and ends the upload.
 * SENDING: the vehicle drives. A request for the next seq sends that item (progress). A request
   for a seq already sent is answered again (the vehicle lost our item, or the request was
-  duplicated) and counts as a retry. A request ahead of the next seq is ignored (MAVSDK does
-  the same); a request for seq >= n is a protocol error. A timeout only counts a retry: the
-  vehicle re-requests, we do not push items it did not ask for.
-* WAIT_ACK (last item sent): re-requests are still served; ACCEPTED ends the upload.
+  duplicated); such re-requests have their own budget of ``2 * retries`` per item, so that a
+  lossy link is not cut short while a vehicle stuck re-requesting one item still ends. A
+  request ahead of the next seq is ignored (MAVSDK does the same); a request for seq >= n is a
+  protocol error. A timeout only counts a retry: the vehicle re-requests, we do not push items
+  it did not ask for.
+* WAIT_ACK (last item sent): re-requests are still served; ACCEPTED ends the upload. On a
+  timeout the last item is sent again, because the final ACK may be what was lost (PX4 answers
+  a repeated last item with the ACK again).
 * In every state: MISSION_ACK with an error result ends the upload with ``UploadRejected``
   (except INVALID_SEQUENCE when ``ignore_invalid_sequence``, ArduPilot's noise for a duplicate
   item); ACCEPTED before the last item was sent is a ``RemoteProtocolError``. Spending the
-  retries of one step gives ``TransferTimeout``; the counter restarts at every new item.
+  retries of one step gives ``TransferTimeout``; the counters restart at every new item.
+* When we give up (timeout, protocol violation) we send MISSION_ACK(OPERATION_CANCELLED), the
+  spec's cancel, so the vehicle does not stay busy with our dead upload. An error result from
+  the vehicle needs no cancel: it has ended the transfer itself.
 """
 
 from __future__ import annotations
@@ -78,6 +85,8 @@ class UploadMachine(Machine):
         self.target_component = target_component
         self.next_seq = 0  # the next seq not yet sent
         self.opaque_id = 0
+        self.rerequests = 0  # re-requests since the last new item
+        self.rerequest_limit = 2 * self.config.retries
 
     @property
     def total(self) -> int:
@@ -107,17 +116,28 @@ class UploadMachine(Machine):
                     f"upload of the {type_name(self.mission_type)} list: the autopilot requested seq {seq}, "
                     f"but the list has {self.total} items",
                     item=seq,
-                )
+                ),
+                send=(self._cancel(),),
             )
         if seq == self.next_seq:
             self.next_seq += 1
+            self.rerequests = 0
             self.state = State.WAIT_ACK if self.next_seq == self.total else State.SENDING
             self._progressed(now, self.config.timeout_s)
             return Step(send=(self.items[seq],), deadline=self.deadline, progress=(self.next_seq, self.total))
         if seq > self.next_seq:
             return self._wait()  # ahead of what we sent: not a valid request, ignore it
-        if not self._retry(now, self.config.timeout_s):
-            return self._fail(self._timeout_error(f"seq {seq} was requested again too often"))
+        # A re-request means the vehicle is alive but lost our item (or its request was
+        # duplicated): answer it and move the deadline. It costs from a separate, larger budget,
+        # so that a lossy link is not cut short, yet a vehicle stuck in a loop still ends.
+        self.rerequests += 1
+        self.total_retries += 1
+        if self.rerequests > self.rerequest_limit:
+            return self._fail(
+                self._timeout_error(f"seq {seq} was requested again too often ({self.rerequests} times)"),
+                send=(self._cancel(),),
+            )
+        self.deadline = now + self.config.timeout_s
         return Step(send=(self.items[seq],), deadline=self.deadline)
 
     def _on_ack(self, ack: MissionAck, now: float) -> Step:
@@ -129,7 +149,8 @@ class UploadMachine(Machine):
                         f"upload of the {type_name(self.mission_type)} list: the autopilot sent ACCEPTED "
                         f"after {self.next_seq} of {self.total} items; the upload is not trustworthy",
                         item=last,
-                    )
+                    ),
+                    send=(self._cancel(),),
                 )
             self.opaque_id = ack.opaque_id
             return self._finish(progress=(self.total, self.total))
@@ -142,17 +163,30 @@ class UploadMachine(Machine):
     def on_timeout(self, now: float) -> Step:
         if self.state is State.WAIT_FIRST_REQUEST:
             if not self._retry(now, self.config.timeout_s):
-                return self._fail(self._timeout_error("no request for the first item after MISSION_COUNT"))
+                return self._fail(
+                    self._timeout_error("no request for the first item after MISSION_COUNT"), send=(self._cancel(),)
+                )
             return Step(send=(self._count(),), deadline=self.deadline)
         if not self._retry(now, self.config.timeout_s):
             if self.state is State.WAIT_ACK:
-                return self._fail(self._timeout_error("all items sent, but no final MISSION_ACK"))
-            return self._fail(
-                self._timeout_error(
-                    f"the autopilot stopped requesting items after {self.next_seq} of {self.total}"
-                )
-            )
+                what = "all items sent, but no final MISSION_ACK"
+            else:
+                what = f"the autopilot stopped requesting items after {self.next_seq} of {self.total}"
+            return self._fail(self._timeout_error(what), send=(self._cancel(),))
+        if self.state is State.WAIT_ACK and self.config.ask_ack_again:
+            # The final ACK may have been lost: PX4 answers a repeated last item with the ACK
+            # again; ArduPilot ignores it (or sends INVALID_SEQUENCE, which is noise there).
+            return Step(send=(self.items[-1],), deadline=self.deadline)
         return self._wait()
+
+    def _cancel(self) -> MissionAck:
+        """The spec's cancel: MISSION_ACK(OPERATION_CANCELLED), so the vehicle goes idle."""
+        return MissionAck(
+            target_system=self.target_system,
+            target_component=self.target_component,
+            result=MissionResult.OPERATION_CANCELLED,
+            mission_type=self.mission_type,
+        )
 
     def _timeout_error(self, what: str) -> TransferTimeout:
         waited = self.config.timeout_s * (self.config.retries + 1)

@@ -113,9 +113,9 @@ def test_count_not_answered_is_retried_then_times_out(kind: str) -> None:
     peer.on_message = lambda m: [] if isinstance(m, MissionRequestList) else None
     with serve(kind, peer) as (link, clock, config):
         with pytest.raises(TransferTimeout, match="no MISSION_COUNT"):
-            client_for(link, clock, config, flavour=Flavour.PX4).download()
+            client_for(link, clock, config, flavour=Flavour.PX4, download_attempts=2).download()
     lists = [m for m in peer.received if isinstance(m, MissionRequestList)]
-    assert len(lists) == config.retries + 1
+    assert len(lists) == 2 * (config.retries + 1)  # two whole attempts
 
 
 def test_item_never_sent_is_re_requested_then_cancelled(kind: str) -> None:
@@ -123,7 +123,7 @@ def test_item_never_sent_is_re_requested_then_cancelled(kind: str) -> None:
     peer.on_message = lambda m: [] if isinstance(m, MissionRequest) and m.seq == 2 else None
     with serve(kind, peer) as (link, clock, config):
         with pytest.raises(TransferTimeout, match="item 2 of 6 never arrived") as caught:
-            client_for(link, clock, config, flavour=Flavour.PX4).download()
+            client_for(link, clock, config, flavour=Flavour.PX4, download_attempts=1).download()
     assert caught.value.item == 2
     assert (
         len([m for m in peer.received if isinstance(m, MissionRequest) and m.seq == 2]) == config.retries + 1
@@ -132,6 +132,22 @@ def test_item_never_sent_is_re_requested_then_cancelled(kind: str) -> None:
         target_system=1, target_component=1, result=MissionResult.OPERATION_CANCELLED,
         src_system=255, src_component=190, mavlink_version=2,
     )  # fmt: skip
+
+
+def test_a_failed_download_is_started_again(kind: str) -> None:
+    peer = ScriptedPeer(lists={0: stored(MISSION, Flavour.PX4)})
+    aborted = {"once": True}
+
+    def abort_once(message):
+        if isinstance(message, MissionRequest) and message.seq == 3 and aborted.pop("once", False):
+            return [MissionAck(target_system=255, target_component=190, result=MissionResult.ERROR)]
+        return None
+
+    peer.on_message = abort_once
+    with serve(kind, peer) as (link, clock, config):
+        mission = client_for(link, clock, config, flavour=Flavour.PX4).download()
+    assert [i.wire_fields() for i in mission.items] == [i.wire_fields() for i in MISSION.items]
+    assert len([m for m in peer.received if isinstance(m, MissionRequestList)]) == 2
 
 
 def test_duplicates_and_unrelated_traffic_do_not_disturb_a_download(kind: str) -> None:

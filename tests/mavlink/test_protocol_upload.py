@@ -67,7 +67,8 @@ def test_count_is_resent_on_timeout_then_gives_up() -> None:
         step = machine.handle(TIMEOUT, now)
         sent.extend(step.send)
     assert step is not None and step.done and isinstance(step.error, TransferTimeout)
-    assert [type(m) for m in sent] == [MissionCount, MissionCount]
+    assert [type(m) for m in sent] == [MissionCount, MissionCount, MissionAck]
+    assert sent[-1].result == MissionResult.OPERATION_CANCELLED  # the spec's cancel  # type: ignore[attr-defined]
     assert "no request for the first item" in str(step.error)
 
 
@@ -78,16 +79,30 @@ def test_early_timeout_call_changes_nothing() -> None:
     assert step.send == () and not step.done and machine.retries_used == 0
 
 
-def test_re_request_is_answered_again_and_counts_as_retry() -> None:
-    machine = UploadMachine(items(3), 0, config=TransferConfig(retries=2))
+def test_re_requests_are_answered_again_until_their_budget_is_spent() -> None:
+    machine = UploadMachine(items(3), 0, config=TransferConfig(retries=2))  # budget 2 * 2
     machine.start(0.0)
     machine.handle(request(0), 0.0)
     machine.handle(request(1), 0.0)
     assert [m.seq for m in machine.handle(request(1), 0.1).send] == [1]  # type: ignore[attr-defined]
     assert [m.seq for m in machine.handle(request(0), 0.2).send] == [0]  # type: ignore[attr-defined]
-    step = machine.handle(request(1), 0.3)
+    assert machine.deadline == pytest.approx(1.7)  # a live vehicle moves the deadline
+    for k in range(2):
+        assert not machine.handle(request(1), 0.3 + k).done
+    step = machine.handle(request(1), 0.5)
     assert step.done and isinstance(step.error, TransferTimeout)
-    assert "requested again too often" in str(step.error)
+    assert "seq 1 was requested again too often (5 times)" in str(step.error)
+    assert isinstance(step.send[0], MissionAck) and step.send[0].result == MissionResult.OPERATION_CANCELLED
+
+
+def test_lost_final_ack_is_asked_for_again_with_the_last_item() -> None:
+    machine = UploadMachine(items(2), 0)
+    machine.start(0.0)
+    machine.handle(request(0), 0.0)
+    machine.handle(request(1), 0.0)
+    step = machine.handle(TIMEOUT, 1.5)
+    assert [m.seq for m in step.send] == [1] and not step.done  # type: ignore[attr-defined]
+    assert machine.handle(ack(), 1.6).error is None
 
 
 def test_retry_counter_restarts_with_each_new_item() -> None:
