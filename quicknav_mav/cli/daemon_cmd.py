@@ -1,10 +1,210 @@
-"""Subcommand module; its owner replaces this with the real command."""
+"""``quicknav-mav daemon``: the companion-computer service (edge layer).
+
+Parses the flags, merges them over the YAML config file (``daemon.config``), reads the
+obstacles and the signing key, installs the SIGTERM/SIGINT handlers (the only place that does)
+and runs the ``Daemon`` on the real clock and a real link.
+
+Signals: the first SIGTERM or SIGINT lets the transfer under way finish (or fail and be
+restored), then exits 0; a second one cuts the transfer, puts the mission read before it back,
+and exits.
+"""
 
 from __future__ import annotations
 
 import argparse
+import logging
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+from types import FrameType
 from typing import Any
+
+from ..daemon.config import FLAVOURS, PLANNERS, DaemonSettings, load_settings
+from ..daemon.lifecycle import StopRequest
+from ..daemon.service import Daemon
+from ..formats import read_obstacles
+from ..mavlink.link import RealClock
+from ..mavlink.link_url import open_link, parse_link_url
+from ..mavlink.signing import SigningConfig, load_signing_config
+from ..mission.obstacles import ObstacleSet
+
+__all__ = ["build_daemon", "register", "run"]
+
+log = logging.getLogger(__name__)
+
+# argparse dest -> settings key, for the flags that may also come from the config file.
+_FLAG_KEYS = (
+    "connect", "obstacles", "obstacles_from_fence", "planner", "altitude", "clearance", "poll_interval",
+    "allow_armed", "once", "dry_run", "sysid", "compid", "target_system", "flavour", "signing_key",
+    "signing_passphrase_file", "require_signing", "signing_state", "link_id",
+)  # fmt: skip
+
+
+def _altitude(text: str) -> float | str:
+    if text == "leg":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is neither metres nor 'leg'") from None
 
 
 def register(subparsers: argparse._SubParsersAction[Any]) -> None:
-    """Adds nothing yet."""
+    """Add ``daemon``."""
+    p = subparsers.add_parser(
+        "daemon",
+        help="companion-computer service: rewrite every mission uploaded to the autopilot",
+        description=(
+            "Watch the autopilot on --connect; rewrite every new mission around the obstacles, upload "
+            "it back (verified) and report with STATUSTEXT. Every flag can also be set in --config FILE "
+            "(YAML; keys are the flag names with underscores; flags win). See docs/daemon.md."
+        ),
+    )
+    p.add_argument(
+        "--connect",
+        metavar="URL",
+        help="link to the autopilot, e.g. udpin:0.0.0.0:14550, serial:/dev/ttyAMA0:921600",
+    )
+    p.add_argument("--obstacles", metavar="FILE", action="append", help="obstacle YAML (repeatable)")
+    p.add_argument(
+        "--obstacles-from-fence",
+        action="store_true",
+        default=None,
+        help="the vehicle's fence exclusion zones are obstacles too",
+    )
+    p.add_argument("--planner", choices=PLANNERS, default=None, help="avoidance planner (default quicknav)")
+    p.add_argument(
+        "--altitude",
+        type=_altitude,
+        metavar="M|leg",
+        help="avoidance waypoint altitude above home (default 10)",
+    )
+    p.add_argument(
+        "--clearance", type=float, metavar="M", help="extra margin around every obstacle, metres (default 0)"
+    )
+    p.add_argument(
+        "--poll-interval", type=float, metavar="S", help="fallback download period, seconds (default 5)"
+    )
+    p.add_argument("--config", metavar="FILE", help="YAML config file (see deploy/daemon.yaml)")
+    p.add_argument(
+        "--allow-armed", action="store_true", default=None, help="also rewrite while the vehicle is armed"
+    )
+    p.add_argument("--once", action="store_true", default=None, help="handle the current mission, then exit")
+    p.add_argument(
+        "--dry-run", action="store_true", default=None, help="report what would be uploaded; upload nothing"
+    )
+    p.add_argument("--sysid", type=int, metavar="N", help="our system id (default 1, the vehicle's)")
+    p.add_argument("--compid", type=int, metavar="N", help="our component id (default 191, onboard computer)")
+    p.add_argument(
+        "--target-system", type=int, metavar="N", help="the autopilot's system id (default: the first found)"
+    )
+    p.add_argument(
+        "--flavour",
+        choices=FLAVOURS,
+        default=None,
+        help="force the mission numbering (default: from HEARTBEAT)",
+    )
+    p.add_argument(
+        "--signing-key", metavar="FILE", help="MAVLink 2 signing key: 32 raw bytes or 64 hex characters"
+    )
+    p.add_argument(
+        "--signing-passphrase-file", metavar="FILE", help="signing passphrase (first line; key = SHA-256)"
+    )
+    p.add_argument(
+        "--require-signing",
+        action="store_true",
+        default=None,
+        help="drop unsigned frames (RADIO_STATUS excepted)",
+    )
+    p.add_argument("--signing-state", metavar="FILE", help="keeps the signing timestamp across restarts")
+    p.add_argument("--link-id", type=int, metavar="N", help="MAVLink 2 signing link id (default 0)")
+    p.set_defaults(handler=run)
+
+
+def settings_from_args(args: argparse.Namespace) -> DaemonSettings:
+    """The settings: defaults, then ``--config``, then the flags given.
+
+    Raises:
+        ConfigError: an unknown key, a bad value, a missing ``connect`` or obstacles.
+    """
+    flags = {key: getattr(args, key, None) for key in _FLAG_KEYS}
+    return load_settings(flags, config_path=getattr(args, "config", None))
+
+
+def read_all_obstacles(paths: tuple[str, ...]) -> ObstacleSet:
+    """Every obstacle file, merged (ids must be unique across files).
+
+    Raises:
+        ObstacleFileError: a file is malformed (names the file and the obstacle).
+    """
+    merged: ObstacleSet | None = None
+    for path in paths:
+        loaded = read_obstacles(path)
+        merged = loaded if merged is None else merged.merged_with(loaded)
+    return merged if merged is not None else ObstacleSet()
+
+
+def signing_from_settings(settings: DaemonSettings) -> SigningConfig | None:
+    """The signing configuration the settings name, or None."""
+    return load_signing_config(
+        key_file=settings.signing_key,
+        passphrase_file=settings.signing_passphrase_file,
+        require_signing=settings.require_signing,
+        state_path=settings.signing_state,
+        link_id=settings.link_id,
+    )
+
+
+def build_daemon(settings: DaemonSettings, stop: StopRequest) -> Daemon:
+    """A ``Daemon`` on the real clock and the link ``settings.connect`` names.
+
+    Raises:
+        ConfigError, ObstacleFileError, SigningError: the user's settings or files are wrong.
+    """
+    parse_link_url(settings.connect)  # a bad URL is a user error now, not a reconnect loop later
+    obstacles = read_all_obstacles(settings.obstacles)
+    signing = signing_from_settings(settings)
+    if signing is not None and settings.signing_state is None:
+        log.warning(
+            "signing without --signing-state: the timestamp restarts from the clock after a reboot",
+            extra={"event": "signing_state_missing"},
+        )
+    return Daemon(
+        settings,
+        obstacles,
+        open_link=lambda: open_link(settings.connect),
+        clock=RealClock(),
+        signing=signing,
+        stop=stop,
+    )
+
+
+@contextmanager
+def _signal_handlers(stop: StopRequest) -> Iterator[None]:
+    """SIGTERM/SIGINT request a stop (a second one forces it) for the duration of the run."""
+
+    def handle(signum: int, frame: FrameType | None) -> None:
+        name = signal.Signals(signum).name
+        stop.request(f"{name} received")
+        log.warning(
+            "%s: %s",
+            name,
+            "cutting the transfer and restoring" if stop.forced else "stopping after the transfer",
+            extra={"event": "signal", "signal": name, "forced": stop.forced},
+        )
+
+    previous = {sig: signal.signal(sig, handle) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``daemon`` handler: returns the exit status."""
+    settings = settings_from_args(args)
+    stop = StopRequest()
+    daemon = build_daemon(settings, stop)
+    with _signal_handlers(stop):
+        return daemon.run()

@@ -49,6 +49,8 @@ __all__ = ["CheckRunner", "Outcome"]
 log = logging.getLogger("quicknav_mav.daemon")
 
 SEVERITY_CRITICAL = 2
+_TRANSIENT_RESULTS = frozenset({MissionResult.ERROR, MissionResult.OPERATION_CANCELLED})
+_MAX_TRANSIENT_FAILURES = 3
 
 
 class Outcome(Enum):
@@ -119,6 +121,7 @@ class CheckRunner:
         self.send_text = send_text
         self.armed = armed
         self._armed_told: str | None = None
+        self._failures: dict[str, int] = {}
 
     def run(self, check: Check) -> CheckReport:
         """Download, compare and, for a new list, rewrite and upload it.
@@ -240,7 +243,15 @@ class CheckRunner:
                 self.watcher.retry()
                 log.warning("upload denied: %s", exc, extra={"event": "denied"})
                 return _with(report, Outcome.RETRY)
-            self.watcher.handled(plan_hash(mission, fence))
+            content = plan_hash(mission, fence)
+            failures = self._failures[content] = self._failures.get(content, 0) + 1
+            # PX4 answers ERROR when its own transfer timer runs out (a lossy link), and a
+            # cancelled transfer is not the list's fault: retry those a few times.
+            if exc.result in _TRANSIENT_RESULTS and failures < _MAX_TRANSIENT_FAILURES:
+                self.watcher.retry()
+                log.warning("upload failed (%d): %s", failures, exc, extra={"event": "upload_failed"})
+                return _with(report, Outcome.RETRY)
+            self.watcher.handled(content)
             self.send_text(
                 StatusText(severity=SEVERITY_WARNING, text=f"QuickNav: upload refused ({exc.result})")
             )

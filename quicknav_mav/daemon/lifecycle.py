@@ -70,6 +70,8 @@ class GuardLink:
         self._beat = beat
         self._stop = stop
         self._next_beat = clock.monotonic()
+        self.last_received = clock.monotonic()
+        """When bytes last arrived (also during transfers the client runs)."""
         self.abortable = True
         """Cut a ``recv`` on a forced stop (off while restoring the original mission)."""
 
@@ -95,7 +97,9 @@ class GuardLink:
             raise LinkClosed("transfer cut: forced shutdown")
         self.beat_if_due()
         wait = min(max(timeout_s, 0.0), max(self._next_beat - self.clock.monotonic(), 0.0))
-        return self.inner.recv(wait)
+        data = self.inner.recv(wait)
+        self.last_received = self.clock.monotonic()
+        return data
 
     def close(self) -> None:
         self.inner.close()

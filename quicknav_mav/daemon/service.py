@@ -216,7 +216,8 @@ class Daemon:
         self.watcher.reset_link()
         while not self.stop.requested:
             now = self.clock.monotonic()
-            if now - session.last_heard > self.settings.reconnect_after:
+            # Silence, not a missed HEARTBEAT: during a transfer the client reads the link.
+            if now - max(session.last_heard, guard.last_received) > self.settings.reconnect_after:
                 raise LinkTimeout(f"no HEARTBEAT from the autopilot in {self.settings.reconnect_after:g} s")
             report = self._maybe_check(session, now)
             if report is not None:
