@@ -83,7 +83,7 @@ class E2ERig:
         return sum(1 for _, peer, result in self.mock.completed if peer.compid == 191 and result == 0)
 
     def stop_daemons(self) -> None:
-        for daemon, thread in self.daemons:
+        for daemon, _ in self.daemons:
             daemon.stop.request("test over")
         for _, thread in self.daemons:
             thread.join(timeout=10)
