@@ -418,9 +418,15 @@ class MissionClient:
 
     def _upload_config(self) -> TransferConfig:
         if self._flavour is Flavour.ARDUPILOT:
-            # ArduPilot's noise (INVALID_SEQUENCE for a duplicate item) is not an error, and an
-            # item it did not ask for is DENIED, so never re-send the last one to get the ACK.
-            return replace(self.config, ignore_invalid_sequence=True, ask_ack_again=False)
+            # ArduPilot's noise (INVALID_SEQUENCE for a duplicate item, DENIED for a stale
+            # download request once our upload holds its lock) is not an error, and an item it
+            # did not ask for is DENIED, so never re-send the last one to get the ACK.
+            return replace(
+                self.config,
+                ignore_invalid_sequence=True,
+                ask_ack_again=False,
+                ignore_denied_once_started=True,
+            )
         return self.config
 
     def _policy(self, flavour: Flavour) -> VerifyPolicy:
@@ -450,7 +456,9 @@ class MissionClient:
         )
         try:
             self._upload_verified(wire, original, flavour, verify=True)
-            return _with_note(error, f"the original {kind} list ({count} items) was uploaded again and verified")
+            return _with_note(
+                error, f"the original {kind} list ({count} items) was uploaded again and verified"
+            )
         except RemoteProtocolError as exc:
             restore_error = exc
         return MissionStateUnknown(

@@ -59,6 +59,10 @@ class TransferConfig:
         ignore_invalid_sequence: treat MISSION_ACK(INVALID_SEQUENCE) during an upload as noise.
             ArduPilot sends it for a duplicated item and keeps going (QGC ignores it too); PX4
             aborts, so there it is an error.
+        ignore_denied_once_started: treat MISSION_ACK(DENIED) as noise once the vehicle has
+            requested an item of our upload. ArduPilot takes its single-writer lock at
+            MISSION_COUNT, so a DENIED after it asked us for items answers something else: a
+            duplicated request of our previous download, which it refuses while receiving.
         ask_ack_again: when the final ACK does not come, send the last item again (PX4 answers
             with the ACK again; ArduPilot answers an item it did not ask for with DENIED, so the
             client turns this off for ArduPilot).
@@ -69,6 +73,7 @@ class TransferConfig:
     retries: int = 5
     ignore_invalid_sequence: bool = False
     ask_ack_again: bool = True
+    ignore_denied_once_started: bool = False
 
     def __post_init__(self) -> None:
         if self.timeout_s <= 0 or self.item_timeout_s <= 0:

@@ -21,7 +21,9 @@ Rules (MAVLink devguide "Upload a Mission", MAVSDK's transfer client, QGroundCon
   a repeated last item with the ACK again).
 * In every state: MISSION_ACK with an error result ends the upload with ``UploadRejected``
   (except INVALID_SEQUENCE when ``ignore_invalid_sequence``, ArduPilot's noise for a duplicate
-  item); ACCEPTED before the last item was sent is a ``RemoteProtocolError``. Spending the
+  item, and DENIED once the vehicle has asked us for items when ``ignore_denied_once_started``:
+  ArduPilot's answer to a stale duplicated download request); ACCEPTED before the last item was
+  sent is a ``RemoteProtocolError``. Spending the
   retries of one step gives ``TransferTimeout``; the counters restart at every new item.
 * When we give up (timeout, protocol violation) we send MISSION_ACK(OPERATION_CANCELLED), the
   spec's cancel, so the vehicle does not stay busy with our dead upload. An error result from
@@ -156,6 +158,8 @@ class UploadMachine(Machine):
             return self._finish(progress=(self.total, self.total))
         if ack.result == MissionResult.INVALID_SEQUENCE and self.config.ignore_invalid_sequence:
             return self._wait()
+        if ack.result == MissionResult.DENIED and self.next_seq and self.config.ignore_denied_once_started:
+            return self._wait()
         return self._fail(
             mission_result_error(ack.result, operation="upload", mission_type=self.mission_type, seq=last)
         )
@@ -164,7 +168,8 @@ class UploadMachine(Machine):
         if self.state is State.WAIT_FIRST_REQUEST:
             if not self._retry(now, self.config.timeout_s):
                 return self._fail(
-                    self._timeout_error("no request for the first item after MISSION_COUNT"), send=(self._cancel(),)
+                    self._timeout_error("no request for the first item after MISSION_COUNT"),
+                    send=(self._cancel(),),
                 )
             return Step(send=(self._count(),), deadline=self.deadline)
         if not self._retry(now, self.config.timeout_s):

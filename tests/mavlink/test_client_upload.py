@@ -317,3 +317,44 @@ def test_bad_bytes_during_upload_are_skipped(kind: str) -> None:
         client = MissionClient(link, clock, config=config, flavour=Flavour.PX4)
         assert client.upload(NEW).verified
     assert client.stats.bad_frames > 0 and client.stats.skipped_bytes > 0
+
+
+def test_px4_busy_at_count_is_waited_out_then_retried(kind: str) -> None:
+    peer = peer_with_original(PX4)
+    refusals = {"left": 1}
+
+    def busy_once(message):
+        if isinstance(message, MissionCount) and refusals["left"]:
+            refusals["left"] -= 1
+            return [MissionAck(result=MissionResult.ERROR, **TO_US)]  # PX4: "Busy"
+        return None
+
+    peer.on_message = busy_once
+    with serve(kind, peer) as (link, clock, config):
+        client = MissionClient(link, clock, config=config, flavour=Flavour.PX4, busy_wait_s=0.3)
+        before = clock.monotonic()
+        report = client.upload(NEW)
+        waited = clock.monotonic() - before
+    assert report.verified and report.attempts == 2 and waited >= 0.3 - 1e-9
+
+
+def test_dead_upload_is_cancelled_for_the_vehicle(kind: str) -> None:
+    peer = peer_with_original(PX4)
+
+    def vanish(message):
+        if isinstance(message, MissionItemInt) and message.seq == 4:
+            peer.receiving = None  # the vehicle silently stops (PX4 goes idle without an ACK)
+            return []
+        return None
+
+    peer.on_message = vanish
+    with serve(kind, peer) as (link, clock, config):
+        client = MissionClient(link, clock, config=config, flavour=Flavour.PX4, attempts=1)
+        with pytest.raises(TransferTimeout, match="stopped requesting items after 5 of 9"):
+            client.upload(NEW)
+    cancels = [
+        m
+        for m in peer.received
+        if isinstance(m, MissionAck) and m.result == MissionResult.OPERATION_CANCELLED
+    ]
+    assert cancels

@@ -198,3 +198,24 @@ def test_misuse_is_a_local_protocol_error() -> None:
     machine.handle(ack(), 0.0)
     with pytest.raises(LocalProtocolError):
         machine.handle(ack(), 0.0)  # finished
+
+
+def test_ardupilot_config_never_pushes_an_unrequested_item() -> None:
+    machine = UploadMachine(items(1), 0, config=TransferConfig(ask_ack_again=False))
+    machine.start(0.0)
+    machine.handle(request(0), 0.0)
+    assert machine.handle(TIMEOUT, 1.5).send == ()
+
+
+def test_denied_after_the_vehicle_asked_for_items_is_noise_when_configured() -> None:
+    config = TransferConfig(ignore_denied_once_started=True)
+    machine = UploadMachine(items(2), 0, config=config)
+    machine.start(0.0)
+    refused = machine.handle(ack(MissionResult.DENIED), 0.0)  # at MISSION_COUNT: a real refusal
+    assert isinstance(refused.error, UploadRejected)
+    machine = UploadMachine(items(2), 0, config=config)
+    machine.start(0.0)
+    machine.handle(request(0), 0.0)
+    assert not machine.handle(ack(MissionResult.DENIED), 0.0).done
+    machine.handle(request(1), 0.0)
+    assert machine.handle(ack(), 0.0).error is None
