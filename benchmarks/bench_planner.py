@@ -17,6 +17,7 @@ shortest <= 500 ms; time about linear in route length at constant density.
 from __future__ import annotations
 
 import argparse
+import gc
 import bisect
 import math
 import random
@@ -141,6 +142,7 @@ def _time(scenario: Scenario, planner: str, repeats: int) -> tuple[RoutePlan, Ti
     cpu: list[float] = []
     route: RoutePlan | None = None
     for _ in range(repeats):
+        gc.collect()  # start each run from a clean heap (the collector stays on while timed)
         t0 = time.perf_counter()
         c0 = time.process_time()
         route = make_planner(scenario.obstacles, planner=planner).plan_route(scenario.waypoints)
@@ -193,7 +195,7 @@ def _scaling(repeats: int, seed: int, largest: int) -> None:
         if n_obs > largest:
             continue
         scenario = generate(n_wp, n_obs, n_obs * ROUTE_M_PER_OBSTACLE, seed=seed + n_obs)
-        reps = max(1, repeats if n_obs <= 1_000 else repeats // 4)
+        reps = max(3, repeats if n_obs <= 1_000 else repeats // 2)
         qn, qn_ms = _time(scenario, "quicknav", reps)
         sp, sp_ms = _time(scenario, "shortest", reps)
         u = qn.unavoided_length_m
