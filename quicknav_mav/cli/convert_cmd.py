@@ -210,7 +210,20 @@ def _read_obstacle_files(paths: list[str]) -> ObstacleSet:
 
 
 def _dump(plan: FlightPlan, output: Path) -> str:
-    return dump_plan(plan) if output.suffix.lower() in PLAN_SUFFIXES else dump_waypoints(plan.mission)
+    """The output's text, rendered before anything is written (so a refusal writes nothing).
+
+    Mirrors ``formats.write_flight_plan``'s choice of list for WPL: the mission, or a plan's
+    only fence or rally list when it has no mission.
+    """
+    if output.suffix.lower() in PLAN_SUFFIXES:
+        return dump_plan(plan)
+    mission = plan.mission
+    if not mission.items and mission.home is None:
+        if plan.fence.items and not plan.rally.items:
+            return dump_waypoints(plan.fence)
+        if plan.rally.items and not plan.fence.items:
+            return dump_waypoints(plan.rally)
+    return dump_waypoints(mission)
 
 
 def _one(args: argparse.Namespace, source: Path, output: Path | None, shared: ObstacleSet) -> _Done:

@@ -303,3 +303,10 @@ def test_an_unstructured_scan_passes_through_when_allowed(
         json.loads((tmp_path / "s.plan").read_text())["mission"]["items"][1]["complexItemType"]
         == "StructureScan"
     )
+
+
+def test_a_fence_file_converts_to_a_fence_file(tmp_path: Path) -> None:
+    fence = CORPUS / "fence/ardupilot__ArduRover_Tests-PolyFenceObjectAvoidance-rover-path-planning-fence.txt"
+    assert main(["convert", str(fence), "-o", str(tmp_path / "fence.waypoints")]) == 0
+    written = read_flight_plan(tmp_path / "fence.waypoints")
+    assert written.fence.items == read_flight_plan(fence).fence.items and len(written.fence.items) == 24
