@@ -19,12 +19,13 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 
 from ..errors import (
     LinkClosed,
     LinkError,
+    LinkTimeout,
     MissionResultError,
     MissionStateUnknown,
     PlanningError,
@@ -51,6 +52,8 @@ log = logging.getLogger("quicknav_mav.daemon")
 SEVERITY_CRITICAL = 2
 _TRANSIENT_RESULTS = frozenset({MissionResult.ERROR, MissionResult.OPERATION_CANCELLED})
 _MAX_TRANSIENT_FAILURES = 3
+RESTORE_BUDGET_S = 20.0
+"""How long a restore after a forced stop may wait for the autopilot to drop the cut upload."""
 
 
 class Outcome(Enum):
@@ -81,6 +84,7 @@ class CheckReport:
     """What a check did, for logs and tests."""
 
     outcome: Outcome
+    at: float = 0.0
     items_before: int = 0
     items_after: int = 0
     inserted: int = 0
@@ -281,10 +285,24 @@ class CheckRunner:
         return _with(report, Outcome.UPLOADED)
 
     def _restore(self, original: Mission) -> None:
-        """After a cut upload: put back the list read at the start of the check, verified."""
+        """After a cut upload: put back the list read at the start of the check, verified.
+
+        ArduPilot keeps the cut upload open (and answers DENIED to a download) until its own
+        8 s timeout; ``MissionClient.upload`` always reads the vehicle's list first, so the
+        restore waits for that, within ``RESTORE_BUDGET_S``.
+        """
         self.guard.abortable = False
+        clock = self.client.clock
+        deadline = clock.monotonic() + RESTORE_BUDGET_S
         try:
-            current = self.client.download(MissionType.MISSION)
+            while True:
+                try:
+                    current = self.client.download(MissionType.MISSION)
+                    break
+                except MissionResultError as exc:
+                    if exc.result != MissionResult.DENIED or clock.monotonic() >= deadline:
+                        raise
+                    self._wait(1.0)
             if plan_hash(current, None) == plan_hash(original, None):
                 log.warning(
                     "upload cut by shutdown; the vehicle still has its mission", extra={"event": "aborted"}
@@ -303,9 +321,19 @@ class CheckRunner:
         finally:
             self.guard.abortable = True
 
+    def _wait(self, seconds: float) -> None:
+        """Let ``seconds`` pass on the link's clock, reading (and dropping) what arrives."""
+        clock = self.client.clock
+        until = clock.monotonic() + seconds
+        while clock.monotonic() < until:
+            try:
+                self.client.connection.recv(until - clock.monotonic())
+            except LinkTimeout:
+                pass
+
 
 def _with(report: CheckReport, outcome: Outcome) -> CheckReport:
-    return CheckReport(outcome, report.items_before, report.items_after, report.inserted, report.added_m)
+    return replace(report, outcome=outcome)
 
 
 def _reasons(check: Check) -> str:

@@ -24,7 +24,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ..errors import EXIT_LINK, EXIT_USER, LinkClosed, LinkError, LinkTimeout
 from ..mavlink.client import MissionClient
@@ -259,7 +259,7 @@ class Daemon:
         if check is None:
             return None
         self.stats.checks += 1
-        report = session.runner.run(check)
+        report = replace(session.runner.run(check), at=check.at)
         self.stats.outcomes.append(report)
         if report.outcome is Outcome.ARMED:
             pass  # no back-off: disarming triggers the next check

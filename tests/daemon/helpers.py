@@ -93,17 +93,21 @@ class FakeRig:
 
 
 @contextmanager
-def fake_rig(flavour: str = "ardupilot", mission: Mission | None = None, **kwargs: Any) -> Iterator[FakeRig]:
+def fake_rig(
+    flavour: str = "ardupilot", mission: Mission | None = None, *, companions: int = 1, **kwargs: Any
+) -> Iterator[FakeRig]:
+    """``companions`` > 1 gives the daemon a fresh port for each reconnection."""
     clock = FakeClock()
     gcs, gcs_port = memory_link_pair(clock, names=("gcs", "telem1"))
-    companion, companion_port = memory_link_pair(clock, names=("companion", "telem2"))
-    mock = MockAutopilot([gcs_port, companion_port], clock, flavour=flavour, mission=mission, **kwargs)
+    pairs = [memory_link_pair(clock, names=(f"companion{k}", f"telem{k + 2}")) for k in range(companions)]
+    ports = [gcs_port, *(port for _, port in pairs)]
+    mock = MockAutopilot(ports, clock, flavour=flavour, mission=mission, **kwargs)
     driver = drive_on_fake_clock(mock, clock)
     try:
-        yield FakeRig(clock, mock, gcs, [companion])
+        yield FakeRig(clock, mock, gcs, [link for link, _ in pairs])
     finally:
         driver.stop()
-        for link in (gcs, gcs_port, companion, companion_port):
+        for link in (gcs, *ports, *(link for link, _ in pairs)):
             link.close()
 
 

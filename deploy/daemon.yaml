@@ -1,0 +1,31 @@
+# quicknav-mav daemon: example configuration (docs/daemon.md lists every key).
+# Install as /etc/quicknav-mav/daemon.yaml; relative paths are relative to this file.
+# Every key is also a flag (--poll-interval for poll_interval); flags win over this file.
+
+# The autopilot's companion port. A Raspberry Pi on TELEM2 of a Pixhawk:
+connect: serial:/dev/ttyAMA0:921600
+# Behind mavlink-router instead (then the daemon also sees the ground station's uploads):
+# connect: udpin:127.0.0.1:14551
+
+# Known obstacles (one or more YAML files), and/or the vehicle's own fence exclusion zones.
+obstacles:
+  - obstacles.yaml
+obstacles_from_fence: false
+
+planner: quicknav        # quicknav (the paper's algorithm) or shortest
+altitude: 10             # avoidance waypoints, metres above home (or "leg")
+clearance: 2             # metres added around every obstacle (>= the waypoint radius)
+
+poll_interval: 5         # fallback download-and-compare, seconds (ArduPilot needs it)
+idle: 0.5                # quiet time on the mission protocol before reading, seconds
+allow_armed: false       # never touch the mission of an armed vehicle
+dry_run: false           # true: only report what would be uploaded
+
+sysid: 1                 # a companion computer shares the vehicle's system id
+compid: 191              # MAV_COMP_ID_ONBOARD_COMPUTER
+
+# MAVLink 2 signing (the same key as the autopilot's; keep the file mode 0600):
+# signing_key: /etc/quicknav-mav/signing.key
+# require_signing: true
+# signing_state: /var/lib/quicknav-mav/signing-timestamp
+# link_id: 0
