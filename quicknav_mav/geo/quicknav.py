@@ -79,7 +79,7 @@ class QuickNavPlanner:
         self._grid = grid
         # With few boxes a scan of all of them beats walking the grid (Table 1 has <= 44).
         self._all: set[int] | None = set(range(len(boxes))) if len(boxes) <= _SMALL else None
-        self._everything = _AllBoxes(boxes)
+        self._everything = _Corridor(boxes, self._all or set(), 0.0, 0.0, 1.0, 0.0)
 
     def blocking(self, ax: float, ay: float, bx: float, by: float) -> list[int]:
         """Indices of the boxes whose interior the segment a-b enters, in index order."""
@@ -95,20 +95,21 @@ class QuickNavPlanner:
         """Plan the leg s-g; raises :class:`GreedyFailure` when the greedy rule cannot."""
         boxes = self._boxes
         if self._all is not None:
-            x0, x1 = (sx, gx) if sx <= gx else (gx, sx)
-            y0, y1 = (sy, gy) if sy <= gy else (gy, sy)
-            first = [
-                b
-                for b, box in enumerate(boxes)
-                if not (box[0] >= x1 or box[2] <= x0 or box[1] >= y1 or box[3] <= y0)
-                and hits_box(sx, sy, gx, gy, box)
-            ]
-            local: _Corridor = self._everything
+            local = self._everything
             radius = math.inf
         else:
             radius = self._grid.cell_m
             local = self._corridor(sx, sy, gx, gy, radius)
-            first = [b for b, box in local.near(0.0, local.length) if hits_box(sx, sy, gx, gy, box)]
+        ts = (sx - local.ox) * local.ux + (sy - local.oy) * local.uy
+        tg = (gx - local.ox) * local.ux + (gy - local.oy) * local.uy
+        x0, x1 = (sx, gx) if sx <= gx else (gx, sx)
+        y0, y1 = (sy, gy) if sy <= gy else (gy, sy)
+        first = [
+            b
+            for b, box in (local.near(ts, tg) if ts <= tg else local.near(tg, ts))
+            if not (box[0] >= x1 or box[2] <= x0 or box[1] >= y1 or box[3] <= y0)
+            and hits_box(sx, sy, gx, gy, box)
+        ]
         if not first:
             return LegSolution([(sx, sy), (gx, gy)], [], [])
         need = 0.0
@@ -140,8 +141,8 @@ class QuickNavPlanner:
             hit_any = False
             x0, x1 = (px, dx_) if px <= dx_ else (dx_, px)
             y0, y1 = (py, dy_) if py <= dy_ else (dy_, py)
-            tp = (px - sx) * local.ux + (py - sy) * local.uy
-            td = (dx_ - sx) * local.ux + (dy_ - sy) * local.uy
+            tp = (px - local.ox) * local.ux + (py - local.oy) * local.uy
+            td = (dx_ - local.ox) * local.ux + (dy_ - local.oy) * local.uy
             for b, box in local.near(tp, td) if tp <= td else local.near(td, tp):
                 if box[0] >= x1 or box[2] <= x0 or box[1] >= y1 or box[3] <= y0:
                     continue
@@ -191,16 +192,19 @@ class _Corridor:
     """The boxes near one leg, sorted by where they start along the leg's direction.
 
     A sub-leg between parameters t0 <= t1 (metres along the leg from its start) can only meet
-    boxes whose projection [lo, hi] overlaps [t0, t1]: bisect on ``lo`` bounds the scan.
+    boxes whose projection [lo, hi] overlaps [t0, t1]: bisect on ``lo`` bounds the scan. With
+    few boxes in all, one such list along the x axis serves every leg.
     """
 
-    __slots__ = ("boxes", "length", "los", "ux", "uy", "widest")
+    __slots__ = ("boxes", "length", "los", "ox", "oy", "ux", "uy", "widest")
 
     def __init__(
         self, boxes: Sequence[BoxTuple], found: set[int], sx: float, sy: float, gx: float, gy: float
     ) -> None:
         length = math.hypot(gx - sx, gy - sy)
         self.length = length
+        self.ox = sx
+        self.oy = sy
         self.ux = (gx - sx) / length if length > 0 else 1.0
         self.uy = (gy - sy) / length if length > 0 else 0.0
         ax = abs(self.ux)
@@ -223,18 +227,3 @@ class _Corridor:
         lo = bisect_left(self.los, t0 - self.widest)
         hi = bisect_right(self.los, t1 + 1e-6)
         return self.boxes[lo:hi]
-
-
-class _AllBoxes(_Corridor):
-    """Every box, unsorted: for a handful of boxes the bisection costs more than it saves."""
-
-    def __init__(self, boxes: Sequence[BoxTuple]) -> None:  # noqa: D107
-        self.boxes = list(enumerate(boxes))
-        self.length = math.inf
-        self.ux = 1.0
-        self.uy = 0.0
-        self.los = []
-        self.widest = 0.0
-
-    def near(self, t0: float, t1: float) -> list[tuple[int, BoxTuple]]:
-        return self.boxes
