@@ -21,7 +21,9 @@ What an upload does, in order (``upload``):
    (``UploadRejected`` with its ``.result``, ``TransferTimeout``, ``VerifyMismatch``...) and its
    message ends with what became of the vehicle's list.
 
-DENIED is raised at once without touching anything, so that a daemon can back off and retry.
+DENIED at MISSION_COUNT is raised at once ("nothing was changed"), so that a daemon can back
+off and retry. A DENIED after items were sent (ArduPilot may have truncated and half-written its
+list by then) goes through step 7 like any other final failure.
 
 Incoming messages count only if they come from ``target_system``/``target_component`` and are
 addressed to us (or broadcast): other vehicles, other components and other ground stations'
@@ -205,7 +207,7 @@ class MissionClient:
             LinkTimeout: no HEARTBEAT from the target within ``heartbeat_timeout_s``.
         """
         if self._flavour is None:
-            heartbeat = self.wait_heartbeat()
+            heartbeat = self.heartbeat or self.wait_heartbeat()
             self._flavour = Flavour.from_autopilot(heartbeat.autopilot)
             log.info("HEARTBEAT.autopilot %d: %s numbering", heartbeat.autopilot, self._flavour.value)
         return self._flavour
@@ -363,7 +365,8 @@ class MissionClient:
         try:
             attempts, opaque_id, read_back = self._upload_verified(wire, expected, flavour, verify=verify)
         except MissionResultError as exc:
-            if exc.result == MissionResult.DENIED:
+            if exc.result == MissionResult.DENIED and exc.item is None:
+                # Refused at MISSION_COUNT: no autopilot changes anything before it takes a COUNT.
                 raise _with_note(exc, "nothing was changed; retry when the other transfer is over") from exc
             raise self._recover(original, exc, flavour) from exc
         except RemoteProtocolError as exc:

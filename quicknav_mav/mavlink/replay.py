@@ -26,8 +26,9 @@ from dataclasses import dataclass, field
 
 from ..errors import LinkClosed, LinkTimeout
 from ..mission.model import Mission, MissionType
+from .connection import PacketTap
 from .download import DownloadMachine
-from .link import Clock, FakeClock
+from .link import Clock, FakeClock, Link
 from .messages import (
     Heartbeat,
     MavAutopilot,
@@ -43,7 +44,7 @@ from .protocol_base import TransferConfig
 from .tlog import TlogRecord, TlogStats, iter_tlog_records
 from .wire_items import Flavour, mission_from_wire
 
-__all__ = ["ReplayLink", "Transfer", "find_transfers", "read_records", "replay_download"]
+__all__ = ["RecordingLink", "ReplayLink", "Transfer", "find_transfers", "read_records", "replay_download"]
 
 _US = 1e-6
 
@@ -290,3 +291,35 @@ def replay_download(transfer: Transfer, *, config: TransferConfig | None = None)
     if not step.done:
         raise ValueError("the recorded download ended before the machine had every item")
     return mission_from_wire(machine.items, transfer.flavour, MissionType(transfer.mission_type))
+
+
+class RecordingLink:
+    """A ``Link`` that records every chunk both ways into a packet tap (a ``TlogWriter``).
+
+    Put it around an autopilot's port to record what a third-party ground station and the
+    autopilot said to each other (``tools/record_fixtures.py`` does). One chunk is one frame on
+    every datagram link; on a stream link a record may hold a partial frame, so record datagrams.
+    """
+
+    def __init__(self, inner: Link, tap: PacketTap) -> None:
+        self.inner = inner
+        self.tap = tap
+
+    def __repr__(self) -> str:
+        return f"RecordingLink({self.inner!r})"
+
+    @property
+    def closed(self) -> bool:
+        return self.inner.closed
+
+    def send(self, data: bytes) -> None:
+        self.inner.send(data)
+        self.tap.record(data, outgoing=True)
+
+    def recv(self, timeout_s: float) -> bytes:
+        data = self.inner.recv(timeout_s)
+        self.tap.record(data, outgoing=False)
+        return data
+
+    def close(self) -> None:
+        self.inner.close()

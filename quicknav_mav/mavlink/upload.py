@@ -21,9 +21,11 @@ Rules (MAVLink devguide "Upload a Mission", MAVSDK's transfer client, QGroundCon
   a repeated last item with the ACK again).
 * In every state: MISSION_ACK with an error result ends the upload with ``UploadRejected``
   (except INVALID_SEQUENCE when ``ignore_invalid_sequence``, ArduPilot's noise for a duplicate
-  item, and DENIED once the vehicle has asked us for items when ``ignore_denied_once_started``:
-  ArduPilot's answer to a stale duplicated download request); ACCEPTED before the last item was
-  sent is a ``RemoteProtocolError``. Spending the
+  item). With ``ignore_denied_once_started``, a DENIED after the vehicle asked us for items is
+  held: ArduPilot sends it for a stale duplicated download request while our upload holds its
+  lock. If the vehicle goes on requesting, it was noise; if it is silent for ``timeout_s``, the
+  upload fails with that DENIED. ACCEPTED before the last item was sent is a
+  ``RemoteProtocolError``. Spending the
   retries of one step gives ``TransferTimeout``; the counters restart at every new item.
 * When we give up (timeout, protocol violation) we send MISSION_ACK(OPERATION_CANCELLED), the
   spec's cancel, so the vehicle does not stay busy with our dead upload. An error result from
@@ -88,6 +90,7 @@ class UploadMachine(Machine):
         self.next_seq = 0  # the next seq not yet sent
         self.opaque_id = 0
         self.rerequests = 0  # re-requests since the last new item
+        self.pending_denied = False  # a DENIED came after the vehicle asked for items
         self.rerequest_limit = 2 * self.config.retries
 
     @property
@@ -112,6 +115,7 @@ class UploadMachine(Machine):
 
     def _on_request(self, request: MissionRequest, now: float) -> Step:
         seq = request.seq
+        self.pending_denied = False  # the vehicle is still with us
         if seq >= self.total:
             return self._fail(
                 RemoteProtocolError(
@@ -159,12 +163,24 @@ class UploadMachine(Machine):
         if ack.result == MissionResult.INVALID_SEQUENCE and self.config.ignore_invalid_sequence:
             return self._wait()
         if ack.result == MissionResult.DENIED and self.next_seq and self.config.ignore_denied_once_started:
+            # Most likely the answer to a stale request: go on if the vehicle does, and fail with
+            # this DENIED if it falls silent for one timeout.
+            self.pending_denied = True
+            self.deadline = now + self.config.timeout_s
             return self._wait()
         return self._fail(
             mission_result_error(ack.result, operation="upload", mission_type=self.mission_type, seq=last)
         )
 
     def on_timeout(self, now: float) -> Step:
+        if self.pending_denied:
+            last = self.next_seq - 1
+            return self._fail(
+                mission_result_error(
+                    MissionResult.DENIED, operation="upload", mission_type=self.mission_type, seq=last
+                ),
+                send=(self._cancel(),),
+            )
         if self.state is State.WAIT_FIRST_REQUEST:
             if not self._retry(now, self.config.timeout_s):
                 return self._fail(

@@ -164,12 +164,33 @@ def test_every_nack_is_an_upload_rejected_with_its_result(result: MissionResult)
     error = caught.value
     assert error.result == result and result.name in str(error) and error.exit_status == 3
     counts = len([m for m in peer.received if isinstance(m, MissionCount)])
-    if result == MissionResult.DENIED:
-        assert counts == 1 and "nothing was changed" in str(error)
+    if result == MissionResult.DENIED:  # after items were sent: the vehicle may have changed
+        assert counts == 1 and "still has its original MISSION list (4 items)" in str(error)
     elif result in FINAL:
         assert counts == 1 and "still has its original MISSION list (4 items)" in str(error)
     else:  # INVALID_SEQUENCE, OPERATION_CANCELLED: worth another attempt
         assert counts == 3
+
+
+def test_denied_at_count_changes_nothing_and_is_raised_at_once(kind: str) -> None:
+    peer = peer_with_original(ARDUPILOT)
+    peer.on_message = lambda m: (
+        [MissionAck(result=MissionResult.DENIED, **TO_US)] if isinstance(m, MissionCount) else None
+    )
+    with serve(kind, peer) as (link, clock, config):
+        with pytest.raises(UploadRejected, match="DENIED.*nothing was changed") as caught:
+            MissionClient(link, clock, config=config).upload(NEW)
+    assert caught.value.result == MissionResult.DENIED
+    assert len([m for m in peer.received if isinstance(m, MissionCount)]) == 1
+
+
+def test_ardupilot_stale_denied_mid_upload_is_noise(kind: str) -> None:
+    peer = peer_with_original(ARDUPILOT, legacy_requests=True)
+    denied = MissionAck(result=MissionResult.DENIED, **TO_US)
+    peer.on_send = lambda m: [denied, m] if isinstance(m, MissionRequest) and m.seq == 3 else [m]
+    with serve(kind, peer) as (link, clock, config):
+        report = MissionClient(link, clock, config=config).upload(NEW)
+    assert report.verified and report.attempts == 1
 
 
 def test_ardupilot_invalid_sequence_noise_does_not_fail_the_upload(kind: str) -> None:

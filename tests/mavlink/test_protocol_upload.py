@@ -217,5 +217,12 @@ def test_denied_after_the_vehicle_asked_for_items_is_noise_when_configured() -> 
     machine.start(0.0)
     machine.handle(request(0), 0.0)
     assert not machine.handle(ack(MissionResult.DENIED), 0.0).done
-    machine.handle(request(1), 0.0)
+    machine.handle(request(1), 0.0)  # the vehicle goes on: the DENIED was for something else
     assert machine.handle(ack(), 0.0).error is None
+    silent = UploadMachine(items(3), 0, config=config)
+    silent.start(0.0)
+    silent.handle(request(0), 0.0)
+    silent.handle(ack(MissionResult.DENIED), 0.5)
+    step = silent.handle(TIMEOUT, 2.0)  # the vehicle stopped: the DENIED was meant
+    assert isinstance(step.error, UploadRejected) and step.error.result == MissionResult.DENIED
+    assert step.error.item == 0
