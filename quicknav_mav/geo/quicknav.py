@@ -138,6 +138,7 @@ class QuickNavPlanner:
             if steps > budget:
                 raise GreedyFailure("budget", detected)
             candidates: list[tuple[float, int, int, float, float]] = []
+            new_hits: list[tuple[float, int]] = []
             hit_any = False
             x0, x1 = (px, dx_) if px <= dx_ else (dx_, px)
             y0, y1 = (py, dy_) if py <= dy_ else (dy_, py)
@@ -151,7 +152,14 @@ class QuickNavPlanner:
                 hit_any = True
                 if b not in seen_detected:
                     seen_detected.add(b)
-                    detected.append(b)
+                    # Reported in flight order: where along this sub-leg the box's centre lies.
+                    new_hits.append(
+                        (
+                            ((box[0] + box[2]) - px - px) * (dx_ - px)
+                            + ((box[1] + box[3]) - py - py) * (dy_ - py),
+                            b,
+                        )
+                    )
                 ks = intercepted_half_diagonals(px, py, dx_, dy_, box)
                 if not ks:
                     ks = [1, 2, 3, 4]  # numerical guard: the interior is entered, so some f_k is
@@ -161,6 +169,9 @@ class QuickNavPlanner:
                         continue
                     d2 = (cx - px) ** 2 + (cy - py) ** 2
                     candidates.append((d2, k, b, cx, cy))
+            if new_hits:
+                new_hits.sort()
+                detected.extend(b for _, b in new_hits)
             if not hit_any:
                 # Lemma 2 holds for this sub-leg: fly it.
                 stack.pop()
