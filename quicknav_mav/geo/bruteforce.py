@@ -28,7 +28,7 @@ from ..errors import PlannerLimitError
 from .boxes import GridIndex
 from .segment import hits_box
 from .shapes import PLAN_EPS_M
-from .shortest import LegSolution
+from .shortest import LegSolution, _flight_order
 
 __all__ = ["BruteForcePlanner", "MAX_BOXES", "MAX_CANDIDATES", "MAX_STEPS"]
 
@@ -146,5 +146,5 @@ class BruteForcePlanner:
             return None
         points = [(sx, sy)] + [(xs[c], ys[c]) for c in best_seq] + [(gx, gy)]
         corners = [(cands[c][2], cands[c][3]) for c in best_seq]
-        detected = sorted(set(candidate_boxes))
+        detected = _flight_order(set(candidate_boxes), self._boxes, sx, sy, gx, gy)
         return LegSolution(points, corners, detected)

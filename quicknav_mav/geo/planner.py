@@ -78,7 +78,7 @@ class LegPlan:
         start, goal: the leg's ends, metres.
         path: start, the inserted points in flight order, goal.
         inserted: the inserted points (``path[1:-1]``) with the box corner each came from.
-        detected: ids of the obstacles the planner found in the leg's way, in detection order.
+        detected: ids of the obstacles the planner found in the leg's way, in flight order.
         length_m: length of ``path``; straight_length_m: length of start-goal.
         fallback: True when QuickNav (or bruteforce) could not clear this leg and ``shortest``
             planned it; fallback_reason says why ("loop", "dead end", "budget",

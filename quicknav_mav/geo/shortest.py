@@ -161,7 +161,7 @@ class ShortestPlanner:
                     if o not in local and hits_box(ax, ay, bx, by, self._boxes[o]):
                         new.add(o)
             if not new:
-                detected = sorted(set(first) | {b for b, _ in corners})
+                detected = _flight_order(set(first) | {b for b, _ in corners}, self._boxes, sx, sy, gx, gy)
                 return LegSolution(points, corners, detected)
             for b in new:
                 local.update(self._touching(b))
@@ -262,3 +262,18 @@ class ShortestPlanner:
         points = [(xs[i], ys[i]) for i in chain]
         corners = [kind[i] for i in chain[1:-1]]
         return points, corners
+
+
+def _flight_order(
+    found: set[int], boxes: Sequence[BoxTuple], sx: float, sy: float, gx: float, gy: float
+) -> list[int]:
+    """Box indices sorted by where their centres lie along the leg s-g (then by index)."""
+    dx = gx - sx
+    dy = gy - sy
+    return sorted(
+        found,
+        key=lambda b: (
+            ((boxes[b][0] + boxes[b][2]) - 2 * sx) * dx + ((boxes[b][1] + boxes[b][3]) - 2 * sy) * dy,
+            b,
+        ),
+    )
