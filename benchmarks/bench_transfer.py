@@ -17,7 +17,8 @@ Measured, per client: wall time of upload + download of the same ``--items`` way
 (``time.perf_counter``), median of the successful repetitions. Ours is timed as
 ``upload(mission, verify=False)`` + ``download()``; its upload also reads the (empty) list on
 the vehicle first, which it keeps to restore on failure. "ours, verified" adds the read-back
-that our upload always does in the product. Target: ours at least as fast as MAVSDK.
+that our upload always does in the product; "ours, 10 retries" (lossy levels) is ours with twice
+MAVSDK's fixed retry count. Target: ours at least as fast as MAVSDK.
 """
 
 from __future__ import annotations
@@ -42,6 +43,9 @@ from quicknav_mav.mavlink.link_udp import UdpLink
 from quicknav_mav.mavlink.protocol import TransferConfig
 from quicknav_mav.mavlink.wire_items import Flavour, mission_to_wire
 from quicknav_mav.testing.reliability import make_mission
+
+PATIENT_RETRIES = 10
+"""MAVSDK's 5 retries per step are fixed; ours are a setting. This row shows what 10 buy."""
 
 
 @dataclass
@@ -106,12 +110,17 @@ def run_level(loss: float, *, items: int, repeat: int, timeout_s: float, flavour
     wire = mission_to_wire(mission, flavour, target_system=1, target_component=1)
     config = TransferConfig(timeout_s=timeout_s, item_timeout_s=timeout_s) if loss else TransferConfig()
     ours, verified, theirs = Result("ours", loss), Result("ours, verified", loss), Result("MAVSDK", loss)
+    patient = Result(f"ours, {PATIENT_RETRIES} retries", loss)
     with _mock_process(
         [ours_port, mavsdk_port], flavour=flavour, items=items, loss=loss, timeout_s=timeout_s
     ):
         link = UdpLink.connect("127.0.0.1", ours_port)
         try:
             mine = MissionClient(link, clock, config=config, heartbeat_timeout_s=15.0)
+            more = TransferConfig(
+                timeout_s=config.timeout_s, item_timeout_s=config.item_timeout_s, retries=PATIENT_RETRIES
+            )
+            patient_client = MissionClient(link, clock, flavour=flavour, config=more)
             if mine.flavour is not flavour:
                 raise RuntimeError(f"the mock says it is {mine.flavour.value}, not {flavour.value}")
             mavsdk_timeout = timeout_s if loss else 0.5
@@ -124,24 +133,27 @@ def run_level(loss: float, *, items: int, repeat: int, timeout_s: float, flavour
                     gcs.mission.upload_mission(raw)
                     gcs.mission.download_mission()
 
-                def with_ours(verify: bool) -> Callable[[], None]:
+                def with_ours(client: MissionClient, verify: bool) -> Callable[[], None]:
                     def run() -> None:
-                        mine.upload(mission, verify=verify)
-                        mine.download()
+                        client.upload(mission, verify=verify)
+                        client.download()
 
                     return run
 
+                runs = [
+                    (with_mavsdk, theirs),
+                    (with_ours(mine, False), ours),
+                    (with_ours(mine, True), verified),
+                ]
+                if loss:
+                    runs.append((with_ours(patient_client, False), patient))
                 for _ in range(repeat):
-                    for action, result in (
-                        (with_mavsdk, theirs),
-                        (with_ours(False), ours),
-                        (with_ours(True), verified),
-                    ):
+                    for action, result in runs:
                         mine.clear()  # every run starts from an empty vehicle
                         _timed(action, result)
         finally:
             link.close()
-    return [ours, verified, theirs]
+    return [ours, verified, patient, theirs] if loss else [ours, verified, theirs]
 
 
 def _fmt(seconds: float | None) -> str:
@@ -161,7 +173,9 @@ def report(results: Sequence[Result], *, items: int, repeat: int, timeout_s: flo
         by_level.setdefault(r.loss, {})[r.client] = r
     for loss, level in sorted(by_level.items()):
         base = level["MAVSDK"].median_s
-        for name in ("ours", "ours, verified", "MAVSDK"):
+        for name in ("ours", "ours, verified", f"ours, {PATIENT_RETRIES} retries", "MAVSDK"):
+            if name not in level:
+                continue
             r = level[name]
             ratio = (
                 "" if name == "MAVSDK" or base is None or r.median_s is None else f"{r.median_s / base:.2f}"
@@ -172,7 +186,7 @@ def report(results: Sequence[Result], *, items: int, repeat: int, timeout_s: flo
             )
     failures = [f"- {r.client} at {r.loss:.0%}: {f}" for r in results for f in r.failures]
     if failures:
-        lines += ["", "Failures (each is a typed error after the retries ran out):", *failures]
+        lines += ["", "Failures (each client's own error once its retries ran out):", *failures]
     return "\n".join(lines)
 
 
