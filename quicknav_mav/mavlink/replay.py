@@ -154,8 +154,13 @@ class Transfer:
 
     @property
     def completed(self) -> bool:
-        """An ACCEPTED final ACK, and every announced item seen."""
-        if self.result != MissionResult.ACCEPTED or self.count is None:
+        """Every announced item seen, and an ACCEPTED final ACK (a download may lack the ACK:
+        MAVProxy never sends one after reading a list)."""
+        if self.count is None:
+            return False
+        if self.direction == "download" and self.result is None:
+            return all(seq in self.items for seq in range(self.count))
+        if self.result != MissionResult.ACCEPTED:
             return False
         return self.direction == "clear" or all(seq in self.items for seq in range(self.count))
 
@@ -313,8 +318,10 @@ class RecordingLink:
         return self.inner.closed
 
     def send(self, data: bytes) -> None:
-        self.inner.send(data)
+        # Record first: the answer may be received (and recorded by another thread) before
+        # ``send`` returns, and the log must keep cause before effect.
         self.tap.record(data, outgoing=True)
+        self.inner.send(data)
 
     def recv(self, timeout_s: float) -> bytes:
         data = self.inner.recv(timeout_s)

@@ -23,8 +23,8 @@ Rules (MAVLink devguide "Upload a Mission", MAVSDK's transfer client, QGroundCon
   (except INVALID_SEQUENCE when ``ignore_invalid_sequence``, ArduPilot's noise for a duplicate
   item). With ``ignore_denied_once_started``, a DENIED after the vehicle asked us for items is
   held: ArduPilot sends it for a stale duplicated download request while our upload holds its
-  lock. If the vehicle goes on requesting, it was noise; if it is silent for ``timeout_s``, the
-  upload fails with that DENIED. ACCEPTED before the last item was sent is a
+  lock. If the vehicle goes on requesting, it was noise; if it falls silent until the retries
+  are spent, the upload fails with that DENIED rather than a timeout. ACCEPTED before the last item was sent is a
   ``RemoteProtocolError``. Spending the
   retries of one step gives ``TransferTimeout``; the counters restart at every new item.
 * When we give up (timeout, protocol violation) we send MISSION_ACK(OPERATION_CANCELLED), the
@@ -164,16 +164,15 @@ class UploadMachine(Machine):
             return self._wait()
         if ack.result == MissionResult.DENIED and self.next_seq and self.config.ignore_denied_once_started:
             # Most likely the answer to a stale request: go on if the vehicle does, and fail with
-            # this DENIED if it falls silent for one timeout.
+            # this DENIED (not a timeout) if it falls silent for good.
             self.pending_denied = True
-            self.deadline = now + self.config.timeout_s
             return self._wait()
         return self._fail(
             mission_result_error(ack.result, operation="upload", mission_type=self.mission_type, seq=last)
         )
 
     def on_timeout(self, now: float) -> Step:
-        if self.pending_denied:
+        if self.pending_denied and self.retries_used >= self.config.retries:
             last = self.next_seq - 1
             return self._fail(
                 mission_result_error(

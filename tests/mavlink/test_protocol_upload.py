@@ -223,6 +223,8 @@ def test_denied_after_the_vehicle_asked_for_items_is_noise_when_configured() -> 
     silent.start(0.0)
     silent.handle(request(0), 0.0)
     silent.handle(ack(MissionResult.DENIED), 0.5)
-    step = silent.handle(TIMEOUT, 2.0)  # the vehicle stopped: the DENIED was meant
+    for k in range(1, 6):
+        assert not silent.handle(TIMEOUT, 1.5 * k).done  # waits as long as for any silence
+    step = silent.handle(TIMEOUT, 9.0)  # the vehicle stopped for good: the DENIED was meant
     assert isinstance(step.error, UploadRejected) and step.error.result == MissionResult.DENIED
     assert step.error.item == 0
