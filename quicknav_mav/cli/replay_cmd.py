@@ -1,10 +1,169 @@
-"""Subcommand module; its owner replaces this with the real command."""
+"""``quicknav-mav replay LOG.tlog``: the mission transfers in a recorded log, rebuilt and rewritten.
+
+Edge layer. Reads the log through ``mavlink.replay`` (corrupt records are skipped and counted),
+lists every transfer (direction, mission type, item count, completed or not), rebuilds the list
+each completed transfer carried, and, with ``--obstacles``, rewrites it and reports per mission.
+Writes nothing. Exit status 0, or 2 for an unreadable log or obstacle file.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 from typing import Any
+
+from ..errors import PlanningError, UserInputError
+from ..formats import read_obstacles
+from ..mavlink.messages import MissionResult
+from ..mavlink.replay import Transfer, find_transfers, read_records
+from ..mavlink.tlog import TlogStats
+from ..mission.model import MissionType
+from ..mission.obstacles import ObstacleSet
+from ..rewrite import rewrite_mission
+
+__all__ = ["register", "run"]
 
 
 def register(subparsers: argparse._SubParsersAction[Any]) -> None:
-    """Adds nothing yet."""
+    """Add ``replay``."""
+    p = subparsers.add_parser(
+        "replay",
+        help="list and rebuild the mission transfers in a .tlog, and rewrite them",
+        description=(
+            "List every mission transfer in a recorded telemetry log (direction, mission type, item "
+            "count, completed or not), rebuild the missions, and with --obstacles rewrite each one."
+        ),
+    )
+    p.add_argument(
+        "log", metavar="LOG.tlog", help="telemetry log (MAVProxy, QGroundControl, Mission Planner)"
+    )
+    p.add_argument(
+        "--obstacles", metavar="FILE", action="append", help="obstacle YAML to rewrite against (repeatable)"
+    )
+    p.add_argument("--planner", choices=("quicknav", "shortest"), default="quicknav")
+    p.add_argument("--altitude", type=float, default=10.0, metavar="M", help="avoidance altitude above home")
+    p.add_argument("--clearance", type=float, default=0.0, metavar="M")
+    p.add_argument("--json", action="store_true", help="one JSON document on stdout")
+    p.set_defaults(handler=run)
+
+
+def _result_name(result: int | None) -> str | None:
+    if result is None:
+        return None
+    return MissionResult(result).name if result in MissionResult._value2member_map_ else str(result)
+
+
+def _rewrite(transfer: Transfer, obstacles: ObstacleSet, args: argparse.Namespace) -> dict[str, Any]:
+    try:
+        mission = transfer.mission()
+        result = rewrite_mission(
+            mission, obstacles, planner=args.planner, altitude=args.altitude, clearance_m=args.clearance
+        )
+    except (UserInputError, PlanningError) as exc:
+        return {"error": str(exc), "item": exc.item}
+    added = sum(leg.length_m - leg.straight_length_m for leg in result.legs)
+    return {
+        "items_before": len(mission.items),
+        "items_after": len(result.mission.items),
+        "avoidance_points": result.inserted_count,
+        "added_m": round(added, 1),
+        "changed": result.changed,
+        "warnings": [w.message for w in result.warnings],
+    }
+
+
+def report(args: argparse.Namespace) -> dict[str, Any]:
+    """The replay report as a JSON-ready mapping.
+
+    Raises:
+        TlogError, ObstacleFileError: the log or an obstacle file cannot be read.
+    """
+    stats = TlogStats()
+    records = read_records(args.log, stats=stats)
+    obstacles: ObstacleSet | None = None
+    for path in args.obstacles or ():
+        loaded = read_obstacles(path)
+        obstacles = loaded if obstacles is None else obstacles.merged_with(loaded)
+    transfers = find_transfers(records)
+    start = records[0].timestamp_us / 1e6 if records else 0.0
+    rows: list[dict[str, Any]] = []
+    for index, transfer in enumerate(transfers, 1):
+        row: dict[str, Any] = {
+            "index": index,
+            "direction": transfer.direction,
+            "mission_type": transfer.type_name,
+            "count": transfer.count,
+            "items_seen": len(transfer.items),
+            "completed": transfer.completed,
+            "result": _result_name(transfer.result),
+            "peer": f"{transfer.peer[0]}/{transfer.peer[1]}",
+            "autopilot": f"{transfer.autopilot[0]}/{transfer.autopilot[1]}",
+            "flavour": transfer.flavour.value,
+            "at_s": round(transfer.start_s - start, 3),
+            "opaque_id": transfer.opaque_id,
+        }
+        if transfer.completed and transfer.direction != "clear":
+            try:
+                row["mission_items"] = len(transfer.mission().items)
+            except UserInputError as exc:
+                row["mission_error"] = str(exc)
+            if (
+                obstacles is not None
+                and transfer.mission_type == MissionType.MISSION
+                and "mission_items" in row
+            ):
+                row["rewrite"] = _rewrite(transfer, obstacles, args)
+        rows.append(row)
+    return {
+        "log": args.log,
+        "records": stats.records,
+        "bad_records": stats.bad_records,
+        "duration_s": round((records[-1].timestamp_us - records[0].timestamp_us) / 1e6, 3)
+        if records
+        else 0.0,
+        "transfers": rows,
+    }
+
+
+def _text(doc: dict[str, Any]) -> str:
+    lines = [
+        f"{doc['log']}: {doc['records']} records ({doc['bad_records']} corrupt, skipped), "
+        f"{doc['duration_s']:.0f} s, {len(doc['transfers'])} mission transfer(s)"
+    ]
+    for row in doc["transfers"]:
+        state = (
+            f"completed ({row['result']})"
+            if row["completed"]
+            else f"not completed ({row['result'] or 'no final ACK'})"
+        )
+        count = "?" if row["count"] is None else row["count"]
+        lines.append(
+            f"#{row['index']} {row['direction']} {row['mission_type']}, {count} items, peer {row['peer']}, "
+            f"at +{row['at_s']:.1f} s: {state}"
+        )
+        if "mission_items" in row:
+            lines.append(f"   rebuilt: {row['mission_items']} items ({row['flavour']} numbering)")
+        rewrite = row.get("rewrite")
+        if rewrite is not None:
+            if "error" in rewrite:
+                lines.append(f"   rewrite impossible: {rewrite['error']}")
+            elif not rewrite["changed"]:
+                lines.append("   rewrite: clear of the obstacles, unchanged")
+            else:
+                lines.append(
+                    f"   rewrite: {rewrite['avoidance_points']} avoidance points, +{rewrite['added_m']:.0f} m "
+                    f"({rewrite['items_before']} -> {rewrite['items_after']} items)"
+                )
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``replay`` handler."""
+    doc = report(args)
+    if args.json:
+        json.dump(doc, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(_text(doc))
+    return 0

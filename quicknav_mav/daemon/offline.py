@@ -67,6 +67,10 @@ def watch_link(
         except LinkTimeout:
             continue
         except LinkClosed:
+            # The end of the log: the link is idle from now on, so what is pending falls due.
+            final = watcher.due(max(watcher.next_deadline(clock.monotonic()), clock.monotonic()))
+            if final is not None and final.alarm:
+                replay.checks.append(final)
             break
         for message in batch:
             replay.messages += 1
