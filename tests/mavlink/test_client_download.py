@@ -282,3 +282,22 @@ def test_clear_refused(kind: str) -> None:
     with serve(kind, peer) as (link, clock, config):
         with pytest.raises(MissionResultError, match="clear of the MISSION list refused: DENIED"):
             client_for(link, clock, config, flavour=Flavour.PX4).clear()
+
+
+def test_mavlink1_client_speaks_version_1_frames(kind: str) -> None:
+    peer = ScriptedPeer(lists={0: stored(MISSION, Flavour.PX4)})
+    with serve(kind, peer) as (link, clock, config):
+        mission = client_for(link, clock, config, flavour=Flavour.PX4, mavlink1=True).download()
+    assert len(mission.items) == 6
+    assert {m.mavlink_version for m in peer.received} == {1}
+
+
+def test_a_heartbeat_already_seen_settles_the_flavour() -> None:
+    peer = ScriptedPeer(autopilot=ARDUPILOT, lists={0: stored(MISSION, Flavour.ARDUPILOT)})
+    with serve("memory", peer) as (link, clock, config):
+        client = client_for(link, clock, config)
+        client.wait_heartbeat()
+        before = clock.monotonic()
+        client.download()
+    assert client.flavour is Flavour.ARDUPILOT
+    assert clock.monotonic() == before  # no second wait for a heartbeat
