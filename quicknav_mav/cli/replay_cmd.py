@@ -133,7 +133,7 @@ def _text(doc: dict[str, Any]) -> str:
     ]
     for row in doc["transfers"]:
         state = (
-            f"completed ({row['result']})"
+            f"completed ({row['result'] or 'no final ACK'})"
             if row["completed"]
             else f"not completed ({row['result'] or 'no final ACK'})"
         )

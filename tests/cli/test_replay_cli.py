@@ -1,0 +1,65 @@
+"""``quicknav-mav replay``: transfers in recorded logs, rebuilt and rewritten."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from quicknav_mav.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+FIXTURES = ROOT / "sitl_fixtures"
+OBSTACLES = ROOT / "missions" / "example-obstacles.yaml"
+CORPUS_LOG = ROOT.parent / "shared" / "corpus" / "tlog" / "dronekit__examples-flight_replay-flight.tlog"
+
+
+def test_fixture_transfers_are_listed_and_rewritten(capsys) -> None:
+    assert main(["replay", str(FIXTURES / "mavsdk_px4.tlog"), "--obstacles", str(OBSTACLES), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert [(t["direction"], t["mission_type"], t["count"], t["completed"]) for t in doc["transfers"]] == [
+        ("upload", "mission", 13, True),
+        ("download", "mission", 13, True),
+    ]
+    for transfer in doc["transfers"]:
+        assert transfer["mission_items"] == 13
+        assert transfer["rewrite"]["avoidance_points"] > 0
+        assert transfer["rewrite"]["items_after"] > 13
+
+
+def test_text_report_names_direction_type_count_and_state(capsys) -> None:
+    assert main(["replay", str(FIXTURES / "mavproxy_ardupilot.tlog")]) == 0
+    out = capsys.readouterr().out
+    assert "#1 upload mission, 14 items, peer 255/230" in out and "completed (ACCEPTED)" in out
+    assert "#2 download mission, 14 items" in out and "completed (no final ACK)" in out
+    assert "rebuilt: 13 items (ardupilot numbering)" in out
+
+
+def test_corpus_flight_has_no_transfers(capsys) -> None:
+    if not CORPUS_LOG.exists():
+        pytest.skip("the shared corpus is not next to this checkout")
+    assert main(["replay", str(CORPUS_LOG), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["transfers"] == [] and doc["records"] == 75_477 and doc["bad_records"] == 1_315
+
+
+def test_missing_log_is_one_line_with_status_2(tmp_path: Path, capsys) -> None:
+    assert main(["replay", str(tmp_path / "absent.tlog")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "absent.tlog" in err[0]
+
+
+def test_an_impossible_rewrite_is_reported_per_mission(tmp_path: Path, capsys) -> None:
+    # An obstacle on the first waypoint after takeoff: that mission cannot be rewritten.
+    obstacles = tmp_path / "o.yaml"
+    obstacles.write_text(
+        "obstacles:\n  - id: block\n    lat: -35.361909\n    lon: 149.16523\n    half_size_m: 5\n"
+    )
+    assert (
+        main(["replay", str(FIXTURES / "mavsdk_ardupilot.tlog"), "--obstacles", str(obstacles), "--json"])
+        == 0
+    )
+    doc = json.loads(capsys.readouterr().out)
+    rewrite = doc["transfers"][0]["rewrite"]
+    assert "error" in rewrite and rewrite["item"] == 3
