@@ -7,10 +7,12 @@ path and the atomic write. ``docs/formats.md`` says what each adapter supports.
 from .fence import fence_obstacles, parse_fence_text
 from .files import (
     conversion_losses,
+    dump_flight_plan,
     read_fence,
     read_flight_plan,
     read_obstacles,
     read_text,
+    write_bytes_atomic,
     write_flight_plan,
     write_text_atomic,
 )
@@ -21,6 +23,7 @@ from .waypoints import dump_waypoints, parse_waypoints
 
 __all__ = [
     "conversion_losses",
+    "dump_flight_plan",
     "dump_geojson",
     "dump_plan",
     "dump_waypoints",
@@ -33,6 +36,7 @@ __all__ = [
     "read_flight_plan",
     "read_obstacles",
     "read_text",
+    "write_bytes_atomic",
     "write_flight_plan",
     "write_text_atomic",
 ]

@@ -6,22 +6,25 @@ other ``formats`` modules.
 * Reading: files are read whole as UTF-8 (a BOM is allowed); a missing file, a directory, an
   unreadable file or bytes that are not UTF-8 raise ``UserInputError`` naming the path. A failed
   read changes nothing.
-* Writing: ``write_text_atomic`` writes a temporary file in the target's directory, fsyncs it
-  and ``os.replace``\\ s it over the target, so the target is either the old file or the complete
-  new one, never a partial file. A missing directory is an error (nothing is created).
+* Writing: ``write_bytes_atomic`` (and ``write_text_atomic``, UTF-8) writes a temporary file in
+  the target's directory, fsyncs it and ``os.replace``\\ s it over the target, so the target is
+  either the old file or the complete new one, never a partial file. A missing directory is an
+  error (nothing is created).
 * Formats follow the suffix: ``.plan`` is a QGroundControl plan; ``.waypoints``, ``.txt`` and
   ``.mission`` are QGC WPL 110 (or a fence/rally file, see ``read_flight_plan``).
 
-Converting a ``.plan`` to WPL: a WPL file holds one item list, so ``write_flight_plan`` writes
-the mission (or, when the plan has no mission items and only a fence or only rally points, that
-list), and returns
-warnings naming what the file cannot hold: fence, rally points, ComplexItem structure, plan
-settings and item extras. It does not refuse; ``conversion_losses`` gives the same warnings
-before writing, so a CLI can warn, or refuse when asked to be strict.
+Converting a ``.plan`` to WPL: a WPL file holds one item list, so ``dump_flight_plan`` (and
+``write_flight_plan``) writes the mission (or, when the plan has no mission items and only a
+fence or only rally points, that list). ``write_flight_plan`` returns warnings naming what the
+file cannot hold: fence, rally points, ComplexItem structure, plan settings and item extras. It
+does not refuse; ``conversion_losses`` gives the same warnings before writing, so a CLI can
+warn, or refuse when asked to be strict. A CLI that must render every output before writing
+any calls ``dump_flight_plan`` first and ``write_text_atomic`` later.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from os import PathLike
@@ -41,10 +44,12 @@ __all__ = [
     "PLAN_SUFFIXES",
     "WAYPOINTS_SUFFIXES",
     "conversion_losses",
+    "dump_flight_plan",
     "read_fence",
     "read_flight_plan",
     "read_obstacles",
     "read_text",
+    "write_bytes_atomic",
     "write_flight_plan",
     "write_text_atomic",
 ]
@@ -171,6 +176,7 @@ def read_obstacles(path: StrPath) -> ObstacleSet:
 
 
 def _wpl_list(plan: FlightPlan) -> Mission:
+    """The one list a WPL file of ``plan`` holds: the mission, or its only fence or rally list."""
     mission = plan.mission
     if not mission.items:
         if plan.fence.items and not plan.rally.items:
@@ -241,17 +247,36 @@ def write_flight_plan(path: StrPath, plan: FlightPlan, *, validate: bool = True)
         InvalidMissionError: the plan breaks a mission invariant (nothing is written).
         UnsupportedItemError: the plan cannot be written in that format (nothing is written).
     """
-    suffix = _suffix(path)
+    _suffix(path)
     if validate:
         _validate(plan, path)
     losses = conversion_losses(plan, path)
-    text = dump_plan(plan) if suffix in PLAN_SUFFIXES else dump_waypoints(_wpl_list(plan))
-    write_text_atomic(path, text)
+    write_text_atomic(path, dump_flight_plan(plan, path))
     return losses
 
 
+def dump_flight_plan(plan: FlightPlan, path: StrPath) -> str:
+    """``plan`` as the text of the format ``path``'s suffix names (nothing is read or written).
+
+    ``.plan``: the whole plan. A WPL suffix: the mission, or the plan's only fence or rally
+    list when it has no mission items (``conversion_losses`` says what is left out).
+
+    Raises:
+        UserInputError: the suffix is unknown (names the path).
+        UnsupportedItemError: the plan cannot be written in that format.
+    """
+    if _suffix(path) in PLAN_SUFFIXES:
+        return dump_plan(plan)
+    return dump_waypoints(_wpl_list(plan))
+
+
 def write_text_atomic(path: StrPath, text: str) -> None:
-    """Replace ``path`` with ``text`` (UTF-8) atomically: temp file, fsync, ``os.replace``.
+    """Replace ``path`` with ``text`` encoded as UTF-8, atomically (see ``write_bytes_atomic``)."""
+    write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_bytes_atomic(path: StrPath, data: bytes) -> None:
+    """Replace ``path`` with ``data`` atomically: temp file, fsync, ``os.replace``.
 
     The new file keeps the mode of the file it replaces, else gets 0644.
 
@@ -271,7 +296,6 @@ def write_text_atomic(path: StrPath, text: str) -> None:
         mode = 0o644
     except OSError as exc:
         raise UserInputError(f"cannot write: {exc.strerror or exc}", path=path) from exc
-    data = text.encode("utf-8")
     temp_name: str | None = None
     try:
         fd, temp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
@@ -287,10 +311,8 @@ def write_text_atomic(path: StrPath, text: str) -> None:
         raise UserInputError(f"cannot write: {exc.strerror or exc}", path=path) from exc
     finally:
         if temp_name is not None:
-            try:
+            with contextlib.suppress(OSError):  # never mask the error that got us here
                 os.unlink(temp_name)
-            except OSError:
-                pass
 
 
 def _fsync_directory(directory: Path) -> None:

@@ -41,6 +41,7 @@ __all__ = [
     "line_feature",
     "mission_features",
     "obstacle_features",
+    "point_feature",
     "polygon_feature",
 ]
 
@@ -74,7 +75,8 @@ def line_feature(points: Sequence[LatLon], properties: Mapping[str, Any]) -> Fea
     )
 
 
-def _point(lat: float, lon: float, properties: Mapping[str, Any]) -> Feature:
+def point_feature(lat: float, lon: float, properties: Mapping[str, Any]) -> Feature:
+    """A Point at (lat, lon)."""
     return _feature({"type": "Point", "coordinates": _position(lat, lon)}, properties)
 
 
@@ -96,7 +98,9 @@ def mission_features(mission: Mission, *, prefix: str = "mission") -> list[Featu
     route: list[LatLon] = []
     home = mission.home_position
     if home is not None and prefix == "mission":
-        features.append(_point(home.lat_deg, home.lon_deg, {"role": "home", "seq": 0, "alt_m": home.alt_m}))
+        features.append(
+            point_feature(home.lat_deg, home.lon_deg, {"role": "home", "seq": 0, "alt_m": home.alt_m})
+        )
     if home is not None:
         route.append((home.lat_deg, home.lon_deg))
     for index, item in enumerate(mission.items):
@@ -104,7 +108,7 @@ def mission_features(mission: Mission, *, prefix: str = "mission") -> list[Featu
         if where is None:
             continue
         features.append(
-            _point(
+            point_feature(
                 *where,
                 {
                     "role": f"{prefix}-item",
@@ -132,10 +136,14 @@ def obstacle_features(obstacles: ObstacleSet) -> list[Feature]:
         if isinstance(shape, PolygonShape):
             features.append(polygon_feature(shape.vertices, common))
         elif isinstance(shape, CircleShape):
-            features.append(_point(shape.lat_deg, shape.lon_deg, {**common, "radius_m": shape.radius_m}))
+            features.append(
+                point_feature(shape.lat_deg, shape.lon_deg, {**common, "radius_m": shape.radius_m})
+            )
         elif isinstance(shape, PointShape):
             features.append(
-                _point(shape.lat_deg, shape.lon_deg, {**common, "half_size_m": obstacles.half_size_of(spec)})
+                point_feature(
+                    shape.lat_deg, shape.lon_deg, {**common, "half_size_m": obstacles.half_size_of(spec)}
+                )
             )
     return features
 
