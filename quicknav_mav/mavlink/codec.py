@@ -17,8 +17,8 @@ dialect, protocol version or sequence number is shared between links or processe
 * **Errors.** pymavlink's ``MAVError``/``struct.error`` on decode become a counted bad frame; on
   encode they become ``LocalProtocolError`` (we built a message the wire cannot carry).
 
-The mission item scaling and the ArduPilot/PX4 numbering live in ``wire_items`` and are
-re-exported here.
+The field-by-field mapping lives in ``codec_messages``; the mission item scaling and the
+ArduPilot/PX4 numbering in ``wire_items`` (re-exported here).
 """
 
 from __future__ import annotations
@@ -30,34 +30,17 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as dialect
 
 from ..errors import LocalProtocolError
-from .messages import (
-    AutopilotVersion,
-    CommandAck,
-    CommandLong,
-    Heartbeat,
-    Message,
-    MissionAck,
-    MissionClearAll,
-    MissionCount,
-    MissionCurrent,
-    MissionItemInt,
-    MissionItemReached,
-    MissionRequest,
-    MissionRequestList,
-    OtherMessage,
-    StatusText,
-)
+from .codec_messages import V1_BASE_LEN, from_pymavlink, to_pymavlink
+from .messages import Message
 from .wire_items import (
     Flavour,
     f32,
-    float_to_wire_int,
     item_from_wire,
     item_to_wire,
     mission_from_wire,
     mission_to_wire,
     quantize_item,
     shortest_f32,
-    wire_int_to_float,
 )
 
 __all__ = [
@@ -79,28 +62,6 @@ _V1 = 0xFE
 _V2 = 0xFD
 _SIGNED = 0x01
 _SIGNATURE_LEN = 13
-
-# Extension layouts pymavlink's dialect does not know (wire order: base fields by size, then
-# extensions in XML order). Payloads shorter than these are zero-padded, as MAVLink 2 trims.
-_COUNT_EXT = struct.Struct("<HBBBI")  # count, target_system, target_component, mission_type, opaque_id
-_ACK_EXT = struct.Struct("<BBBBI")  # target_system, target_component, type, mission_type, opaque_id
-_CURRENT_EXT = struct.Struct("<HHBBIII")  # seq, total, state, mode, mission_id, fence_id, rally_id
-
-# MAVLink 1 payload lengths without extensions, for the messages we send.
-_V1_BASE_LEN = {
-    "MISSION_ITEM_INT": 37,
-    "MISSION_ITEM": 37,
-    "MISSION_REQUEST_INT": 4,
-    "MISSION_REQUEST": 4,
-    "MISSION_REQUEST_LIST": 2,
-    "MISSION_CLEAR_ALL": 2,
-    "MISSION_COUNT": 4,
-    "MISSION_ACK": 3,
-    "MISSION_CURRENT": 2,
-    "COMMAND_ACK": 3,
-    "STATUSTEXT": 51,
-    "AUTOPILOT_VERSION": 60,
-}
 
 
 @dataclass(slots=True)
@@ -194,102 +155,17 @@ class MavCodec:
         return frame
 
     def _pack(self, message: Message) -> bytes:
-        built, payload = self._build(message)
+        built, payload = to_pymavlink(message)
         v1 = self._mavlink1
         if payload is None:
             frame: bytes = built.pack(self._mav, force_mavlink1=v1)
             payload = bytes(built._payload)
         else:
             frame = built._pack(self._mav, built.crc_extra, payload, force_mavlink1=v1)
-        base = _V1_BASE_LEN.get(built.msgname)
+        base = V1_BASE_LEN.get(built.msgname)
         if v1 and base is not None and len(payload) > base:
             frame = built._pack(self._mav, built.crc_extra, payload[:base], force_mavlink1=True)
         return frame
-
-    def _build(self, m: Message) -> tuple[Any, bytes | None]:  # noqa: PLR0911 - one case a type
-        d = dialect
-        if isinstance(m, MissionItemInt) and m.legacy:
-            # The deprecated float MISSION_ITEM, for peers that ask for it (and for tests).
-            return (
-                d.MAVLink_mission_item_message(
-                    m.target_system, m.target_component, m.seq, m.frame, m.command, m.current,
-                    m.autocontinue, m.param1, m.param2, m.param3, m.param4,
-                    wire_int_to_float(m.x, m.frame), wire_int_to_float(m.y, m.frame), m.z, m.mission_type,
-                ),
-                None,
-            )  # fmt: skip
-        if isinstance(m, MissionItemInt):
-            return (
-                d.MAVLink_mission_item_int_message(
-                    m.target_system, m.target_component, m.seq, m.frame, m.command, m.current,
-                    m.autocontinue, m.param1, m.param2, m.param3, m.param4, m.x, m.y, m.z,
-                    m.mission_type,
-                ),
-                None,
-            )  # fmt: skip
-        if isinstance(m, MissionRequest):
-            cls = d.MAVLink_mission_request_message if m.legacy else d.MAVLink_mission_request_int_message
-            return cls(m.target_system, m.target_component, m.seq, m.mission_type), None
-        if isinstance(m, MissionCount):
-            built = d.MAVLink_mission_count_message(m.target_system, m.target_component, m.count)
-            return built, _COUNT_EXT.pack(
-                m.count, m.target_system, m.target_component, m.mission_type, m.opaque_id
-            )
-        if isinstance(m, MissionAck):
-            built = d.MAVLink_mission_ack_message(m.target_system, m.target_component, m.result)
-            return built, _ACK_EXT.pack(
-                m.target_system, m.target_component, m.result, m.mission_type, m.opaque_id
-            )
-        if isinstance(m, MissionCurrent):
-            built = d.MAVLink_mission_current_message(m.seq)
-            return built, _CURRENT_EXT.pack(
-                m.seq, m.total, m.mission_state, m.mission_mode, m.mission_id, m.fence_id,
-                m.rally_points_id,
-            )  # fmt: skip
-        if isinstance(m, MissionRequestList):
-            return d.MAVLink_mission_request_list_message(
-                m.target_system, m.target_component, m.mission_type
-            ), None
-        if isinstance(m, MissionClearAll):
-            return d.MAVLink_mission_clear_all_message(
-                m.target_system, m.target_component, m.mission_type
-            ), None
-        if isinstance(m, Heartbeat):
-            return (
-                d.MAVLink_heartbeat_message(
-                    m.type, m.autopilot, m.base_mode, m.custom_mode, m.system_status, m.mavlink_version_field
-                ),
-                None,
-            )
-        if isinstance(m, MissionItemReached):
-            return d.MAVLink_mission_item_reached_message(m.seq), None
-        if isinstance(m, CommandLong):
-            return d.MAVLink_command_long_message(
-                m.target_system, m.target_component, m.command, m.confirmation, *m.params
-            ), None
-        if isinstance(m, CommandAck):
-            return (
-                d.MAVLink_command_ack_message(
-                    m.command, m.result, m.progress, m.result_param2, m.target_system, m.target_component
-                ),
-                None,
-            )
-        if isinstance(m, AutopilotVersion):
-            return (
-                d.MAVLink_autopilot_version_message(
-                    m.capabilities, m.flight_sw_version, m.middleware_sw_version, m.os_sw_version,
-                    m.board_version, [0] * 8, [0] * 8, [0] * 8, m.vendor_id, m.product_id, m.uid,
-                ),
-                None,
-            )  # fmt: skip
-        if isinstance(m, StatusText):
-            return d.MAVLink_statustext_message(m.severity, m.text.encode("utf-8")[:50]), None
-        if isinstance(m, OtherMessage):
-            cls = getattr(d, f"MAVLink_{m.name.lower()}_message", None)
-            if cls is None:
-                raise ValueError(f"the dialect has no message named {m.name}")
-            return cls(**dict(m.fields)), None
-        raise TypeError(f"no encoding for {type(m).__name__}")
 
     # -- decoding ------------------------------------------------------------------------
 
@@ -322,11 +198,10 @@ class MavCodec:
                 pos = start + 1
                 continue
             if len(buf) - start < length:
-                ahead = self._valid_frame_inside(buf, start, len(buf))
-                if ahead is None:
+                found = self._valid_frame_inside(buf, start, len(buf))
+                if found is None:
                     break
-                self._abandon(ahead - start)
-                pos = ahead
+                pos = self._take_found(found, start, buf, out)
                 continue
             message = self._decode_frame(buf, start, length)
             if message is None:
@@ -338,10 +213,9 @@ class MavCodec:
                 # looks like one. Trust its length only if no valid frame starts inside it and
                 # another frame starts right after it; at the end of the data, wait and see.
                 end = start + length
-                ahead = self._valid_frame_inside(buf, start, len(buf), before=end)
-                if ahead is not None:
-                    self._abandon(ahead - start)
-                    pos = ahead
+                found = self._valid_frame_inside(buf, start, len(buf), before=end)
+                if found is not None:
+                    pos = self._take_found(found, start, buf, out)
                     continue
                 if end == len(buf):
                     break
@@ -376,11 +250,25 @@ class MavCodec:
         message = self._decode_frame(bytearray(frame), 0, length)
         return None if message is None or isinstance(message, _Unknown) else message
 
+    def _take_found(
+        self, found: tuple[int, int, Message], start: int, buf: bytearray, out: list[tuple[Message, bytes]]
+    ) -> int:
+        """Abandon the frame at ``start`` for the valid one found inside it; returns the new position.
+
+        The message the probe decoded is kept, never decoded again: with signing, a second
+        decode of the same frame is refused as a replay.
+        """
+        ahead, length, message = found
+        self._abandon(ahead - start)
+        self.stats.messages += 1
+        out.append((message, bytes(buf[ahead : ahead + length])))
+        return ahead + length
+
     def _valid_frame_inside(
         self, buf: bytearray, start: int, end: int, *, before: int | None = None
-    ) -> int | None:
-        """Start of a complete (within ``end``), valid, known frame that begins after ``start``
-        and before ``before`` (default ``end``), if any."""
+    ) -> tuple[int, int, Message] | None:
+        """(start, length, message) of a complete (within ``end``), valid, known frame that
+        begins after ``start`` and before ``before`` (default ``end``), if any."""
         limit = end if before is None else before
         probe = start + 1
         while True:
@@ -391,7 +279,7 @@ class MavCodec:
             if length is not None and length > 0 and end - candidate >= length:
                 found = self._decode_frame(buf, candidate, length)
                 if found is not None and not isinstance(found, _Unknown):
-                    return candidate
+                    return candidate, length, found
             probe = candidate + 1
 
     def _decode_frame(self, buf: bytearray, start: int, length: int) -> Message | None:
@@ -405,7 +293,7 @@ class MavCodec:
         header = 6 if frame[0] == _V1 else 10
         payload = bytes(frame[header : header + frame[1]])
         try:
-            message = _from_pymavlink(raw, payload, 1 if frame[0] == _V1 else 2)
+            message = from_pymavlink(raw, payload, 1 if frame[0] == _V1 else 2)
         except (ValueError, struct.error, UnicodeError):
             return None
         return message
@@ -416,95 +304,6 @@ class _Unknown(Message):
 
 
 _UNKNOWN = _Unknown()
-
-
-def _padded(payload: bytes, layout: struct.Struct) -> tuple[Any, ...]:
-    return layout.unpack(payload[: layout.size].ljust(layout.size, b"\0"))
-
-
-def _from_pymavlink(raw: Any, payload: bytes, version: int) -> Message:  # noqa: PLR0911
-    """One decoded pymavlink message as ours."""
-    name = raw.get_type()
-    head: dict[str, Any] = {
-        "src_system": raw.get_srcSystem(),
-        "src_component": raw.get_srcComponent(),
-        "mavlink_version": version,
-    }
-    if name in ("MISSION_ITEM_INT", "MISSION_ITEM"):
-        legacy = name == "MISSION_ITEM"
-        x = float_to_wire_int(raw.x, raw.frame) if legacy else raw.x
-        y = float_to_wire_int(raw.y, raw.frame) if legacy else raw.y
-        return MissionItemInt(
-            target_system=raw.target_system, target_component=raw.target_component, seq=raw.seq,
-            frame=raw.frame, command=raw.command, current=raw.current, autocontinue=raw.autocontinue,
-            param1=raw.param1, param2=raw.param2, param3=raw.param3, param4=raw.param4,
-            x=x, y=y, z=raw.z, mission_type=raw.mission_type, legacy=legacy, **head,
-        )  # fmt: skip
-    if name in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
-        return MissionRequest(
-            target_system=raw.target_system, target_component=raw.target_component, seq=raw.seq,
-            mission_type=raw.mission_type, legacy=name == "MISSION_REQUEST", **head,
-        )  # fmt: skip
-    if name == "MISSION_COUNT":
-        count, ts, tc, mission_type, opaque_id = _padded(payload, _COUNT_EXT)
-        return MissionCount(
-            target_system=ts, target_component=tc, count=count, mission_type=mission_type,
-            opaque_id=opaque_id, **head,
-        )  # fmt: skip
-    if name == "MISSION_ACK":
-        ts, tc, result, mission_type, opaque_id = _padded(payload, _ACK_EXT)
-        return MissionAck(
-            target_system=ts, target_component=tc, result=result, mission_type=mission_type,
-            opaque_id=opaque_id, **head,
-        )  # fmt: skip
-    if name == "MISSION_CURRENT":
-        seq, total, state, mode, mission_id, fence_id, rally_id = _padded(payload, _CURRENT_EXT)
-        return MissionCurrent(
-            seq=seq, total=total, mission_state=state, mission_mode=mode, mission_id=mission_id,
-            fence_id=fence_id, rally_points_id=rally_id, **head,
-        )  # fmt: skip
-    if name == "HEARTBEAT":
-        return Heartbeat(
-            type=raw.type, autopilot=raw.autopilot, base_mode=raw.base_mode, custom_mode=raw.custom_mode,
-            system_status=raw.system_status, mavlink_version_field=raw.mavlink_version, **head,
-        )  # fmt: skip
-    if name == "MISSION_REQUEST_LIST":
-        return MissionRequestList(
-            target_system=raw.target_system, target_component=raw.target_component,
-            mission_type=raw.mission_type, **head,
-        )  # fmt: skip
-    if name == "MISSION_CLEAR_ALL":
-        return MissionClearAll(
-            target_system=raw.target_system, target_component=raw.target_component,
-            mission_type=raw.mission_type, **head,
-        )  # fmt: skip
-    if name == "MISSION_ITEM_REACHED":
-        return MissionItemReached(seq=raw.seq, **head)
-    if name == "COMMAND_LONG":
-        params = (raw.param1, raw.param2, raw.param3, raw.param4, raw.param5, raw.param6, raw.param7)
-        return CommandLong(
-            target_system=raw.target_system, target_component=raw.target_component, command=raw.command,
-            confirmation=raw.confirmation, params=params, **head,
-        )  # fmt: skip
-    if name == "COMMAND_ACK":
-        return CommandAck(
-            command=raw.command, result=raw.result, progress=raw.progress, result_param2=raw.result_param2,
-            target_system=raw.target_system, target_component=raw.target_component, **head,
-        )  # fmt: skip
-    if name == "AUTOPILOT_VERSION":
-        return AutopilotVersion(
-            capabilities=raw.capabilities, flight_sw_version=raw.flight_sw_version,
-            middleware_sw_version=raw.middleware_sw_version, os_sw_version=raw.os_sw_version,
-            board_version=raw.board_version, vendor_id=raw.vendor_id, product_id=raw.product_id,
-            uid=raw.uid, **head,
-        )  # fmt: skip
-    if name == "STATUSTEXT":
-        text = raw.text
-        if isinstance(text, bytes):
-            text = text.decode("utf-8", errors="replace")
-        return StatusText(severity=raw.severity, text=text.rstrip("\0"), **head)
-    fields = tuple((field, getattr(raw, field)) for field in raw.get_fieldnames())
-    return OtherMessage(name=name, fields=fields, **head)
 
 
 def _describe(message: Message) -> str:

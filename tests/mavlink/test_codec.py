@@ -218,3 +218,21 @@ def test_scanner_survives_random_corruption(seed: int, chunk: int) -> None:
         got.extend(m.seq for m in codec.feed(bytes(stream[start : start + chunk])))  # type: ignore[attr-defined]
     # Every intact frame comes out once, in order; nothing made up (CRC-checked).
     assert got == intact
+
+
+def test_a_frame_found_inside_an_abandoned_one_is_decoded_once() -> None:
+    # Decoding is not idempotent once signing is on (stream timestamps move), so the scanner
+    # must keep what its look-ahead decoded instead of decoding the frame again.
+    frames = _frames(2)
+    codec = MavCodec(255, 190)
+    calls: list[int] = []
+    real_decode = codec.mavlink_instance.decode
+
+    def counting(frame):  # type: ignore[no-untyped-def]
+        calls.append(len(frame))
+        return real_decode(frame)
+
+    codec.mavlink_instance.decode = counting
+    messages = codec.feed(frames[0][:20] + frames[1])
+    assert [m.seq for m in messages] == [1]  # type: ignore[attr-defined]
+    assert calls.count(len(frames[1])) == 1
