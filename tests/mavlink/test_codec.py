@@ -229,10 +229,11 @@ def test_a_frame_found_inside_an_abandoned_one_is_decoded_once() -> None:
     real_decode = codec.mavlink_instance.decode
 
     def counting(frame):  # type: ignore[no-untyped-def]
-        calls.append(len(frame))
+        calls.append(bytes(frame))
         return real_decode(frame)
 
     codec.mavlink_instance.decode = counting
-    messages = codec.feed(frames[0][:20] + frames[1])
+    cut_off = b"\xfd\xff\x00" + b"\x00" * 7  # announces 267 bytes, far more than follow
+    messages = codec.feed(cut_off + frames[1])
     assert [m.seq for m in messages] == [1]  # type: ignore[attr-defined]
-    assert calls.count(len(frames[1])) == 1
+    assert calls.count(frames[1]) == 1 and codec.stats.bad_frames == 1
