@@ -24,10 +24,11 @@ import heapq
 import itertools
 import random
 import threading
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..errors import LinkTimeout
+from ..errors import LinkClosed, LinkTimeout
 from ..mavlink.link import Clock, FakeClock, Link
 
 __all__ = ["FaultCounts", "Faults", "FaultyLink"]
@@ -82,6 +83,10 @@ class _Direction:
         self._order = itertools.count()
         self._lock = threading.RLock()
         self._fake = clock if isinstance(clock, FakeClock) else None
+        self._wake = threading.Condition(self._lock)
+        self._delivering = threading.RLock()
+        self._releaser: threading.Thread | None = None
+        self._stopped = False
 
     def push(self, chunk: bytes) -> None:
         """One chunk enters: apply the faults, deliver whatever is due."""
@@ -108,6 +113,7 @@ class _Direction:
                 self._held = (now + f.hold_s, copies.pop(0))
                 if self._fake is not None:
                     self._fake.call_later(f.hold_s, self.release_due)
+                self._kick()
             for item in copies:
                 self._schedule(now, item)
             if held is not None:
@@ -118,19 +124,69 @@ class _Direction:
         heapq.heappush(self._pending, (now + self.faults.delay_s, next(self._order), chunk))
         if self._fake is not None and self.faults.delay_s > 0:
             self._fake.call_later(self.faults.delay_s, self.release_due)
+        self._kick()
+
+    def _kick(self) -> None:
+        """On a real clock, make sure a thread releases held and delayed chunks on time, so a
+        sender that goes quiet still has its last chunks delivered."""
+        if self._fake is not None or self._stopped:
+            return
+        with self._lock:
+            self._wake.notify_all()
+            if self._releaser is None and (self._pending or self._held is not None):
+                self._releaser = threading.Thread(
+                    target=self._release_loop, name="fault-release", daemon=True
+                )
+                self._releaser.start()
+
+    def _release_loop(self) -> None:
+        while True:
+            with self._lock:
+                due = self.next_release()
+                if due is None or self._stopped:
+                    self._releaser = None
+                    return
+                wait = due - self.clock.monotonic()
+                if wait > 0:
+                    self._wake.wait(wait)
+                    continue
+            self.release_due()
+
+    def stop(self) -> None:
+        with self._lock:
+            self._stopped = True
+            self._wake.notify_all()
+            thread = self._releaser
+        if thread is not None and thread is not threading.current_thread():
+            thread.join(timeout=2.0)
 
     def release_due(self) -> None:
         """Deliver every chunk whose time has come (held chunks past ``hold_s`` included)."""
-        ready: list[bytes] = []
-        with self._lock:
-            now = self.clock.monotonic()
-            if self._held is not None and self._held[0] <= now:
-                self._schedule(now, self._held[1])
-                self._held = None
-            while self._pending and self._pending[0][0] <= now:
-                ready.append(heapq.heappop(self._pending)[2])
-        for chunk in ready:
-            self.deliver(chunk)
+        # One deliverer at a time, from taking the chunks to handing them on: otherwise two
+        # threads releasing at once could pass each other and break the order.
+        with self._delivering:
+            ready: list[bytes] = []
+            with self._lock:
+                now = self.clock.monotonic()
+                if self._held is not None and self._held[0] <= now:
+                    self._schedule(now, self._held[1])
+                    self._held = None
+                while self._pending and self._pending[0][0] <= now:
+                    ready.append(heapq.heappop(self._pending)[2])
+            for chunk in ready:
+                self.deliver(chunk)
+
+    def flush(self) -> None:
+        """Deliver everything held or delayed now, in order."""
+        with self._delivering:
+            with self._lock:
+                ready = [chunk for _, _, chunk in sorted(self._pending)]
+                self._pending.clear()
+                if self._held is not None:
+                    ready.append(self._held[1])
+                    self._held = None
+            for chunk in ready:
+                self.deliver(chunk)
 
     def next_release(self) -> float | None:
         with self._lock:
@@ -162,9 +218,9 @@ class FaultyLink:
     ) -> None:
         self.inner = inner
         self.clock = clock
-        self._inbox: list[bytes] = []
+        self._inbox: deque[bytes] = deque()
         self._receiver: Callable[[bytes], None] | None = None
-        self._out = _Direction(outbound, random.Random(f"{seed}:out"), clock, inner.send)
+        self._out = _Direction(outbound, random.Random(f"{seed}:out"), clock, self._deliver_out)
         self._in = _Direction(inbound, random.Random(f"{seed}:in"), clock, self._arrive)
 
     def __repr__(self) -> str:
@@ -182,6 +238,12 @@ class FaultyLink:
     def closed(self) -> bool:
         return self.inner.closed
 
+    def _deliver_out(self, chunk: bytes) -> None:
+        try:
+            self.inner.send(chunk)
+        except LinkClosed:
+            pass  # a late (delayed or held) chunk for a link that has gone: lost, as on a wire
+
     def _arrive(self, chunk: bytes) -> None:
         receiver = self._receiver
         if receiver is not None:
@@ -197,19 +259,23 @@ class FaultyLink:
             raise TypeError(f"{self.inner!r} has no push mode (set_receiver)")
         inner_set(None if callback is None else self._in.push)
         while callback is not None and self._inbox:
-            callback(self._inbox.pop(0))
+            callback(self._inbox.popleft())
 
     def send(self, data: bytes) -> None:
+        if self.inner.closed:
+            raise LinkClosed(f"{self!r}: send on a closed link")
         self._in.release_due()
         self._out.push(bytes(data))
 
     def recv(self, timeout_s: float) -> bytes:
+        if self.inner.closed:
+            raise LinkClosed(f"{self!r}: recv on a closed link")
         deadline = self.clock.monotonic() + max(timeout_s, 0.0)
         while True:
             self._out.release_due()
             self._in.release_due()
             if self._inbox:
-                return self._inbox.pop(0)
+                return self._inbox.popleft()
             now = self.clock.monotonic()
             wait = max(deadline - now, 0.0)
             for due in (self._in.next_release(), self._out.next_release()):
@@ -222,9 +288,14 @@ class FaultyLink:
                     continue
                 self._in.release_due()
                 if self._inbox:
-                    return self._inbox.pop(0)
+                    return self._inbox.popleft()
                 raise
             self._in.push(chunk)
 
     def close(self) -> None:
+        """Deliver what was sent and is still held or delayed, then close the inner link."""
+        if not self.inner.closed:
+            self._out.flush()
+        self._out.stop()
+        self._in.stop()
         self.inner.close()

@@ -8,6 +8,7 @@ from quicknav_mav.errors import LinkTimeout
 from quicknav_mav.mavlink.link import FakeClock, RealClock
 from quicknav_mav.mavlink.link_memory import memory_link_pair
 from quicknav_mav.mavlink.link_udp import UdpLink
+from quicknav_mav.testing.conformance import LinkPair, check_link
 from quicknav_mav.testing.faults import Faults, FaultyLink
 
 
@@ -172,3 +173,28 @@ def test_over_udp_reordered_chunk_is_released_while_receiving() -> None:
 def test_invalid_rates_are_refused(bad: dict[str, float]) -> None:
     with pytest.raises(ValueError):
         Faults(**bad)
+
+
+def faulty_memory_pair(faults: Faults) -> LinkPair:
+    clock = FakeClock()
+    a, b = memory_link_pair(clock)
+    return LinkPair(FaultyLink(a, clock, outbound=faults, inbound=faults, seed=5), b, clock)
+
+
+def faulty_udp_pair() -> LinkPair:
+    server = UdpLink.listen("127.0.0.1", 0)
+    client = UdpLink.connect(*server.local_address)
+    client.send(b"hello")  # udpin answers only peers it has heard from
+    assert server.recv(5.0) == b"hello"
+    wrapped = FaultyLink(client, RealClock(), outbound=Faults(delay_s=0.001), inbound=Faults(delay_s=0.001))
+    return LinkPair(server, wrapped, RealClock(), detects_peer_close=False, wait_s=2.0)
+
+
+@pytest.mark.parametrize("faults", [Faults(), Faults(delay_s=0.02)], ids=["no-faults", "delay"])
+def test_a_faulty_link_keeps_the_link_contract_it_promises(faults: Faults) -> None:
+    """Delay alone keeps order and delivery: the wrapper passes the whole Link contract."""
+    check_link(lambda: faulty_memory_pair(faults), burst=300)
+
+
+def test_a_delaying_udp_link_keeps_the_link_contract() -> None:
+    check_link(faulty_udp_pair, burst=200)
