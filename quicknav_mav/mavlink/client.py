@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 from ..errors import (
     LinkTimeout,
@@ -49,6 +49,7 @@ from .codec import ParseStats
 from .connection import MavConnection, PacketTap
 from .link import Clock, Link
 from .messages import Heartbeat, MavAutopilot, Message, MissionItemInt, MissionResult, is_for
+from .outcome import FINAL_RESULTS, UploadReport, is_transient, with_note
 from .protocol import TIMEOUT, ClearMachine, DownloadMachine, Machine, Step, TransferConfig, UploadMachine
 from .verify import VerifyPolicy, compare_missions
 from .wire_items import Flavour, mission_from_wire, mission_to_wire
@@ -62,62 +63,6 @@ ProgressCallback = Callable[[str, int, int], None]
 
 MAV_TYPE_GCS = 6
 _HEARTBEAT_PERIOD_S = 1.0
-# Results a new attempt cannot change: the list itself or the vehicle's state is the problem.
-_FINAL_RESULTS = frozenset(
-    {
-        MissionResult.ERROR,
-        MissionResult.UNSUPPORTED_FRAME,
-        MissionResult.UNSUPPORTED,
-        MissionResult.NO_SPACE,
-        *range(MissionResult.INVALID, MissionResult.INVALID_PARAM7 + 1),
-        MissionResult.DENIED,
-    }
-)
-
-
-@dataclass(frozen=True, slots=True)
-class UploadReport:
-    """What a successful upload did.
-
-    Attributes:
-        mission_type: the list uploaded.
-        items: how many model items (without home).
-        attempts: upload attempts used (1 = first time).
-        verified: the read-back matched (False only with ``verify=False``).
-        opaque_id: the plan id from the final ACK (0 if the autopilot gives none).
-        original: the list on the vehicle before the upload.
-        read_back: the list read after the upload (None with ``verify=False``).
-        flavour: the numbering used.
-    """
-
-    mission_type: MissionType
-    items: int
-    attempts: int
-    verified: bool
-    opaque_id: int
-    original: Mission
-    read_back: Mission | None
-    flavour: Flavour
-
-
-_TRANSIENT_RESULTS = frozenset(
-    {MissionResult.ERROR, MissionResult.INVALID_SEQUENCE, MissionResult.OPERATION_CANCELLED}
-)
-
-
-def _transient(error: RemoteProtocolError) -> bool:
-    """Could a new try of the same transfer succeed?"""
-    if isinstance(error, MissionResultError):
-        return error.result in _TRANSIENT_RESULTS
-    return True
-
-
-def _with_note(error: ProtocolError, note: str) -> ProtocolError:
-    """The same kind of error with ``note`` appended to its message."""
-    message = f"{error.message}; {note}"
-    if isinstance(error, MissionResultError):
-        return type(error)(message, result=error.result, item=error.item, field=error.field)
-    return type(error)(message, path=error.path, line=error.line, item=error.item, field=error.field)
 
 
 class MissionClient:
@@ -307,7 +252,7 @@ class MissionClient:
             try:
                 self._run(machine, machine.start(self.clock.monotonic()), phase)
             except RemoteProtocolError as exc:
-                if attempt == self.download_attempts or not _transient(exc):
+                if attempt == self.download_attempts or not is_transient(exc):
                     raise
                 log.info("%s attempt %d of %d: %s", phase, attempt, self.download_attempts, exc)
                 self._settle(self.config.timeout_s)
@@ -367,7 +312,7 @@ class MissionClient:
         except MissionResultError as exc:
             if exc.result == MissionResult.DENIED and exc.item is None:
                 # Refused at MISSION_COUNT: no autopilot changes anything before it takes a COUNT.
-                raise _with_note(exc, "nothing was changed; retry when the other transfer is over") from exc
+                raise with_note(exc, "nothing was changed; retry when the other transfer is over") from exc
             raise self._recover(original, exc, flavour) from exc
         except RemoteProtocolError as exc:
             raise self._recover(original, exc, flavour) from exc
@@ -404,7 +349,7 @@ class MissionClient:
                 busy = exc.result == MissionResult.ERROR and exc.item is None
                 if attempt == self.attempts or exc.result == MissionResult.DENIED:
                     raise
-                if exc.result in _FINAL_RESULTS and not busy:
+                if exc.result in FINAL_RESULTS and not busy:
                     raise
                 self._settle(self.busy_wait_s if busy else self.config.timeout_s)
             except RemoteProtocolError as exc:
@@ -451,7 +396,7 @@ class MissionClient:
         try:
             current = self.download(original.mission_type, phase="verify")
             if not compare_missions(original, current, self._policy(flavour)):
-                return _with_note(error, f"the vehicle still has its original {kind} list ({count} items)")
+                return with_note(error, f"the vehicle still has its original {kind} list ({count} items)")
         except ProtocolError as exc:
             log.info("cannot read the %s list after the failed upload: %s", kind, exc)
         wire = mission_to_wire(
@@ -459,7 +404,7 @@ class MissionClient:
         )
         try:
             self._upload_verified(wire, original, flavour, verify=True)
-            return _with_note(
+            return with_note(
                 error, f"the original {kind} list ({count} items) was uploaded again and verified"
             )
         except RemoteProtocolError as exc:
