@@ -13,28 +13,10 @@ A plan's geofence exclusion zones become obstacles through ``formats.fence_obsta
 CLI and the daemon call it and pass the ``ObstacleSet`` in; the rewriter never reads files).
 """
 
-from .rewriting import (
-    DEFAULT_ALTITUDE_M,
-    ROUNDING_MARGIN_M,
-    InsertedPoint,
-    LegOutcome,
-    LegStatus,
-    RewriteResult,
-    RewriteSettings,
-    RewriteWarning,
-    SafeZone,
-    rewrite_mission,
-)
+from .rewriting import result
+from .rewriting.engine import DEFAULT_ALTITUDE_M, rewrite_mission
+from .rewriting.planning import ROUNDING_MARGIN_M
+from .rewriting.result import *  # noqa: F403  (the result types: result.__all__)
 
-__all__ = [
-    "DEFAULT_ALTITUDE_M",
-    "ROUNDING_MARGIN_M",
-    "InsertedPoint",
-    "LegOutcome",
-    "LegStatus",
-    "RewriteResult",
-    "RewriteSettings",
-    "RewriteWarning",
-    "SafeZone",
-    "rewrite_mission",
-]
+__all__ = ["DEFAULT_ALTITUDE_M", "ROUNDING_MARGIN_M", "rewrite_mission"]
+__all__ += result.__all__

@@ -4,26 +4,15 @@
 path and the atomic write. ``docs/formats.md`` says what each adapter supports.
 """
 
+from . import files
 from .fence import fence_obstacles, parse_fence_text
-from .files import (
-    conversion_losses,
-    dump_flight_plan,
-    read_fence,
-    read_flight_plan,
-    read_obstacles,
-    read_text,
-    write_bytes_atomic,
-    write_flight_plan,
-    write_text_atomic,
-)
+from .files import *  # noqa: F403  (paths to and from missions: files.__all__)
 from .geojson import dump_geojson
 from .obstacles import parse_obstacles
 from .plan import dump_plan, parse_plan
 from .waypoints import dump_waypoints, parse_waypoints
 
 __all__ = [
-    "conversion_losses",
-    "dump_flight_plan",
     "dump_geojson",
     "dump_plan",
     "dump_waypoints",
@@ -32,11 +21,5 @@ __all__ = [
     "parse_obstacles",
     "parse_plan",
     "parse_waypoints",
-    "read_fence",
-    "read_flight_plan",
-    "read_obstacles",
-    "read_text",
-    "write_bytes_atomic",
-    "write_flight_plan",
-    "write_text_atomic",
 ]
+__all__ += files.__all__

@@ -197,18 +197,8 @@ def parse_complex_item(
             item=where.item,
             field="complexItemType",
         )
-    placeholder = MissionItem(
-        command=OPAQUE_BLOCK_COMMAND,
-        frame=Frame.MISSION,
-        param1=0.0,
-        param2=0.0,
-        param3=0.0,
-        param4=0.0,
-        x=0.0,
-        y=0.0,
-        z=0.0,
-        block=block,
-    )
+    # Every param and coordinate is 0 (the model's defaults): no position, nothing to fly.
+    placeholder = MissionItem(command=OPAQUE_BLOCK_COMMAND, frame=Frame.MISSION, block=block)
     return verbatim, [placeholder]
 
 

@@ -52,15 +52,13 @@ __all__ = ["HEADER", "NO_HOME_MARKER", "dump_waypoints", "parse_waypoints", "pla
 HEADER = "QGC WPL 110"
 NO_HOME_MARKER = "# quicknav-mav: no home position; row 0 is a placeholder"
 
+# The 12 columns, in file order.
 _FIELD_NAMES = (
     "seq",
     "current",
     "frame",
     "command",
-    "param1",
-    "param2",
-    "param3",
-    "param4",
+    *(f"param{k}" for k in range(1, 5)),
     "x",
     "y",
     "z",
@@ -73,20 +71,8 @@ _RANGES = {"current": 255, "frame": 255, "command": 65535, "autocontinue": 255}
 
 def placeholder_home(mission_type: MissionType = MissionType.MISSION) -> MissionItem:
     """The placeholder row written for a mission without home (NAV_WAYPOINT at 0, 0, 0)."""
-    return MissionItem(
-        command=Command.NAV_WAYPOINT,
-        frame=Frame.GLOBAL,
-        param1=0.0,
-        param2=0.0,
-        param3=0.0,
-        param4=0.0,
-        x=0.0,
-        y=0.0,
-        z=0.0,
-        current=0,
-        autocontinue=1,
-        mission_type=mission_type,
-    )
+    # Params and coordinates 0, current 0, autocontinue 1: the model's defaults.
+    return MissionItem(command=Command.NAV_WAYPOINT, frame=Frame.GLOBAL, mission_type=mission_type)
 
 
 @dataclass(frozen=True, slots=True)

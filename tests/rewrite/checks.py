@@ -3,7 +3,8 @@
 Nothing here uses the planner or the rewriter's own predicates: safe zones are rebuilt from the
 obstacle specs, segments are clipped against boxes with Liang-Barsky, and altitudes are taken
 along the segment where it crosses a footprint (the rewriter itself is more conservative: it
-uses a leg's lowest end).
+uses a leg's lowest end). Only the altitude convention (frames to "above home") is shared with
+the rewriter, from ``rewriting.altitude``: it is the model's convention, not a planner result.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 
 from quicknav_mav.geo.frame import LocalFrame
 from quicknav_mav.mission.legs import Leg, LegKind, find_legs
-from quicknav_mav.mission.model import AltFrame, Mission, MissionItem, Position, is_destination
+from quicknav_mav.mission.model import Mission, MissionItem, is_destination
 from quicknav_mav.mission.obstacles import (
     CircleShape,
     LocalBoxShape,
@@ -22,6 +23,7 @@ from quicknav_mav.mission.obstacles import (
     PolygonShape,
 )
 from quicknav_mav.rewrite import LegStatus, RewriteResult
+from quicknav_mav.rewriting.altitude import home_amsl_m, relative_alt_m
 
 TOLERANCE_M = 1e-6
 
@@ -89,30 +91,15 @@ def crossing_interval(
     return (t0, t1) if t0 < t1 else None
 
 
-def relative_alt(position: Position, home_amsl: float | None) -> float | None:
-    if position.alt_m is None:
-        return None
-    if position.alt_frame is AltFrame.RELATIVE:
-        return position.alt_m
-    if position.alt_frame is AltFrame.AMSL and home_amsl is not None:
-        return position.alt_m - home_amsl
-    return None
-
-
-def home_amsl(mission: Mission) -> float | None:
-    home = mission.home_position
-    return home.alt_m if home is not None and home.alt_frame is AltFrame.AMSL else None
-
-
 def leg_collisions(mission: Mission, zones: list[Zone], frame: LocalFrame) -> list[tuple[Leg, str]]:
     """(leg, zone id) for every leg of ``mission`` that flies through a zone below its
     top. RTL legs are included; the caller decides what is allowed."""
     hits = []
-    amsl = home_amsl(mission)
+    amsl = home_amsl_m(mission)
     for leg in find_legs(mission).legs:
         a = frame.to_local(leg.start.lat_deg, leg.start.lon_deg)
         b = frame.to_local(leg.end.lat_deg, leg.end.lon_deg)
-        za, zb = relative_alt(leg.start, amsl), relative_alt(leg.end, amsl)
+        za, zb = relative_alt_m(leg.start, amsl), relative_alt_m(leg.end, amsl)
         for zone in zones:
             interval = crossing_interval(a, b, zone)
             if interval is None:
