@@ -26,7 +26,7 @@ from typing import Any
 from .errors import ConfigError
 from .geo import Obstacle, PlannedBox, RoutePlan
 
-__all__ = ["PLOT_SUFFIXES", "RoutePanel", "write_route_plot"]
+__all__ = ["PLOT_SUFFIXES", "RoutePanel", "check_plot_target", "plot_format", "write_route_plot"]
 
 PLOT_SUFFIXES = {".png": "png", ".svg": "svg"}
 
@@ -48,16 +48,27 @@ def plot_format(path: str | os.PathLike[str]) -> str:
     return fmt
 
 
+def check_plot_target(path: str | os.PathLike[str]) -> str:
+    """The format for ``path`` ("png" or "svg"), after checking its directory exists.
+
+    Raises:
+        ConfigError: an unsupported suffix or a missing directory.
+    """
+    fmt = plot_format(path)
+    target = Path(path)
+    if not target.parent.is_dir():
+        raise ConfigError(f"{target}: the directory {target.parent} does not exist")
+    return fmt
+
+
 def write_route_plot(path: str | os.PathLike[str], panels: Sequence[RoutePanel]) -> None:
     """Draw ``panels`` (one per scenario, in a grid) into ``path`` (.png or .svg), atomically.
 
     Raises:
         ConfigError: an unsupported suffix or a directory that does not exist.
     """
-    fmt = plot_format(path)
+    fmt = check_plot_target(path)
     target = Path(path)
-    if not target.parent.is_dir():
-        raise ConfigError(f"{target}: the directory {target.parent} does not exist")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

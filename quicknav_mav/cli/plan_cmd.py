@@ -86,9 +86,9 @@ def _plan_one(file: str, planner_name: str) -> _Planned:
 def run(args: argparse.Namespace) -> int:
     """Plan every scenario, then print and plot; returns the exit status."""
     if args.plot:
-        from ..plot import plot_format
+        from ..plot import check_plot_target
 
-        plot_format(args.plot)  # refuse a bad suffix before any work
+        check_plot_target(args.plot)  # refuse a bad suffix or directory before any work
     planned: list[_Planned] = []
     for file in args.scenarios:
         planned.append(_plan_one(file, args.planner))

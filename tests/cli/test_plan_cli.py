@@ -143,6 +143,8 @@ def test_missing_file_and_bad_flags(capsys: pytest.CaptureFixture[str], tmp_path
     assert status == 2 and "absent.json" in err
     status, _, err = run(capsys, FIG2, "--plot", str(tmp_path / "out.pdf"))
     assert status == 2 and ".png or .svg" in err
+    status, out, err = run(capsys, FIG2, "--plot", str(tmp_path / "no" / "such" / "dir.png"))
+    assert status == 2 and "does not exist" in err and out == ""
     with pytest.raises(SystemExit) as exit_info:
         main(["plan", FIG2, "--speed", "0"])
     assert exit_info.value.code == 2
