@@ -131,3 +131,16 @@ def test_backoff_doubles_up_to_the_cap_and_resets() -> None:
     assert b.delay_s() == 1.0 and b.ready(0.0)
     with pytest.raises(ValueError):
         Backoff(initial_s=0.0)
+
+
+def test_the_example_systemd_unit_runs_the_daemon_with_restart_and_hardening() -> None:
+    unit = (REPO / "deploy" / "quicknav-mav.service").read_text()
+    lines = {
+        line.split("=", 1)[0]: line.split("=", 1)[1]
+        for line in unit.splitlines()
+        if "=" in line and not line.startswith("#")
+    }
+    assert "daemon --config /etc/quicknav-mav/daemon.yaml" in lines["ExecStart"]
+    assert lines["Restart"] == "on-failure" and lines["KillSignal"] == "SIGTERM"
+    assert lines["NoNewPrivileges"] == "yes" and lines["ProtectSystem"] == "strict"
+    assert lines["StateDirectory"] == "quicknav-mav"

@@ -1,11 +1,10 @@
 """Signing through the codec's frame scanner: a rejected frame must not cost the next one.
 
-This documents a defect in ``MavCodec.feed_frames`` (owned by the MAVLink client side): when a
-frame is abandoned and its tail holds a marker byte, the scanner waits, then finds the next frame
-with ``_valid_frame_inside`` by *decoding* it, and decodes it a second time at its own position.
-Decoding a signed frame is not idempotent (the stream timestamp moves on the first decode), so
-the second decode is refused as a replay and a good frame is lost after every rejected one. A
-fix: keep the message found by the probe instead of decoding it again.
+Regression test. When a frame is abandoned and its tail holds a marker byte, the scanner waits,
+then finds the next frame with its look-ahead by decoding it. Decoding a signed frame is not
+idempotent (the stream timestamp moves on the first decode), so decoding it a second time at its
+own position refused it as a replay, and a good frame was lost after every rejected one. The
+codec now keeps the message its look-ahead found (fixed in the codec after this test showed it).
 """
 
 from __future__ import annotations
