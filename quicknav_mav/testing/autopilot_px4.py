@@ -311,6 +311,8 @@ class Px4Engine(Engine):
         if mgr.state is _State.IDLE:
             if mgr.transfer_seq == event.seq + 1 and mgr.partner == peer:
                 # The ground lost our final ACK and sent the last item again.
+                if self._strikes(FailureMode.WRITE_FINAL_ACK_NO_RESPONSE):
+                    return []  # scripted: this vehicle never sends the final ACK
                 return [self._ack(peer, mgr.mission_type, Result.ACCEPTED, mgr.last_crc)]
             return [
                 self._text(peer, Severity.CRITICAL, "IGN MISSION_ITEM: No transfer"),
