@@ -175,8 +175,15 @@ def run_download(args: argparse.Namespace) -> int:
     with _client(args) as client:
         listed = client.download(mission_type)
         flavour = client.flavour
-    plan = _plan_with(FlightPlan(settings=PlanSettings(firmware_type=_FIRMWARE[flavour])), listed)
-    _warn_losses(write_flight_plan(args.output, plan))
+    # ``current`` is the vehicle's state (which item it flies now), not part of the plan: keep it
+    # out of the file, so that formats without the flag do not warn about losing it.
+    listed = listed.with_items(tuple(item.with_changes(current=0) for item in listed.items))
+    settings = (
+        PlanSettings(firmware_type=_FIRMWARE[flavour])
+        if str(args.output).endswith(".plan")
+        else PlanSettings()
+    )
+    _warn_losses(write_flight_plan(args.output, _plan_with(FlightPlan(settings=settings), listed)))
     print(f"downloaded {len(listed)} {mission_type.name} items ({flavour.value}) to {args.output}")
     return 0
 

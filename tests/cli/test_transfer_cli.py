@@ -64,7 +64,9 @@ def test_download_writes_the_vehicles_mission(vehicle, tmp_path: Path, capsys) -
     out = tmp_path / "got.plan"
     assert main(["download", "--connect", url, "-o", str(out), *FAST]) == 0
     assert fields(read_flight_plan(out).mission) == fields(leg_mission())
-    assert "downloaded 3 MISSION items" in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert "downloaded 3 MISSION items" in captured.out
+    assert captured.err == ""  # the vehicle's 'current' flag is state, not a loss worth a warning
 
 
 def test_upload_a_file_then_download_it_back(vehicle, tmp_path: Path, capsys) -> None:
