@@ -134,3 +134,52 @@ def test_grid_segment_query_finds_every_box_the_segment_enters() -> None:
             if clip_enters(ax, ay, bx, by, (b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad), 0.0)
         }
         assert near <= grid.query_segment(ax, ay, bx, by, pad=pad)
+
+
+def _crosses_half_diagonal(
+    ax: float, ay: float, bx: float, by: float, box: tuple[float, float, float, float], k: int
+) -> bool:
+    """Lemma 1 by the book: does segment a-b meet the half-diagonal from the centre to ap_k,
+    anywhere but at ap_k? (Parametric intersection, exact rational arithmetic.)"""
+    from fractions import Fraction as F
+
+    xmin, ymin, xmax, ymax = (F(v) for v in box)
+    cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
+    kx, ky = {1: (xmin, ymax), 2: (xmax, ymax), 3: (xmin, ymin), 4: (xmax, ymin)}[k]
+    ax_, ay_, bx_, by_ = F(ax), F(ay), F(bx), F(by)
+    dx, dy, ex, ey = bx_ - ax_, by_ - ay_, kx - cx, ky - cy
+    den = dx * ey - dy * ex
+    wx, wy = cx - ax_, cy - ay_
+    if den != 0:
+        t = (wx * ey - wy * ex) / den
+        u = (wx * dy - wy * dx) / den
+        return 0 <= t <= 1 and 0 <= u < 1
+    if wx * dy - wy * dx != 0:
+        return False  # parallel, apart
+    n2 = dx * dx + dy * dy
+    tc = (wx * dx + wy * dy) / n2
+    tk = ((kx - ax_) * dx + (ky - ay_) * dy) / n2
+    return min(tc, tk) <= 1 and max(tc, tk) >= 0
+
+
+lattice = st.integers(min_value=-8, max_value=8).map(lambda v: v / 2)
+
+
+@settings(max_examples=300, deadline=None)
+@given(lattice, lattice, lattice, lattice)
+def test_lemma_1_half_diagonals_match_the_definition_and_detect_every_entry(
+    ax: float, ay: float, bx: float, by: float
+) -> None:
+    from quicknav_mav.geo.segment import intercepted_half_diagonals
+
+    box = (-1.0, -1.5, 2.0, 1.0)
+    inside = lambda x, y: box[0] < x < box[2] and box[1] < y < box[3]  # noqa: E731
+    if inside(ax, ay) or inside(bx, by) or (ax, ay) == (bx, by):
+        return  # QuickNav's legs start and end outside every box, and have a length
+    enters = clip_enters(ax, ay, bx, by, box, 0.0)
+    by_definition = [k for k in (1, 2, 3, 4) if _crosses_half_diagonal(ax, ay, bx, by, box, k)]
+    # Entering the interior is the same as intercepting some f_k away from ap_k ...
+    assert enters == bool(by_definition)
+    # ... and the planner's five-cross-product test finds exactly those f_k.
+    if enters:
+        assert intercepted_half_diagonals(ax, ay, bx, by, box) == by_definition
