@@ -17,8 +17,8 @@ shortest <= 500 ms; time about linear in route length at constant density.
 from __future__ import annotations
 
 import argparse
-import gc
 import bisect
+import gc
 import math
 import random
 import statistics
