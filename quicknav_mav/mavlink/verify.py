@@ -13,7 +13,9 @@ least that. On top of that, these differences are tolerated, and nothing else:
   - the home item (seq 0) is the vehicle's own: ArduPilot returns its current home there,
     whatever was uploaded;
   - ``autocontinue``: ArduPilot always reports 1 on download;
-  - z within 1 cm: ArduPilot stores altitudes as integer centimetres.
+  - z within 1 cm: ArduPilot stores altitudes as integer centimetres;
+  - in a FENCE list, z and the frame's altitude reference (any global frame matches any other):
+    ArduPilot's fence has no altitudes and reads z back as 0.
 * ``current`` is never compared (it is not part of ``wire_fields()``; ArduPilot derives it from
   the running mission).
 
@@ -27,7 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..mission.model import Frame, Mission, MissionItem, command_name
+from ..mission.model import Frame, Mission, MissionItem, MissionType, command_name, is_global_frame
 from .wire_items import Flavour, quantize_item
 
 __all__ = ["VerifyPolicy", "compare_missions"]
@@ -61,17 +63,21 @@ class VerifyPolicy:
         compare_autocontinue: compare the autocontinue flag.
         z_tolerance_m: largest tolerated |z sent - z read| after float32 rounding.
         frame_synonyms: treat the _INT global frames as their non-INT synonyms.
+        fence_altitudes: compare z and the altitude reference of FENCE items.
     """
 
     compare_home: bool = False
     compare_autocontinue: bool = True
     z_tolerance_m: float = 0.0
     frame_synonyms: bool = True
+    fence_altitudes: bool = True
 
     @classmethod
     def for_flavour(cls, flavour: Flavour) -> VerifyPolicy:
         if flavour is Flavour.ARDUPILOT:
-            return cls(compare_home=False, compare_autocontinue=False, z_tolerance_m=0.01)
+            return cls(
+                compare_home=False, compare_autocontinue=False, z_tolerance_m=0.01, fence_altitudes=False
+            )
         return cls()
 
 
@@ -82,13 +88,18 @@ def _frame(frame: int, policy: VerifyPolicy) -> int:
 def _item_differences(seq: int, sent: MissionItem, got: MissionItem, policy: VerifyPolicy) -> list[str]:
     a = quantize_item(sent)
     b = quantize_item(got)
+    heightless = a.mission_type == MissionType.FENCE and not policy.fence_altitudes
     out: list[str] = []
     for name, left, right in zip(_FIELDS, a.wire_fields(), b.wire_fields(), strict=True):
         if name == "autocontinue" and not policy.compare_autocontinue:
             continue
+        if name == "z" and heightless:
+            continue
         if name == "frame":
             assert isinstance(left, int) and isinstance(right, int)
             if _frame(left, policy) == _frame(right, policy):
+                continue
+            if heightless and is_global_frame(left) and is_global_frame(right):
                 continue
         elif name == "z" and isinstance(left, float) and isinstance(right, float):
             if abs(left - right) <= policy.z_tolerance_m:
