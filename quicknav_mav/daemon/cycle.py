@@ -265,6 +265,8 @@ class CheckRunner:
             self.watcher.retry()
             log.warning("upload failed: %s", exc, extra={"event": "upload_failed"})
             return _with(report, Outcome.RETRY)
+        if plan_hash(uploaded.original, None) != plan_hash(mission, None):
+            return self._undo_race(uploaded.original, report)
         read_back = uploaded.read_back if uploaded.read_back is not None else result.mission
         self.watcher.uploaded(plan_hash(read_back, fence), uploaded.opaque_id)
         self.send_text(rewritten_text(result))
@@ -283,6 +285,29 @@ class CheckRunner:
             },
         )
         return _with(report, Outcome.UPLOADED)
+
+    def _undo_race(self, newer: Mission, report: CheckReport) -> CheckReport:
+        """A ground station uploaded between our read and our upload: give its list back.
+
+        ``MissionClient.upload`` read the vehicle's list just before uploading; if that is not
+        the list we rewrote, our upload replaced a newer mission. Put it back (verified) and
+        check again, so the newer mission is the one rewritten.
+        """
+        log.warning(
+            "the mission changed while it was being rewritten; putting the newer one back",
+            extra={"event": "race"},
+        )
+        try:
+            self.client.upload(newer, verify=True)
+        except (QuicknavError, LinkError) as exc:
+            self.send_text(
+                StatusText(severity=SEVERITY_CRITICAL, text="QuickNav: upload race; CHECK MISSION")
+            )
+            log.critical(
+                "putting the newer mission back failed: %s", exc, extra={"event": "race_restore_failed"}
+            )
+        self.watcher.retry()
+        return _with(report, Outcome.RETRY)
 
     def _restore(self, original: Mission) -> None:
         """After a cut upload: put back the list read at the start of the check, verified.

@@ -135,3 +135,33 @@ def test_a_ground_station_upload_on_px4_is_noticed_by_its_plan_id_before_the_pol
         start = 1000.0  # the fake clock's start
         assert uploaded and uploaded[0].at <= start + 3.0 + 1.5  # MISSION_CURRENT comes at 1 Hz
         assert daemon.watcher.alarms >= 1
+
+
+def test_an_upload_between_our_read_and_our_upload_is_put_back_and_rewritten() -> None:
+    from .helpers import OTHER_CROSSING
+
+    with fake_rig("px4", mission=CROSSING) as rig:
+        raced = []
+
+        def on_message(message) -> None:
+            # The first time the daemon starts its upload's own read of the vehicle, a ground
+            # station has just replaced the mission (loaded directly, as if uploaded).
+            from quicknav_mav.mavlink.messages import MissionRequestList
+
+            if isinstance(message, MissionRequestList) and len(raced) == 1:
+                rig.mock.load(OTHER_CROSSING)
+            if isinstance(message, MissionRequestList):
+                raced.append(message)
+
+        rig.companion_links[0] = SendHook(rig.companion_links[0], on_message)
+        daemon = rig.daemon()
+        rig.at_time(10.0, rig.stop.request)
+        daemon.run()
+        held = rig.mock.mission()
+        # The newer mission was not lost: it is the one that ends up rewritten.
+        assert len(held.items) > len(OTHER_CROSSING.items)
+        flown = iter(strip(held))
+        assert all(item in flown for item in strip(OTHER_CROSSING))  # its items, in order
+        outcomes = [r.outcome for r in daemon.stats.outcomes]
+        assert Outcome.RETRY in outcomes  # the race was seen and undone
+        assert outcomes.count(Outcome.UPLOADED) == 1
