@@ -47,8 +47,9 @@ def check(outcomes: list[TrialOutcome], budget_s: float, *, allow_unknown: bool)
     assert not broken, "\n".join(broken) + "\n" + summary(outcomes)
     for flavour in Flavour:
         mine = [o for o in outcomes if o.flavour is flavour]
-        # Not a target, a guard: a mock that refused everything would keep the other promises.
-        assert sum(o.ok for o in mine) >= len(mine) // 10, summary(outcomes)
+        # Not the target (every run), a guard: a mock or client that gave up on everything would
+        # keep the other promises. Measured: 49-50 of 50 on memory, 45-48 of 50 over UDP.
+        assert sum(o.ok for o in mine) >= 0.6 * len(mine), summary(outcomes)
 
 
 def test_lossy_memory_link_keeps_every_promise() -> None:
