@@ -305,17 +305,14 @@ class Planner:
         except GreedyFailure as failure:
             if self._brute is None:
                 return self._fallback(start, goal, failure.reason)
-            sol = LegSolution([], [], failure.detected)
-            qn_ok = False
-        else:
-            qn_ok = True
+            sol = LegSolution([], [], failure.detected)  # bruteforce only needs what was detected
         if self._brute is not None:
             seeds = sol.detected
             found = self._brute.plan(sx, sy, gx, gy, seeds)
             if found is None or self._checker.first_violation(found.points) is not None:
                 return self._fallback(start, goal, "no corner sequence")
             return self._leg(start, goal, found, self._qn_ids, None)
-        if qn_ok and self._checker.first_violation(sol.points) is not None:
+        if self._checker.first_violation(sol.points) is not None:
             return self._fallback(start, goal, "unsafe")  # cannot happen; the check is the guard
         return self._leg(start, goal, sol, self._qn_ids, None)
 
