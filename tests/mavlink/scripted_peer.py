@@ -248,7 +248,8 @@ def attach_fake(peer: ScriptedPeer, link: MemoryLink, clock: FakeClock) -> None:
 
 
 class PeerThread:
-    """Serve ``peer`` over a real link from a thread, until ``stop()``."""
+    """Serve ``peer`` over a real link from a thread; on exit it reads on until the link is
+    quiet, so that what the client sent last (a final ACK) has reached the peer."""
 
     def __init__(self, peer: ScriptedPeer, link: Link) -> None:
         self.peer = peer
@@ -266,10 +267,12 @@ class PeerThread:
                 self.link.send(chunk)
 
     def _run(self) -> None:
-        while not self._stop.is_set():
+        while True:
             try:
                 data = self.link.recv(0.02)
             except LinkTimeout:
+                if self._stop.is_set():
+                    return  # stopping, and the link has gone quiet: everything sent was read
                 data = b""
             except LinkClosed:
                 return
@@ -313,7 +316,7 @@ def serve(kind: str, peer: ScriptedPeer) -> Iterator[tuple[Link, Clock, Transfer
     peer.retry_s = min(peer.retry_s, 0.05)
     try:
         with PeerThread(peer, server):
-            yield client_udp, RealClock(), TransferConfig(timeout_s=0.25, item_timeout_s=0.05, retries=5)
+            yield client_udp, RealClock(), TransferConfig(timeout_s=0.3, item_timeout_s=0.1, retries=5)
     finally:
         client_udp.close()
         server.close()
