@@ -509,11 +509,9 @@ class MockAutopilot:
         for mission_type, peer, result in self.engine.completed[self._logged :]:
             name = _TYPE_NAMES.get(mission_type, str(mission_type))
             outcome = Result(result).name if result in Result._value2member_map_ else str(result)
-            log.info(
-                "%s upload from %s: %s, %d items stored",
-                name,
-                peer,
-                outcome,
-                self.engine.count(mission_type) if mission_type in (0, 1, 2) else 0,
+            count = self.engine.count(mission_type) if mission_type in (0, 1, 2) else 0
+            with_home = (
+                " (seq 0 is home)" if self.flavour is Flavour.ARDUPILOT and mission_type == MISSION else ""
             )
+            log.info("%s upload from %s: %s, %d items stored%s", name, peer, outcome, count, with_home)
         self._logged = len(self.engine.completed)
