@@ -208,6 +208,12 @@ class MavsdkAutopilot:
             self._changed.wait_for(lambda: len(self.incoming) >= count, timeout=timeout_s)
             return list(self.incoming)
 
+    def wait_cleared(self, count: int = 1, timeout_s: float = 5.0) -> int:
+        """Block until ``count`` MISSION_CLEAR_ALLs have been seen; how many were."""
+        with self._changed:
+            self._changed.wait_for(lambda: self.cleared >= count, timeout=timeout_s)
+            return self.cleared
+
     def close(self) -> None:
         self.mavsdk.destroy()
 

@@ -274,7 +274,9 @@ def test_our_client_clears_mavsdk(mavsdk_autopilot: tuple[MavsdkAutopilot, int])
         assert client.download().items == ()
     finally:
         link.close()
-    assert server.cleared == 1
+    # MAVSDK calls back from its own thread, a moment later; a clear repeated because its ACK
+    # came late is still one clear.
+    assert server.wait_cleared(1) >= 1
 
 
 def test_nan_survives_the_round_trip_through_mavsdk(mavsdk_autopilot: tuple[MavsdkAutopilot, int]) -> None:
