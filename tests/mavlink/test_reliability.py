@@ -22,7 +22,7 @@ import pytest
 
 from quicknav_mav.errors import MissionStateUnknown
 from quicknav_mav.testing.autopilot_items import Flavour
-from quicknav_mav.testing.reliability import FIRMWARE_TIMING, UDP_TIMING, TrialOutcome, run_trials
+from quicknav_mav.testing.reliability import FIRMWARE_TIMING, UDP_TIMING, TrialOutcome, run_trial, run_trials
 
 RUNS = 100
 ITEMS = 100
@@ -63,3 +63,17 @@ def test_lossy_udp_link_keeps_every_promise() -> None:
     # Real time on a shared machine: a restore that runs out of retries is reported as
     # MissionStateUnknown ("check it before flying"), which is honest, if not what we want.
     check(outcomes, UDP_TIMING.budget_s(ITEMS), allow_unknown=True)
+
+
+@pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+def test_a_memory_run_is_exactly_repeatable(flavour: str) -> None:
+    """Same seed, same faults, same fake clock: the same messages, the same outcome, to the tick."""
+    first, again = (run_trial("memory", flavour, 11, items=40) for _ in range(2))
+    assert (first.ok, str(first.error), first.elapsed_s, first.attempts, first.vehicle) == (
+        again.ok,
+        str(again.error),
+        again.elapsed_s,
+        again.attempts,
+        again.vehicle,
+    )
+    assert first.elapsed_s > 0
