@@ -19,7 +19,8 @@ Layer: shared by all layers; imports only the standard library.
     │   ├── ProjectionError            a position the local frame cannot represent faithfully
     │   └── PlannerLimitError          input too large for the chosen planner (bruteforce)
     ├── PlanningError (2)
-    │   └── NoPathError                no safe path exists for a leg
+    │   ├── NoPathError                no safe path exists for a leg
+    │   └── FenceBreachError           a rewritten leg would leave the geofence (--fence-policy)
     ├── LinkError (3)                  transport failures
     │   ├── LinkClosed
     │   └── LinkTimeout
@@ -43,6 +44,7 @@ from os import PathLike
 
 __all__ = [
     "ConfigError",
+    "FenceBreachError",
     "FenceFormatError",
     "InvalidMissionError",
     "LinkClosed",
@@ -200,6 +202,10 @@ class PlanningError(QuicknavError):
 
 class NoPathError(PlanningError):
     """No path from a leg's start to its goal avoids every safe zone."""
+
+
+class FenceBreachError(PlanningError):
+    """A leg of the rewritten mission leaves the geofence, and the fence policy refuses it."""
 
 
 class LinkError(QuicknavError):
