@@ -18,7 +18,7 @@ import json
 from collections.abc import Sequence
 from typing import Any
 
-from .mission.legs import LegKind
+from .mission.obstacles import PolygonShape
 from .rewriting.result import LegOutcome, LegStatus, RewriteResult
 
 __all__ = ["REPORT_FORMAT", "REPORT_VERSION", "dump_report_json", "format_report", "report_dict"]
@@ -98,6 +98,28 @@ def _totals(result: RewriteResult) -> dict[str, Any]:
     }
 
 
+def _fence_dict(result: RewriteResult) -> dict[str, Any] | None:
+    if not result.fence:
+        return None
+    zones = []
+    for zone in result.fence:
+        shape = zone.shape
+        entry: dict[str, Any] = {
+            "id": zone.id,
+            "kind": "inclusion" if zone.inclusion else "exclusion",
+            "group": zone.group,
+            "seqs": [zone.first_seq, zone.last_seq],
+        }
+        if isinstance(shape, PolygonShape):
+            entry["polygon"] = [{"lat": lat, "lon": lon} for lat, lon in shape.vertices]
+        else:
+            centre = None if zone.around_home else {"lat": shape.lat_deg, "lon": shape.lon_deg}
+            entry["circle"] = {"centre": centre, "radius_m": shape.radius_m}
+        zones.append(entry)
+    settings = result.settings
+    return {"rule": settings.fence_rule, "policy": settings.fence_policy, "zones": zones}
+
+
 def report_dict(
     result: RewriteResult, *, source: str | None = None, output: str | None = None
 ) -> dict[str, Any]:
@@ -137,8 +159,16 @@ def report_dict(
         "legs": [_leg_dict(leg) for leg in result.legs],
         "unchecked": [{"seq": gap.seq, "reason": gap.reason} for gap in result.gaps],
         "totals": _totals(result),
+        "fence": _fence_dict(result),
         "warnings": [
-            {"code": w.code, "message": w.message, "seq": w.seq, "obstacle_ids": list(w.obstacle_ids)}
+            {
+                "code": w.code,
+                "message": w.message,
+                "seq": w.seq,
+                "obstacle_ids": list(w.obstacle_ids),
+                "fence_zone_ids": list(w.fence_zone_ids),
+                "point": None if w.point is None else {"lat": w.point[0], "lon": w.point[1]},
+            }
             for w in result.warnings
         ],
         "assumptions": list(_ASSUMPTIONS),
@@ -159,12 +189,6 @@ def _duration(seconds: float) -> str:
     return f"{minutes} min {secs:02d} s" if minutes else f"{secs} s"
 
 
-def _leg_name(leg: LegOutcome) -> str:
-    to = "home" if leg.kind is LegKind.RETURN else str(leg.to_seq)
-    via = f" ({leg.kind.value} {leg.via_seq})" if leg.via_seq is not None else ""
-    return f"{leg.from_seq} -> {to}{via}"
-
-
 def format_report(result: RewriteResult, *, source: str | None = None, output: str | None = None) -> str:
     """The report as text for a terminal: the legs that are not clear, totals, warnings."""
     settings = result.settings
@@ -176,6 +200,13 @@ def format_report(result: RewriteResult, *, source: str | None = None, output: s
         f"{totals['obstacles_detected']} of {totals['obstacles']} obstacles on the route",
         f"  planner {settings.planner}, clearance {settings.clearance_m:g} m, avoidance altitude {altitude}",
     ]
+    if result.fence:
+        inclusion = sum(zone.inclusion for zone in result.fence)
+        lines.append(
+            f"  geofence: {inclusion} inclusion and {len(result.fence) - inclusion} exclusion zone(s), "
+            f"inside {'every' if settings.fence_rule == 'all' else 'one'} inclusion zone, "
+            f"policy {settings.fence_policy}"
+        )
     shown = [leg for leg in result.legs if leg.status is not LegStatus.CLEAR]
     if shown:
         lines.append(
@@ -188,7 +219,7 @@ def format_report(result: RewriteResult, *, source: str | None = None, output: s
             if len(obstacles) > 28:
                 obstacles = obstacles[:25] + "..."
             lines.append(
-                f"  {_leg_name(leg):<22} {leg.status.value:<10} {obstacles:<28} {inserted:<13} "
+                f"  {leg.label:<22} {leg.status.value:<10} {obstacles:<28} {inserted:<13} "
                 f"{leg.straight_length_m:>9.1f} {leg.length_m:>9.1f}"
             )
     clear = len(result.legs) - len(shown)

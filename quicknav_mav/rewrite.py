@@ -11,12 +11,23 @@ step); this module is the stable import path::
 
 A plan's geofence exclusion zones become obstacles through ``formats.fence_obstacles`` (the
 CLI and the daemon call it and pass the ``ObstacleSet`` in; the rewriter never reads files).
+The geofence itself (``fence=``, by default a plan's own) is checked against every flown leg:
+``fence_policy`` and ``fence_rule`` say how (``rewriting.fence_check``, ``fence_guard``).
 """
 
 from .rewriting import result
 from .rewriting.engine import DEFAULT_ALTITUDE_M, rewrite_mission
+from .rewriting.fence_check import FENCE_POLICIES, FENCE_RULES, FencePolicy, FenceRule
 from .rewriting.planning import ROUNDING_MARGIN_M
 from .rewriting.result import *  # noqa: F403  (the result types: result.__all__)
 
-__all__ = ["DEFAULT_ALTITUDE_M", "ROUNDING_MARGIN_M", "rewrite_mission"]
+__all__ = [
+    "DEFAULT_ALTITUDE_M",
+    "FENCE_POLICIES",
+    "FENCE_RULES",
+    "ROUNDING_MARGIN_M",
+    "FencePolicy",
+    "FenceRule",
+    "rewrite_mission",
+]
 __all__ += result.__all__

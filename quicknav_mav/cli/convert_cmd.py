@@ -4,8 +4,9 @@
 
     quicknav-mav convert IN [IN ...] [-o OUT | --out-dir DIR | --in-place]
         [--obstacles FILE ...] [--obstacles-from-fence] [--planner quicknav|shortest]
-        [--altitude 10|leg] [--clearance M] [--report FILE] [--plot FILE] [--geojson FILE]
-        [--allow-unsupported]
+        [--altitude 10|leg] [--clearance M] [--allow-unsupported]
+        [--fence FILE] [--fence-policy error|warn|strict] [--fence-rule auto|all|any]
+        [--report FILE] [--plot FILE] [--geojson FILE]
 
 Order of work, so that a user mistake never leaves a partial result: read every input and
 obstacle file, rewrite every mission, render every output (mission files, report, plot,
@@ -19,7 +20,10 @@ user error stops before the first write with one line on stderr and status 2.
   (``IN.bak1``... when that exists).
 * ``--obstacles`` takes obstacle YAML files (``.yaml``/``.yml``) and fence files (a ``.plan``'s
   geoFence, ArduPilot fence files): every exclusion zone is an obstacle. ``--obstacles-from-fence``
-  adds each input's own geofence exclusion zones. Without obstacles it converts only.
+  adds the geofence's exclusion zones. Without obstacles it converts only.
+* Every leg, as the output flies it, is checked against the geofence: the input's own (a
+  ``.plan``'s geoFence) or ``--fence FILE`` (which replaces it for the check and is not written
+  into the output). ``--fence-policy`` says what a breach does (``rewriting.fence_guard``).
 * With several inputs a progress bar is drawn on stderr (when it is a terminal) and a summary
   table ends the output; ``--report``, ``--plot`` and ``--geojson`` then cover every input.
 """
@@ -27,11 +31,12 @@ user error stops before the first write with one line on stderr and status 2.
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 from pathlib import Path
 from typing import Any
 
-from ..errors import QuicknavError
+from ..errors import ConfigError, QuicknavError
 from ..formats import (
     conversion_losses,
     dump_flight_plan,
@@ -40,12 +45,14 @@ from ..formats import (
     read_flight_plan,
     read_obstacles,
 )
-from ..mission.model import FlightPlan
+from ..mission.fence import fence_zones
+from ..mission.model import FlightPlan, Mission
 from ..mission.obstacles import ObstacleSet
-from ..rewrite import DEFAULT_ALTITUDE_M, rewrite_mission
+from ..rewrite import DEFAULT_ALTITUDE_M, FENCE_POLICIES, FENCE_RULES, rewrite_mission
 from .convert_outputs import Converted, Progress, output_paths, print_results, render_extras, write_outputs
 
 _OBSTACLE_SUFFIXES = frozenset({".yaml", ".yml"})
+log = logging.getLogger(__name__)
 
 
 def _altitude(text: str) -> float | str:
@@ -76,80 +83,127 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "convert",
         help="rewrite mission files around obstacles, or convert between .plan and .waypoints",
         description=(
-            "Read missions (.plan, .waypoints), route every leg around the obstacles, and write "
-            "them in the format the output suffix names. Without --obstacles it converts only."
+            "Read missions (.plan, .waypoints), route every leg around the obstacles, check every "
+            "leg against the geofence, and write them in the format the output suffix names. "
+            "Without --obstacles it converts (and checks) only; without -o, --out-dir or "
+            "--in-place it is a dry run that prints the report."
+        ),
+        epilog=(
+            "example: quicknav-mav convert mission.plan --obstacles obstacles.yaml --clearance 2 "
+            "-o rewritten.plan --report report.json --plot route.png"
         ),
     )
     parser.add_argument("inputs", nargs="+", metavar="IN", help="mission files (.plan, .waypoints, .txt)")
-    where = parser.add_mutually_exclusive_group()
+    outputs = parser.add_argument_group("where the missions go (default: nowhere, a dry run)")
+    where = outputs.add_mutually_exclusive_group()
     where.add_argument(
         "-o", "--output", metavar="OUT", help="the output file (one input only); format by suffix"
     )
     where.add_argument("--out-dir", metavar="DIR", help="write each output here, under its input's name")
     where.add_argument("--in-place", action="store_true", help="replace each input, keeping IN.bak")
+    around = parser.add_argument_group("obstacles and planning")
     # One file per --obstacles (repeat it): "+" would swallow the inputs that follow it.
-    parser.add_argument(
+    around.add_argument(
         "--obstacles",
         metavar="FILE",
         action="append",
         default=[],
         help="an obstacle YAML file, or a fence file whose exclusion zones are obstacles (repeatable)",
     )
-    parser.add_argument(
+    around.add_argument(
         "--obstacles-from-fence",
         action="store_true",
-        help="each input's own geofence exclusion zones are obstacles",
+        help="the geofence's exclusion zones are obstacles too (each input's own, or --fence)",
     )
-    parser.add_argument(
+    around.add_argument(
         "--planner", choices=["quicknav", "shortest"], default="quicknav", help="default: quicknav"
     )
-    parser.add_argument(
+    around.add_argument(
         "--altitude",
         type=_altitude,
         default=DEFAULT_ALTITUDE_M,
         metavar="M|leg",
         help="avoidance waypoints' altitude above home in metres (default 10), or 'leg' to follow each leg",
     )
-    parser.add_argument(
+    around.add_argument(
         "--clearance",
         type=_metres,
         default=0.0,
         metavar="M",
         help="grow every safe zone by M metres (default 0)",
     )
-    parser.add_argument("--report", metavar="FILE", help="also write the report as JSON")
-    parser.add_argument("--plot", metavar="FILE", help="draw the missions into a .png or .svg file")
-    parser.add_argument("--geojson", metavar="FILE", help="write missions, obstacles and routes as GeoJSON")
-    parser.add_argument(
+    around.add_argument(
         "--allow-unsupported",
         action="store_true",
         help="pass StructureScan and unknown complex items through unchecked instead of refusing them",
     )
+    fence = parser.add_argument_group("geofence (a .plan's own geoFence is used unless --fence is given)")
+    fence.add_argument(
+        "--fence",
+        metavar="FILE",
+        help="the fence the vehicle flies with (a WPL or legacy fence file, or a .plan's geoFence)",
+    )
+    fence.add_argument(
+        "--fence-policy",
+        choices=FENCE_POLICIES,
+        default="error",
+        help="error (default): refuse a detour that leaves the fence, warn about input legs that do; "
+        "warn: only warn; strict: refuse both",
+    )
+    fence.add_argument(
+        "--fence-rule",
+        choices=FENCE_RULES,
+        default="auto",
+        help="all: inside every inclusion zone (ArduPilot); any: inside one (PX4, ArduPilot FENCE_OPTIONS "
+        "union); auto (default): any for a PX4 .plan, else all",
+    )
+    extras = parser.add_argument_group("more outputs")
+    extras.add_argument("--report", metavar="FILE", help="also write the report as JSON")
+    extras.add_argument("--plot", metavar="FILE", help="draw the missions into a .png or .svg file")
+    extras.add_argument(
+        "--geojson", metavar="FILE", help="write missions, obstacles, fences and routes as GeoJSON"
+    )
     parser.set_defaults(handler=run)
 
 
-def _read_obstacle_files(paths: list[str]) -> ObstacleSet:
+def _read_obstacle_files(paths: list[str], fence_given: bool) -> ObstacleSet:
     combined = ObstacleSet()
     for name in paths:
         if Path(name).suffix.lower() in _OBSTACLE_SUFFIXES:
             found = read_obstacles(name)
         else:
-            found = fence_obstacles(read_fence(name), source=Path(name).name)
+            fence = read_fence(name)
+            found = fence_obstacles(fence, source=Path(name).name)
+            if not fence_given and any(zone.inclusion for zone in fence_zones(fence)):
+                log.warning(
+                    "%s: --obstacles uses only its exclusion zones; give it as --fence too to check "
+                    "every leg against its inclusion zones",
+                    name,
+                )
         combined = found if not combined.obstacles else combined.merged_with(found)
     return combined
 
 
-def _one(args: argparse.Namespace, source: Path, output: Path | None, shared: ObstacleSet) -> Converted:
+def _one(
+    args: argparse.Namespace, source: Path, output: Path | None, shared: ObstacleSet, fence: Mission | None
+) -> Converted:
     plan = read_flight_plan(source, allow_unsupported=args.allow_unsupported)
+    checked = fence if fence is not None else plan.fence
     obstacles = shared
-    if args.obstacles_from_fence and plan.fence.items:
-        own = fence_obstacles(
-            plan.fence, source=f"{source.name} geofence", safe_margin_m=shared.safe_margin_m
-        )
+    if args.obstacles_from_fence and checked.items:
+        name = f"{Path(args.fence).name}" if fence is not None else f"{source.name} geofence"
+        own = fence_obstacles(checked, source=name, safe_margin_m=shared.safe_margin_m)
         obstacles = own if not shared.obstacles else shared.merged_with(own)
     try:
         result = rewrite_mission(
-            plan, obstacles, planner=args.planner, altitude=args.altitude, clearance_m=args.clearance
+            plan,
+            obstacles,
+            planner=args.planner,
+            altitude=args.altitude,
+            clearance_m=args.clearance,
+            fence=checked,
+            fence_policy=args.fence_policy,
+            fence_rule=args.fence_rule,
         )
         rewritten = result.plan or FlightPlan(mission=result.mission)
         text = None if output is None else dump_flight_plan(rewritten, output)
@@ -165,13 +219,16 @@ def run(args: argparse.Namespace) -> int:
     """Run ``convert``; returns the exit status (user errors raise and exit 2 via the CLI)."""
     inputs = [Path(name) for name in args.inputs]
     outputs = output_paths(args, inputs)
-    shared = _read_obstacle_files(args.obstacles)
+    fence = None if args.fence is None else read_fence(args.fence)
+    if fence is not None and not fence.items:
+        raise ConfigError(f"{args.fence}: the file holds no fence items", field="--fence")
+    shared = _read_obstacle_files(args.obstacles, fence is not None)
     progress = Progress(len(inputs))
     done: list[Converted] = []
     try:
         for index, (source, output) in enumerate(zip(inputs, outputs, strict=True)):
             progress.show(index, source.name)
-            done.append(_one(args, source, output, shared))
+            done.append(_one(args, source, output, shared, fence))
         progress.show(len(inputs), "done")
     finally:
         progress.close()

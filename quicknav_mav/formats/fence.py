@@ -20,16 +20,18 @@ Writing: ``dump_waypoints`` writes any FENCE or RALLY list as QGC WPL 110 (no ho
 format ArduPilot, MAVProxy and Mission Planner all read. The legacy formats are not written.
 
 ``fence_obstacles`` turns exclusion zones into obstacles; inclusion zones (5001, 5003, 5005)
-are where the vehicle must stay, not obstacles, and are ignored, as is the return point.
+are where the vehicle must stay, not obstacles, and are left out, as is the return point. The
+zones themselves come from ``mission.fence.fence_zones``, which the rewriter's fence check uses.
 """
 
 from __future__ import annotations
 
 from os import PathLike
 
-from ..errors import FenceFormatError
+from ..errors import FenceFormatError, InvalidMissionError
+from ..mission.fence import fence_zones
 from ..mission.model import Command, Extras, Frame, Mission, MissionItem, MissionType, command_name
-from ..mission.obstacles import CircleShape, ObstacleSet, ObstacleSpec, PolygonShape
+from ..mission.obstacles import ObstacleSet, ObstacleSpec
 from ..mission.validate import FENCE_COMMANDS, RALLY_COMMANDS
 from .numbers import parse_float
 from .waypoints import HEADER, dump_waypoints, parse_waypoints
@@ -233,35 +235,6 @@ def dump_fence_waypoints(fence: Mission) -> str:
     return dump_waypoints(fence)
 
 
-def _polygon_run(items: tuple[MissionItem, ...], start: int, source: str | None) -> int:
-    item = items[start]
-    run = 0
-    while start + run < len(items) and items[start + run].command == item.command:
-        run += 1
-    count = item.param1
-    if count is None or not count.is_integer() or not 3 <= count <= run:
-        raise FenceFormatError(
-            f"{command_name(item.command)}: vertex count (param1) is {count!r} but {run} such vertices follow; "
-            "param1 must be the polygon's vertex count (>= 3)",
-            path=source,
-            item=Mission.seq_of(start),
-            field="param1",
-        )
-    return int(count)
-
-
-def _located(item: MissionItem, index: int, source: str | None) -> tuple[float, float]:
-    lat, lon = item.x, item.y
-    if lat is None or lon is None or not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
-        raise FenceFormatError(
-            f"{command_name(item.command)}: position ({lat}, {lon}) is not a latitude/longitude",
-            path=source,
-            item=Mission.seq_of(index),
-            field="x",
-        )
-    return lat, lon
-
-
 def fence_obstacles(
     fence: Mission, *, source: str | None = "fence", safe_margin_m: float = 1.0
 ) -> ObstacleSet:
@@ -270,8 +243,8 @@ def fence_obstacles(
     Exclusion polygons (5002, split into polygons by the vertex count in param1) become ``PolygonShape``
     obstacles and exclusion circles (5004, radius in param1) ``CircleShape`` obstacles, with ids
     ``fence-poly-<k>`` / ``fence-circle-<k>``, k counting exclusion zones from 1 in fence order.
-    Inclusion zones (5001, 5003, 5005) and the return point are not obstacles and are skipped
-    unchecked (Mission Planner writes inclusion vertex counts that include its home row).
+    Inclusion zones (5001, 5003, 5005) and the return point are where the vehicle may fly, not
+    obstacles (``mission.fence.fence_zones`` gives them, for the rewriter's fence check).
     A ``.plan`` geoFence goes through here too, since ``parse_plan`` turns it into fence items.
     Fences have no height, so ``height_m`` is None (infinitely tall).
 
@@ -284,32 +257,11 @@ def fence_obstacles(
         FenceFormatError: a polygon whose vertex count does not match, or a zone without a valid
             position; names the item (seq) and the field.
     """
-    specs: list[ObstacleSpec] = []
-    items = fence.items
-    index = 0
-    zone = 0
-    while index < len(items):
-        item = items[index]
-        if item.command == Command.NAV_FENCE_POLYGON_VERTEX_EXCLUSION:
-            count = _polygon_run(items, index, source)
-            zone += 1
-            vertices = tuple(_located(items[i], i, source) for i in range(index, index + count))
-            specs.append(ObstacleSpec(id=f"fence-poly-{zone}", shape=PolygonShape(vertices), source=source))
-            index += count
-            continue
-        if item.command == Command.NAV_FENCE_CIRCLE_EXCLUSION:
-            zone += 1
-            lat, lon = _located(item, index, source)
-            radius = item.param1
-            if radius is None or radius <= 0:
-                raise FenceFormatError(
-                    f"exclusion circle radius (param1) is {radius!r}; it must be positive metres",
-                    path=source,
-                    item=Mission.seq_of(index),
-                    field="param1",
-                )
-            specs.append(
-                ObstacleSpec(id=f"fence-circle-{zone}", shape=CircleShape(lat, lon, radius), source=source)
-            )
-        index += 1
-    return ObstacleSet(obstacles=tuple(specs), safe_margin_m=safe_margin_m)
+    try:
+        zones = fence_zones(fence)
+    except InvalidMissionError as exc:
+        raise FenceFormatError(exc.message, path=source, item=exc.item, field=exc.field) from exc
+    specs = tuple(
+        ObstacleSpec(id=zone.id, shape=zone.shape, source=source) for zone in zones if not zone.inclusion
+    )
+    return ObstacleSet(obstacles=specs, safe_margin_m=safe_margin_m)

@@ -39,6 +39,7 @@ import math
 from collections.abc import Iterable
 
 from ..errors import InvalidMissionError
+from .fence import fence_zones
 from .model import (
     HOME_SEQ,
     Command,
@@ -219,18 +220,19 @@ def _check_list_type(mission: Mission, index: int, item: MissionItem) -> None:
 def validate_mission(mission: Mission) -> None:
     """Check the invariants a mission must hold before it is written or uploaded.
 
-    Checks, per item: the command belongs in the list's mission type; located commands use a
-    known frame and, in global frames, latitude -90..90 and longitude -180..180, both set for
-    commands the vehicle flies to; DO_JUMP targets and DO_SET_ROI (WPINDEX) indexes name an
-    existing item 1..n (never 0, home, which ArduPilot rejects); a DO_JUMP repeat count is a whole
-    number >= -1; the items of each ComplexBlock are contiguous. Seq contiguity holds by
-    construction in the model (``items[i]`` has seq i + 1) and is checked by the parsers.
+        Checks, per item: the command belongs in the list's mission type; located commands use a
+        known frame and, in global frames, latitude -90..90 and longitude -180..180, both set for
+        commands the vehicle flies to; DO_JUMP targets and DO_SET_ROI (WPINDEX) indexes name an
+        existing item 1..n (never 0, home, which ArduPilot rejects); a DO_JUMP repeat count is a whole
+        number >= -1; the items of each ComplexBlock are contiguous; a fence list's polygons have the
+    vertex count their param1 says (>= 3) and its circles a positive radius (``fence.fence_zones``). Seq contiguity holds by
+        construction in the model (``items[i]`` has seq i + 1) and is checked by the parsers.
 
-    Args:
-        mission: the mission to check.
+        Args:
+            mission: the mission to check.
 
-    Raises:
-        InvalidMissionError: the first broken invariant, with ``item`` (seq) and ``field`` set.
+        Raises:
+            InvalidMissionError: the first broken invariant, with ``item`` (seq) and ``field`` set.
     """
     if mission.home is not None and mission.home.command not in (0, Command.NAV_WAYPOINT):
         raise InvalidMissionError(
@@ -256,6 +258,8 @@ def validate_mission(mission: Mission) -> None:
         elif item.command == Command.DO_SET_ROI and item.param1 == MAV_ROI_WPINDEX:
             _check_seq_target(mission, index, item, "param2", "ROI waypoint index")
     _check_blocks(mission)
+    if mission.mission_type == MissionType.FENCE:
+        fence_zones(mission)  # polygons of param1 vertices (>= 3), circles with a radius
 
 
 def validate_missions(missions: Iterable[Mission]) -> None:

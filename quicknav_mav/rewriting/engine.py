@@ -26,23 +26,28 @@ from dataclasses import dataclass, replace
 
 from ..errors import ConfigError, QuicknavError
 from ..geo import PLANNERS, Point2
-from ..geo.frame import LocalFrame, geodesic_distance_m
+from ..geo.frame import LocalFrame
 from ..mission.edit import SeqMap, insert_items
 from ..mission.legs import Leg, LegKind, find_legs
 from ..mission.model import FlightPlan, Mission, MissionItem, Position
 from ..mission.obstacles import ObstacleSet
 from ..mission.validate import validate_mission
 from .altitude import home_amsl_m, relative_alt_m
+from .fence_check import FENCE_POLICIES, FENCE_RULES, resolve_rule
+from .fence_detour import FencedDetour, detour_inside_fence
+from .fence_guard import FenceGuard, fence_only_frame, fence_zones_of, make_guard
 from .notes import mission_warnings
+from .outcomes import leg_outcome, untouched_outcome
 from .planning import ROUNDING_MARGIN_M, LegPlanning, PlannerPool, item_label, plan_leg
 from .points import avoidance_items
-from .result import InsertedPoint, LegOutcome, LegStatus, RewriteResult, RewriteSettings, RewriteWarning
+from .result import RewriteResult, RewriteSettings, RewriteWarning
 from .semantics import (
     acceptance_warnings,
     camera_distances_by_seq,
     insertion_slot,
     jump_targets,
     meaning_warnings,
+    placement_warnings,
 )
 from .speed import default_speed, speeds_by_seq
 from .zones import safe_zones
@@ -52,7 +57,18 @@ __all__ = ["DEFAULT_ALTITUDE_M", "rewrite_mission"]
 DEFAULT_ALTITUDE_M = 10.0
 
 
-def _check_options(planner: str, altitude: float | str, clearance_m: float, speed_m_s: float | None) -> None:
+def _check_options(
+    planner: str, altitude: float | str, clearance_m: float, speed_m_s: float | None, policy: str, rule: str
+) -> None:
+    if policy not in FENCE_POLICIES:
+        raise ConfigError(
+            f"unknown fence policy {policy!r}; choose one of {', '.join(FENCE_POLICIES)}",
+            field="fence_policy",
+        )
+    if rule not in FENCE_RULES:
+        raise ConfigError(
+            f"unknown fence rule {rule!r}; choose one of {', '.join(FENCE_RULES)}", field="fence_rule"
+        )
     if planner not in PLANNERS:
         raise ConfigError(
             f"unknown planner {planner!r}; choose one of {', '.join(PLANNERS)}", field="planner"
@@ -89,6 +105,7 @@ class _Run:
     home_amsl: float | None
     altitude: float | str
     warnings: list[RewriteWarning]
+    guard: FenceGuard | None = None
 
     def local(self, position: Position) -> Point2:
         return Point2(*self.frame.to_local(position.lat_deg, position.lon_deg))
@@ -99,9 +116,11 @@ class _Run:
         ends = (relative_alt_m(leg.start, self.home_amsl), relative_alt_m(leg.end, self.home_amsl))
         return None if None in ends else min(e for e in ends if e is not None)
 
-    def plan(self, mission: Mission, leg: Leg, *, want_detour: bool) -> LegPlanning:
+    def plan(
+        self, mission: Mission, leg: Leg, *, want_detour: bool, pool: PlannerPool | None = None
+    ) -> LegPlanning:
         return plan_leg(
-            self.pool,
+            pool or self.pool,
             mission,
             leg,
             self.local(leg.start),
@@ -112,14 +131,6 @@ class _Run:
         )
 
 
-def _route_length(route: tuple[tuple[float, float], ...]) -> float:
-    return sum(geodesic_distance_m(*route[i], *route[i + 1]) for i in range(len(route) - 1))
-
-
-def _ends(leg: Leg) -> tuple[tuple[float, float], tuple[float, float]]:
-    return (leg.start.lat_deg, leg.start.lon_deg), (leg.end.lat_deg, leg.end.lon_deg)
-
-
 def rewrite_mission(
     source: FlightPlan | Mission,
     obstacles: ObstacleSet,
@@ -128,6 +139,9 @@ def rewrite_mission(
     altitude: float | str = DEFAULT_ALTITUDE_M,
     clearance_m: float = 0.0,
     speed_m_s: float | None = None,
+    fence: Mission | None = None,
+    fence_policy: str = "error",
+    fence_rule: str = "auto",
 ) -> RewriteResult:
     """Rewrite a mission so that every leg it can rewrite flies around the obstacles.
 
@@ -142,6 +156,12 @@ def rewrite_mission(
             turn radius at waypoints).
         speed_m_s: the speed before any DO_CHANGE_SPEED, for flight times; by default the
             plan's hover/cruise speed, else 5 m/s.
+        fence: the geofence (a FENCE list) every flown leg is checked against; by default the
+            plan's own fence. ``fence_check`` has the rule, ``fence_guard`` what is reported.
+        fence_policy: ``"error"`` (a detour that leaves the fence is refused, legs the input
+            already flew outside it are warnings), ``"warn"`` or ``"strict"`` (both refused).
+        fence_rule: ``"auto"``, ``"all"`` (inside every inclusion zone: ArduPilot) or
+            ``"any"`` (inside one: PX4); auto is any for a PX4 plan, else all.
 
     Returns:
         The rewritten mission (and plan) with one outcome per leg and the warnings.
@@ -152,13 +172,16 @@ def rewrite_mission(
         ProjectionError: a leg end or obstacle lies beyond the local frame's radius.
         ConfigError: an unknown planner, a negative clearance, a bad altitude.
         NoPathError, PlannerLimitError: the planner cannot do a leg.
+        FenceBreachError: a flown leg leaves the fence and the policy refuses it.
     """
-    _check_options(planner, altitude, clearance_m, speed_m_s)
+    _check_options(planner, altitude, clearance_m, speed_m_s, fence_policy, fence_rule)
     if not isinstance(altitude, str):
         altitude = float(altitude)
     plan = source if isinstance(source, FlightPlan) else None
     mission = source.mission if isinstance(source, FlightPlan) else source
     validate_mission(mission)
+    fence = fence if fence is not None else (plan.fence if plan is not None else None)
+    zones_of_fence = fence_zones_of(fence)
     legs = find_legs(mission)
     start_speed, speed_source = default_speed(plan.settings if plan else None, speed_m_s)
     settings = RewriteSettings(
@@ -168,21 +191,32 @@ def rewrite_mission(
         rounding_margin_m=ROUNDING_MARGIN_M,
         default_speed_m_s=start_speed,
         speed_source=speed_source,
+        fence_policy=fence_policy,
+        fence_rule=resolve_rule(fence_rule, plan.settings if plan else None).value
+        if zones_of_fence
+        else None,
     )
     speeds = speeds_by_seq(mission, start_speed)
-    frame = _frame_for(mission) if obstacles.obstacles and legs.legs else None
-    if frame is None:
-        outcomes = tuple(_untouched(leg, speeds) for leg in legs.legs)
+    frame = _frame_for(mission) if legs.legs and (obstacles.obstacles or zones_of_fence) else None
+    fence_notes: list[RewriteWarning] = []
+    if frame is not None and not obstacles.obstacles:
+        frame, fence_notes = fence_only_frame(frame, legs.legs)
+    guard = make_guard(zones_of_fence, frame, mission, settings)
+    if frame is None or not obstacles.obstacles:
+        outcomes = tuple(untouched_outcome(leg, speeds) for leg in legs.legs)
+        if guard is not None:
+            fence_notes += guard.skipped_warnings() + guard.outcome_warnings(outcomes)
         return RewriteResult(
             mission=mission,
             plan=plan,
             original=mission,
             legs=outcomes,
             gaps=legs.gaps,
-            warnings=(),
+            warnings=tuple(fence_notes),
             zones=(),
-            frame=None,
+            frame=frame,
             settings=settings,
+            fence=zones_of_fence,
         )
     for leg in legs.legs:
         frame.check(leg.start.lat_deg, leg.start.lon_deg, f"the start of leg {leg.label}")
@@ -195,6 +229,7 @@ def rewrite_mission(
         home_amsl=home_amsl_m(mission),
         altitude=altitude,
         warnings=[],
+        guard=guard,
     )
     cameras = camera_distances_by_seq(mission)
     insertions: dict[int, list[MissionItem]] = {}
@@ -223,33 +258,8 @@ def rewrite_mission(
             planned.append((leg, planning, None))
             continue
         assert planning.detour is not None
-        if leg.kind is LegKind.TRANSIT and slot in targets and leg.from_seq < slot < leg.to_seq:
-            run.warnings.append(
-                RewriteWarning(
-                    code="jump-lands-in-leg",
-                    message=(
-                        f"leg {leg.label}: a jump (seq {', '.join(map(str, targets[slot]))}) lands on seq {slot}, between "
-                        f"the leg's start and its destination, so the avoidance points go before seq {slot} and the "
-                        f"jump still flies straight to seq {leg.to_seq}; items {slot}..{leg.to_seq - 1} now run after the detour"
-                    ),
-                    seq=slot,
-                )
-            )
-        elif leg.kind is LegKind.TRANSIT and slot != leg.to_seq:
-            run.warnings.append(
-                RewriteWarning(
-                    code="block-entry-moved",
-                    message=(
-                        f"leg {leg.label} enters a complex item: its avoidance points go before the complex "
-                        f"item's first item (seq {slot}), so that item's leading commands now run after the detour"
-                    ),
-                    seq=leg.to_seq,
-                )
-            )
-        items, notes = avoidance_items(
-            run.frame, planning.detour, leg, run.altitude, run.home_amsl, rounded=not planning.touching
-        )
-        run.warnings.extend(notes)
+        run.warnings.extend(placement_warnings(leg, slot, targets))
+        planning, items = _detour_items(run, leg, planning)
         insertions.setdefault(slot, []).extend(items)
         run.warnings.extend(meaning_warnings(mission, leg, cameras[leg.to_seq]))
         run.warnings.extend(acceptance_warnings(mission, leg, clearance_m))
@@ -269,13 +279,22 @@ def rewrite_mission(
     rewritten = insert_items(mission, insertions) if insertions else mission
     seq_map = SeqMap.for_insertions(insertions)
     outcomes = tuple(
-        _outcome(leg, planning, slot, insertions, seq_map, rewritten, speeds)
+        leg_outcome(
+            leg,
+            planning,
+            None if slot is None else insertions[slot],
+            0 if slot is None else seq_map(slot) - len(insertions[slot]),
+            seq_map,
+            speeds,
+        )
         for leg, planning, slot in planned
     )
     _verify(run, rewritten)
     run.warnings.extend(
         mission_warnings(mission, run.frame, run.pool.zones, legs.gaps, outcomes, clearance_m)
     )
+    if guard is not None:
+        run.warnings.extend(guard.skipped_warnings() + guard.outcome_warnings(outcomes))
     return RewriteResult(
         mission=rewritten,
         plan=replace(plan, mission=rewritten) if plan is not None else None,
@@ -286,77 +305,48 @@ def rewrite_mission(
         zones=zones,
         frame=frame,
         settings=settings,
+        fence=zones_of_fence,
     )
 
 
-def _untouched(leg: Leg, speeds: list[float]) -> LegOutcome:
-    route = _ends(leg)
-    length = _route_length(route)
-    speed_seq = leg.via_seq if leg.via_seq is not None else leg.to_seq
-    return LegOutcome(
-        kind=leg.kind,
-        from_seq=leg.from_seq,
-        to_seq=leg.to_seq,
-        via_seq=leg.via_seq,
-        new_from_seq=leg.from_seq,
-        new_to_seq=leg.to_seq,
-        new_via_seq=leg.via_seq,
-        status=LegStatus.CLEAR,
-        detected=(),
-        inserted=(),
-        straight_length_m=length,
-        length_m=length,
-        speed_m_s=speeds[speed_seq],
-        altitude_m=None,
-        route=route,
-    )
+def _detour_items(run: _Run, leg: Leg, planning: LegPlanning) -> tuple[LegPlanning, list[MissionItem]]:
+    """The avoidance items for a blocked leg and the planning they came from; with a fence, a
+    detour that stays inside it when ``fence_detour`` can find one."""
 
-
-def _outcome(
-    leg: Leg,
-    planning: LegPlanning,
-    slot: int | None,
-    insertions: dict[int, list[MissionItem]],
-    seq_map: SeqMap,
-    rewritten: Mission,
-    speeds: list[float],
-) -> LegOutcome:
-    base = _untouched(leg, speeds)
-    inserted: tuple[InsertedPoint, ...] = ()
-    route = base.route
-    if slot is not None:
-        assert planning.detour is not None
-        items = insertions[slot]
-        first = seq_map(slot) - len(items)
-        inserted = tuple(
-            InsertedPoint(
-                seq=first + k,
-                lat_deg=item.x or 0.0,
-                lon_deg=item.y or 0.0,
-                alt_m=item.z or 0.0,
-                frame=item.frame,
-                x_m=point.point.x,
-                y_m=point.point.y,
-                obstacle_ids=point.obstacle_ids,
-                corner=point.corner,
-            )
-            for k, (item, point) in enumerate(zip(items, planning.detour.inserted, strict=True))
+    def to_items(chosen: LegPlanning) -> tuple[list[MissionItem], list[RewriteWarning]]:
+        assert chosen.detour is not None
+        return avoidance_items(
+            run.frame, chosen.detour, leg, run.altitude, run.home_amsl, rounded=not chosen.touching
         )
-        route = (route[0], *((p.lat_deg, p.lon_deg) for p in inserted), route[-1])
-    status = LegStatus.REWRITTEN if inserted else (LegStatus.BLOCKED if planning.blocked else LegStatus.CLEAR)
-    return replace(
-        base,
-        new_from_seq=seq_map(leg.from_seq),
-        new_to_seq=seq_map(leg.to_seq),
-        new_via_seq=None if leg.via_seq is None else seq_map(leg.via_seq),
-        status=status,
-        detected=planning.detection.detected,
-        inserted=inserted,
-        length_m=_route_length(route),
-        altitude_m=planning.altitude_m,
-        route=route,
-        fallback=bool(planning.detour and planning.detour.fallback),
-    )
+
+    first = FencedDetour(planning, *to_items(planning))
+    if run.guard is not None:
+        straight = [(leg.start.lat_deg, leg.start.lon_deg), (leg.end.lat_deg, leg.end.lon_deg)]
+        chosen = detour_inside_fence(
+            run.guard,
+            run.pool,
+            first,
+            straight,
+            lambda pool: run.plan(run.mission, leg, want_detour=True, pool=pool),
+            to_items,
+        )
+    else:
+        chosen = first
+    run.warnings.extend(chosen.notes)
+    if chosen.walled:
+        run.warnings.append(
+            RewriteWarning(
+                code="fence-replanned",
+                message=(
+                    f"leg {leg.label}: the first detour left the geofence, so it was planned again with "
+                    f"obstacle(s) {', '.join(chosen.walled)} stretched to the fence's edge on that side; "
+                    "the detour now goes round the other side and stays inside the fence"
+                ),
+                seq=leg.to_seq,
+                obstacle_ids=chosen.walled,
+            )
+        )
+    return chosen.planning, chosen.items
 
 
 def _verify(run: _Run, rewritten: Mission) -> None:

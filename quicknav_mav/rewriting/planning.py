@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from ..errors import WaypointInObstacleError
 from ..geo import LegPlan, Obstacle, Planner, Point2, make_planner
 from ..geo.boxes import GridIndex
+from ..geo.check import segment_enters_box
 from ..geo.shapes import PLAN_EPS_M
 from ..mission.legs import Leg
 from ..mission.model import HOME_SEQ, Mission
@@ -70,14 +71,30 @@ class PlannerPool:
         the zones that block at ``altitude`` are those taller than the first ``rank``."""
         return 0 if altitude is None else bisect_left(self._heights, altitude)
 
+    def _floor(self, rank: int) -> float:
+        return self._heights[rank] if rank < len(self._heights) else math.inf
+
     def indices(self, rank: int, excluded: frozenset[int]) -> tuple[int, ...]:
         """The zones blocking at altitude rank ``rank``, minus ``excluded``, in input order."""
-        floor = self._heights[rank] if rank < len(self._heights) else math.inf
+        floor = self._floor(rank)
         return tuple(
             i
             for i, zone in enumerate(self.zones)
             if i not in excluded and (zone.height_m is None or zone.height_m >= floor)
         )
+
+    def enters(self, a: Point2, b: Point2, rank: int, excluded: frozenset[int]) -> bool:
+        """True when the segment a-b enters a zone (grown by the clearance) that blocks at
+        altitude rank ``rank``, ``excluded`` aside: the geometric test, with the path
+        checker's tolerance (``geo.check``)."""
+        floor = self._floor(rank)
+        for i in self._index.query_segment(a.x, a.y, b.x, b.y):
+            height = self.zones[i].height_m
+            if i in excluded or (height is not None and height < floor):
+                continue
+            if segment_enters_box(a.x, a.y, b.x, b.y, self._grown[i].as_tuple()):
+                return True
+        return False
 
     def get(self, rank: int, excluded: frozenset[int], *, detour: bool) -> Planner | None:
         """The planner for that set of zones (None when the set is empty)."""
@@ -196,6 +213,10 @@ def plan_leg(
     if detector is None:  # nothing tall enough here: no planner needed
         return LegPlanning(_straight(start, goal), None, altitude, tuple(warnings))
     detection = detector.plan_leg(start, goal)
+    if detection.inserted and not pool.enters(start, goal, pool.rank(altitude), skip):
+        # QuickNav goes round merged boxes, which are a planning device: a leg through the
+        # gap between two merged zones enters neither, so it is clear.
+        detection = _straight(start, goal)
     if not (want_detour and detection.inserted):
         return LegPlanning(detection, None, altitude, tuple(warnings))
     # The detour may fly lower than the leg (a fixed avoidance altitude): plan it around every

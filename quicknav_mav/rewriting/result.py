@@ -11,6 +11,7 @@ from enum import Enum
 
 from ..geo.frame import LocalFrame
 from ..geo.shapes import Box
+from ..mission.fence import FenceZone
 from ..mission.legs import LegGap, LegKind
 from ..mission.model import FlightPlan, Mission
 
@@ -99,6 +100,7 @@ class LegOutcome:
             which obstacles block it; None when it cannot be known (terrain frames).
         route: the leg as flown after the rewrite, (lat, lon) degrees, endpoints included.
         fallback: the quicknav planner could not clear the leg and ``shortest`` planned it.
+        label: the leg in the input's numbering, ``"2 -> 3"``, ``"8 -> home (RTL 9)"``.
     """
 
     kind: LegKind
@@ -117,6 +119,7 @@ class LegOutcome:
     altitude_m: float | None
     route: tuple[tuple[float, float], ...]
     fallback: bool = False
+    label: str = ""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -128,12 +131,16 @@ class RewriteWarning:
         message: one line, naming the item and obstacle.
         seq: the input item it is about, if any.
         obstacle_ids: the obstacles involved, if any.
+        fence_zone_ids: the geofence zones involved, if any (``mission.fence`` ids).
+        point: the (lat, lon) it is about, degrees, if any (where a leg leaves the fence).
     """
 
     code: str
     message: str
     seq: int | None = None
     obstacle_ids: tuple[str, ...] = ()
+    fence_zone_ids: tuple[str, ...] = ()
+    point: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -148,6 +155,8 @@ class RewriteSettings:
             inserted points to 1e-7 degrees can never put them inside a zone, metres.
         default_speed_m_s: the speed before any DO_CHANGE_SPEED, metres per second.
         speed_source: where ``default_speed_m_s`` came from.
+        fence_policy: ``warn``, ``error`` or ``strict`` (``fence_check.FencePolicy``).
+        fence_rule: how inclusion zones combined, ``all`` or ``any``; None without a fence.
     """
 
     planner: str
@@ -156,6 +165,8 @@ class RewriteSettings:
     rounding_margin_m: float
     default_speed_m_s: float
     speed_source: str
+    fence_policy: str = "error"
+    fence_rule: str | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -172,6 +183,7 @@ class RewriteResult:
         zones: the obstacles' safe zones (empty when no obstacles were given).
         frame: the local frame, or None when nothing needed projecting.
         settings: what was used.
+        fence: the geofence zones every leg was checked against (empty: no fence).
     """
 
     mission: Mission
@@ -183,6 +195,7 @@ class RewriteResult:
     zones: tuple[SafeZone, ...]
     frame: LocalFrame | None
     settings: RewriteSettings
+    fence: tuple[FenceZone, ...] = ()
 
     @property
     def inserted_count(self) -> int:

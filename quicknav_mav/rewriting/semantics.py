@@ -36,6 +36,7 @@ __all__ = [
     "jump_targets",
     "loiter_radius_m",
     "meaning_warnings",
+    "placement_warnings",
 ]
 
 _MAV_ROI_WPNEXT = 1
@@ -228,3 +229,31 @@ def loiter_warning(
         seq=seq,
         obstacle_ids=ids,
     )
+
+
+def placement_warnings(leg: Leg, slot: int, targets: dict[int, list[int]]) -> list[RewriteWarning]:
+    """Warnings when the avoidance points cannot go just before the leg's destination."""
+    if leg.kind is LegKind.TRANSIT and slot in targets and leg.from_seq < slot < leg.to_seq:
+        return [
+            RewriteWarning(
+                code="jump-lands-in-leg",
+                message=(
+                    f"leg {leg.label}: a jump (seq {', '.join(map(str, targets[slot]))}) lands on seq {slot}, between "
+                    f"the leg's start and its destination, so the avoidance points go before seq {slot} and the "
+                    f"jump still flies straight to seq {leg.to_seq}; items {slot}..{leg.to_seq - 1} now run after the detour"
+                ),
+                seq=slot,
+            )
+        ]
+    if leg.kind is LegKind.TRANSIT and slot != leg.to_seq:
+        return [
+            RewriteWarning(
+                code="block-entry-moved",
+                message=(
+                    f"leg {leg.label} enters a complex item: its avoidance points go before the complex "
+                    f"item's first item (seq {slot}), so that item's leading commands now run after the detour"
+                ),
+                seq=leg.to_seq,
+            )
+        ]
+    return []

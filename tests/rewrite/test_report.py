@@ -22,8 +22,9 @@ LEG_FIELDS = {
 }  # fmt: skip
 MISSION_FIELDS = {
     "input", "output", "planner", "altitude", "clearance_m", "rounding_margin_m", "speed", "frame",
-    "obstacles", "legs", "unchecked", "totals", "warnings", "assumptions",
+    "obstacles", "legs", "unchecked", "totals", "fence", "warnings", "assumptions",
 }  # fmt: skip
+WARNING_FIELDS = {"code", "message", "seq", "obstacle_ids", "fence_zone_ids", "point"}
 
 
 @pytest.fixture(scope="module")
@@ -38,6 +39,7 @@ def test_json_fields_are_the_documented_ones(example) -> None:  # type: ignore[n
     entry = document["missions"][0]
     assert set(entry) == MISSION_FIELDS
     assert all(set(leg) == LEG_FIELDS for leg in entry["legs"])
+    assert entry["warnings"] and all(set(w) == WARNING_FIELDS for w in entry["warnings"])
     assert set(entry["legs"][0]["inserted"][0]) == {
         "seq", "lat", "lon", "alt_m", "frame", "x_m", "y_m", "obstacle_ids", "corner",
     }  # fmt: skip
@@ -45,7 +47,7 @@ def test_json_fields_are_the_documented_ones(example) -> None:  # type: ignore[n
     assert entry["speed"] == {"default_m_s": 5.0, "source": "the plan's hoverSpeed"}
     # The docs list every field; keep them in step.
     docs = (MISSIONS.parent / "docs" / "rewrite.md").read_text()
-    for name in MISSION_FIELDS | LEG_FIELDS | set(entry["totals"]):
+    for name in MISSION_FIELDS | LEG_FIELDS | WARNING_FIELDS | set(entry["totals"]):
         assert f"`{name}`" in docs, name
 
 
