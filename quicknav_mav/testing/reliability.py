@@ -13,14 +13,17 @@ holds afterwards, so a caller can check the three promises:
 
 Memory trials run on a ``FakeClock`` (deterministic, no sleeping: a trial costs only CPU). UDP
 trials run on loopback sockets in real time with short protocol timeouts (``UDP_TIMING``);
-``run_trials`` runs several UDP trials at once, since they mostly wait.
+``run_trials`` runs several UDP trials at once, in threads of a few spawned processes, since
+they mostly wait.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import multiprocessing
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
+from typing import Any
 
 from ..errors import QuicknavError
 from ..mavlink.client import MissionClient
@@ -87,12 +90,12 @@ FIRMWARE_TIMING = Timing(
 250 ms / 5 s): free on the fake clock."""
 
 UDP_TIMING = Timing(
-    client=TransferConfig(timeout_s=0.075, item_timeout_s=0.02, retries=5),
-    ardupilot=Timeouts(item_retry_s=0.05, upload_timeout_s=0.4),
-    px4=Timeouts(item_retry_s=0.02, upload_timeout_s=0.25),
+    client=TransferConfig(timeout_s=0.1, item_timeout_s=0.03, retries=5),
+    ardupilot=Timeouts(item_retry_s=0.07, upload_timeout_s=0.6),
+    px4=Timeouts(item_retry_s=0.03, upload_timeout_s=0.4),
     heartbeat_period_s=0.2,
 )
-"""About the same ratios, 20 times shorter (20 ms item timeouts; QGroundControl's tests use
+"""About the same ratios, 15 times shorter (30 ms item timeouts; QGroundControl's tests use
 50 ms), so that a hundred lossy loopback trials fit in CI."""
 
 
@@ -122,8 +125,11 @@ class TrialOutcome:
         flavour: the autopilot imitated.
         seed: the fault seed.
         ok: upload and download both reported success.
-        error: the typed error the client raised, if any.
-        unexpected: any other exception (a bug), if any.
+        error: the typed error the client raised, if any (None once sent between processes).
+        unexpected: any other exception (a bug), if any (likewise).
+        error_name: the class name of ``error`` or ``unexpected`` ("" on success).
+        error_text: its message.
+        typed: the failure was a ``QuicknavError``.
         elapsed_s: clock time the trial took.
         attempts: upload attempts the client used (on success).
         download_matches: the client's download equals the new mission (when ok).
@@ -140,16 +146,20 @@ class TrialOutcome:
     attempts: int = 0
     download_matches: bool = False
     vehicle: str = "other"
-    notes: list[str] = field(default_factory=list)
+    error_name: str = ""
+    error_text: str = ""
+    typed: bool = False
 
     @property
     def promise_kept(self) -> bool:
         """Success is real, failures are typed, and the vehicle has the old or the new mission."""
-        if self.unexpected is not None:
-            return False
         if self.ok:
-            return self.download_matches and self.vehicle == "new"
-        return self.error is not None and self.vehicle in ("old", "new")
+            return self.download_matches and self.vehicle == "new" and not self.error_name
+        return self.typed and self.vehicle in ("old", "new")
+
+    def portable(self) -> TrialOutcome:
+        """This outcome without the exception objects (they may not survive pickling)."""
+        return replace(self, error=None, unexpected=None)
 
     def __str__(self) -> str:
         what = (
@@ -221,8 +231,11 @@ def run_trial(
         outcome.ok = True
     except QuicknavError as exc:
         outcome.error = exc
+        outcome.typed = True
+        outcome.error_name, outcome.error_text = type(exc).__name__, str(exc)
     except Exception as exc:  # noqa: BLE001 - recorded as a broken promise, never swallowed
         outcome.unexpected = exc
+        outcome.error_name, outcome.error_text = type(exc).__name__, str(exc)
     finally:
         outcome.elapsed_s = clock.monotonic() - start
         runner.stop()
@@ -238,12 +251,34 @@ def run_trials(
     flavours: Sequence[Flavour | str] = (Flavour.ARDUPILOT, Flavour.PX4),
     *,
     parallel: int = 1,
-    **options: object,
+    processes: int = 1,
+    **options: Any,
 ) -> list[TrialOutcome]:
-    """``run_trial`` for every seed, the flavour chosen round-robin; ``parallel`` at a time."""
-    jobs = [(seed, Flavour(flavours[i % len(flavours)])) for i, seed in enumerate(seeds)]
+    """``run_trial`` for every seed, the flavour chosen round-robin, in seed order.
+
+    Args:
+        parallel: trials at a time in each process (threads: UDP trials mostly wait).
+        processes: worker processes (spawned), so that concurrent trials do not all queue on
+            one interpreter lock and miss their 20 ms timers; outcomes come back ``portable``.
+    """
+    jobs = [(seed, Flavour(flavours[i % len(flavours)]).value) for i, seed in enumerate(seeds)]
+    if processes <= 1:
+        return _run_jobs(kind, jobs, parallel, options)
+    chunks = [jobs[i::processes] for i in range(processes)]
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=processes, mp_context=context) as pool:
+        futures = [pool.submit(_run_jobs, kind, chunk, parallel, options, True) for chunk in chunks if chunk]
+        outcomes = [outcome for future in futures for outcome in future.result()]
+    return sorted(outcomes, key=lambda o: list(seeds).index(o.seed))
+
+
+def _run_jobs(
+    kind: str, jobs: Sequence[tuple[int, str]], parallel: int, options: dict[str, Any], portable: bool = False
+) -> list[TrialOutcome]:
     if parallel <= 1:
-        return [run_trial(kind, flavour, seed, **options) for seed, flavour in jobs]  # type: ignore[arg-type]
-    with concurrent.futures.ThreadPoolExecutor(max_workers=parallel) as pool:
-        futures = [pool.submit(run_trial, kind, flavour, seed, **options) for seed, flavour in jobs]  # type: ignore[arg-type]
-        return [future.result() for future in futures]
+        outcomes = [run_trial(kind, flavour, seed, **options) for seed, flavour in jobs]
+    else:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=parallel) as pool:
+            futures = [pool.submit(run_trial, kind, flavour, seed, **options) for seed, flavour in jobs]
+            outcomes = [future.result() for future in futures]
+    return [o.portable() for o in outcomes] if portable else outcomes

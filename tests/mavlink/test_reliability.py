@@ -10,8 +10,9 @@ downloads it. The promises checked for every run (see ``testing.reliability``):
   client finishes the upload or restores the original).
 
 Memory runs use the firmwares' own timers on a fake clock (free). UDP runs are real loopback
-sockets in real time with timers 20 times shorter (``UDP_TIMING``: 20 ms item timeouts), 25 at
-a time, so the whole file takes well under a minute.
+sockets in real time with timers 15 times shorter (``UDP_TIMING``: 30 ms item timeouts), 24 at
+a time in four processes (one interpreter lock would make the trials miss their timers), so the
+whole file takes about a minute.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ def check(outcomes: list[TrialOutcome], budget_s: float, *, allow_unknown: bool)
     assert len(outcomes) == RUNS
     broken = []
     for o in outcomes:
-        honest_unknown = allow_unknown and isinstance(o.error, MissionStateUnknown)
+        honest_unknown = allow_unknown and o.error_name == MissionStateUnknown.__name__
         if not (o.promise_kept or honest_unknown):
             broken.append(str(o))
         assert o.elapsed_s <= budget_s, f"{o}: took {o.elapsed_s:.1f} s, budget {budget_s:.0f} s"
@@ -59,7 +60,7 @@ def test_lossy_memory_link_keeps_every_promise() -> None:
 
 @pytest.mark.timeout(300)
 def test_lossy_udp_link_keeps_every_promise() -> None:
-    outcomes = run_trials("udp", range(RUNS), items=ITEMS, parallel=25)
+    outcomes = run_trials("udp", range(RUNS), items=ITEMS, parallel=6, processes=4)
     # Real time on a shared machine: a restore that runs out of retries is reported as
     # MissionStateUnknown ("check it before flying"), which is honest, if not what we want.
     check(outcomes, UDP_TIMING.budget_s(ITEMS), allow_unknown=True)
