@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import pytest
 
+from benchmarks.workloads import obstacles_on_legs
 from quicknav_mav.errors import ProjectionError
 from quicknav_mav.formats import (
     dump_plan,
@@ -17,9 +17,8 @@ from quicknav_mav.formats import (
     read_fence,
     read_flight_plan,
 )
-from quicknav_mav.geo.frame import LocalFrame
-from quicknav_mav.mission.legs import LegKind, find_legs
-from quicknav_mav.mission.model import FlightPlan, Mission
+from quicknav_mav.mission.legs import LegKind
+from quicknav_mav.mission.model import FlightPlan
 from quicknav_mav.mission.obstacles import CircleShape, ObstacleSet, ObstacleSpec, PointShape, PolygonShape
 from quicknav_mav.rewrite import LegStatus, rewrite_mission
 from tests.rewrite.checks import check_rewrite
@@ -60,57 +59,6 @@ MISSIONS = [
     "fence/mavros__test-mavros_py-testdata-simple.plan",
     "fence/px4__test-mavsdk_tests-multicopter_mission_geofence_avoid.plan",
 ]
-
-
-def positions_of(mission: Mission) -> list[tuple[float, float]]:
-    found = []
-    if mission.home_position is not None:
-        found.append((mission.home_position.lat_deg, mission.home_position.lon_deg))
-    for item in mission.items:
-        position = item.position
-        if position is not None and (position.lat_deg, position.lon_deg) != (0.0, 0.0):
-            found.append((position.lat_deg, position.lon_deg))
-    return found
-
-
-def obstacles_on_legs(mission: Mission) -> ObstacleSet:
-    """One obstacle across the middle of every leg longer than 30 m (points, circles and
-    polygons in turn, some of them lower than the mission flies), kept clear of every
-    waypoint and of each other."""
-    frame = LocalFrame(*positions_of(mission)[0])
-    waypoints = [frame.to_local(lat, lon) for lat, lon in positions_of(mission)]
-    specs: list[ObstacleSpec] = []
-    taken: list[tuple[float, float, float]] = []
-    for leg in find_legs(mission).legs:
-        a = frame.to_local(leg.start.lat_deg, leg.start.lon_deg)
-        b = frame.to_local(leg.end.lat_deg, leg.end.lon_deg)
-        length = math.dist(a, b)
-        if length < 30:
-            continue
-        half = min(8.0, length / 8)
-        mx, my = (a[0] + b[0]) / 2, (a[1] + b[1]) / 2
-        reach = 2 * half + 3.0
-        if any(max(abs(x - mx), abs(y - my)) < reach for x, y in waypoints):
-            continue
-        if any(max(abs(x - mx), abs(y - my)) < reach + r for x, y, r in taken):
-            continue
-        taken.append((mx, my, reach))
-        lat, lon = frame.to_geodetic(mx, my)
-        kind = len(specs) % 4
-        name = f"on-{leg.kind.value}-{leg.from_seq}-{leg.to_seq}"
-        if kind == 0:
-            specs.append(ObstacleSpec(id=name, shape=PointShape(lat, lon), half_size_m=half))
-        elif kind == 1:
-            specs.append(ObstacleSpec(id=name, shape=CircleShape(lat, lon, half / 2), half_size_m=half / 2))
-        elif kind == 2:
-            ring = [
-                frame.to_geodetic(mx + dx * half / 2, my + dy * half / 2)
-                for dx, dy in ((-1, -1), (1, -1), (0, 1))
-            ]
-            specs.append(ObstacleSpec(id=name, shape=PolygonShape(tuple(ring)), half_size_m=half / 2))
-        else:  # a low one: legs flown above 3 m pass over it
-            specs.append(ObstacleSpec(id=name, shape=PointShape(lat, lon), half_size_m=half, height_m=3.0))
-    return ObstacleSet(obstacles=tuple(specs), safe_margin_m=1.0)
 
 
 def reread(plan: FlightPlan, suffix: str) -> FlightPlan:

@@ -8,6 +8,7 @@ import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
+from benchmarks.workloads import obstacles_on_legs
 from quicknav_mav.errors import (
     FenceBreachError,
     InvalidMissionError,
@@ -23,7 +24,6 @@ from quicknav_mav.rewrite import FenceRule, LegStatus, rewrite_mission
 from quicknav_mav.rewriting.fence_check import FenceGeometry, resolve_rule
 from tests.rewrite.checks import check_rewrite
 from tests.rewrite.rows import home_item
-from tests.rewrite.test_corpus import obstacles_on_legs
 
 CORPUS = Path("/work/shared/corpus")
 ROVER = (
