@@ -1,40 +1,114 @@
 """Plots of rewritten missions in the local frame, as PNG or SVG bytes (an adapter).
 
-Layer: adapters. Imports ``rewriting`` results, ``geo.frame`` and, lazily inside
+Layer: adapters. Imports ``rewriting`` results, ``geo`` and, lazily inside
 :func:`render_mission_plot`, matplotlib (``Figure`` with the Agg canvas, never ``pyplot``, so
 no process-global state is touched). It returns bytes; the caller writes them atomically.
 
-``plot.py`` draws a planner ``RoutePlan`` (one polyline through waypoints); a mission is not
-one polyline (jump legs, RTL legs, legs that are only checked), so missions get their own
-drawing here, in the same style: safe zones shaded (their clearance outline dashed), the
-straight legs grey and dashed, rewritten legs green with their avoidance points (pink), legs
-that cross a zone but cannot be rewritten (RTL, finite jumps, surveys) red, jump edges as
-arrows, and every position flown to as a dot. Every label is a seq of the *rewritten*
-mission, as written to the output file.
+Drawn in the style of the paper's figures, every kind of mark explained in the legend below
+the panel: obstacles (their own outline, hatched, or an x for a point obstacle), safe boxes
+(shaded) with the clearance outline (dashed), boxes QuickNav merged (dotted, naming their
+obstacles), the input's straight legs (grey, dashed), rewritten legs as flown (green) through
+numbered avoidance points (pink squares, labelled with their seq in the output), legs that
+cross an obstacle but cannot be rewritten (orange: RTL, finite jumps, surveys), DO_JUMP
+back-edges (purple arrows), RTL legs (blue arrows to home), the geofence (inclusion zones
+green, exclusion zones red) and where a leg leaves it (red x), home and every position flown
+to. Labels are seqs of the *rewritten* mission, as written to the output file. The title has
+the totals.
 """
 
 from __future__ import annotations
 
 import io
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from .errors import ConfigError, ProjectionError
+from .geo.boxes import merge_rects
 from .geo.frame import LocalFrame
 from .mission.legs import LegKind
-from .rewriting.result import LegStatus, RewriteResult
+from .mission.obstacles import PolygonShape
+from .rewriting.result import LegOutcome, LegStatus, RewriteResult
 
-__all__ = ["PLOT_FORMATS", "render_mission_plot"]
+__all__ = ["PLOT_FORMATS", "mission_figure", "render_mission_plot"]
 
 PLOT_FORMATS = {".png": "png", ".svg": "svg"}
 _MAX_LABELS = 80
+_FENCE_CODES = ("leg-leaves-fence", "detour-leaves-fence")
+XY = tuple[float, float]
+Local = Callable[[float, float], XY]
+
+# One style per kind of mark; the legend is built from the kinds actually drawn.
+_STYLE: dict[str, dict[str, Any]] = {
+    "straight": {"ls": "--", "color": "0.55", "lw": 0.9, "label": "input mission, straight legs"},
+    "rewritten": {"ls": "-", "color": "#1b9e77", "lw": 2.0, "label": "rewritten leg, as flown"},
+    "blocked": {
+        "ls": "-",
+        "color": "#d95f02",
+        "lw": 2.0,
+        "label": "crosses an obstacle, not rewritable (warning)",
+    },
+    "jump": {"ls": ":", "color": "#7570b3", "lw": 1.3, "label": "DO_JUMP back-edge"},
+    "rtl": {"ls": "-.", "color": "#386cb0", "lw": 1.1, "label": "RTL leg (straight home)"},
+    "avoidance": {
+        "marker": "s",
+        "color": "#e7298a",
+        "ms": 5,
+        "ls": "none",
+        "label": "avoidance point (output seq)",
+    },
+    "item": {"marker": "o", "color": "black", "ms": 3.5, "ls": "none", "label": "mission item (output seq)"},
+    "home": {"marker": "*", "color": "black", "ms": 10, "ls": "none", "label": "home"},
+    "obstacle": {
+        "facecolor": "none",
+        "edgecolor": "#8b1a1a",
+        "hatch": "////",
+        "lw": 1.0,
+        "label": "obstacle",
+    },
+    "point": {"marker": "x", "color": "#8b1a1a", "ms": 6, "ls": "none", "label": "point obstacle"},
+    "safe": {"facecolor": "#8fb3d9", "edgecolor": "#2f5f8f", "alpha": 0.45, "lw": 0.8, "label": "safe box"},
+    "clearance": {
+        "facecolor": "none",
+        "edgecolor": "#2f5f8f",
+        "ls": "--",
+        "lw": 0.6,
+        "label": "safe box + clearance",
+    },
+    "merged": {
+        "facecolor": "none",
+        "edgecolor": "#6a3d9a",
+        "ls": ":",
+        "lw": 1.2,
+        "label": "boxes QuickNav merged",
+    },
+    "inclusion": {
+        "facecolor": "none",
+        "edgecolor": "#33a02c",
+        "ls": "-",
+        "lw": 1.4,
+        "label": "geofence inclusion zone",
+    },
+    "exclusion": {
+        "facecolor": "#fb9a99",
+        "edgecolor": "#e31a1c",
+        "alpha": 0.35,
+        "lw": 1.0,
+        "label": "geofence exclusion zone",
+    },
+    "exit": {
+        "marker": "X",
+        "color": "#e31a1c",
+        "ms": 9,
+        "ls": "none",
+        "label": "leaves the geofence (warning)",
+    },
+}
 
 
 def _frame_of(result: RewriteResult) -> LocalFrame:
     if result.frame is not None:
         return result.frame
-    mission = result.original
-    home = mission.home_position
+    home = result.original.home_position
     if home is not None:
         return LocalFrame(home.lat_deg, home.lon_deg, origin_name="home")
     for leg in result.legs:
@@ -50,135 +124,238 @@ def render_mission_plot(panels: Sequence[tuple[str, RewriteResult]], fmt: str) -
     """
     if fmt not in PLOT_FORMATS.values():
         raise ConfigError(f"plots are .png or .svg, not {fmt!r}", field="plot")
+    buffer = io.BytesIO()
+    mission_figure(panels).savefig(buffer, format=fmt, dpi=120)
+    return buffer.getvalue()
+
+
+def mission_figure(panels: Sequence[tuple[str, RewriteResult]]) -> Any:
+    """The matplotlib ``Figure`` (Agg canvas) with one panel per (title, result)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     columns = min(len(panels), 2) or 1
     rows = -(-len(panels) // columns) or 1
-    figure = Figure(figsize=(7.5 * columns, 6.5 * rows), layout="constrained")
+    figure = Figure(figsize=(8.5 * columns, 8.5 * rows), layout="constrained")
     FigureCanvasAgg(figure)
     for index, (title, result) in enumerate(panels):
-        _draw(figure.add_subplot(rows, columns, index + 1), title, result)
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format=fmt, dpi=120)
-    return buffer.getvalue()
+        _Panel(figure.add_subplot(rows, columns, index + 1), title, result).draw()
+    return figure
 
 
-def _draw(ax: Any, title: str, result: RewriteResult) -> None:
-    from matplotlib.patches import Rectangle
+class _Panel:
+    """One mission's panel (private): draws, and remembers which kinds it drew."""
 
-    frame = _frame_of(result)
+    def __init__(self, ax: Any, title: str, result: RewriteResult) -> None:
+        self.ax = ax
+        self.title = title
+        self.result = result
+        self.frame = _frame_of(result)
+        self.drawn: list[str] = []
 
-    def local(lat: float, lon: float) -> tuple[float, float]:
+    def local(self, lat: float, lon: float) -> XY:
         try:
-            return frame.to_local(lat, lon)
+            return self.frame.to_local(lat, lon)
         except ProjectionError as exc:  # pragma: no cover - the rewrite checked the radius
-            raise ConfigError(f"cannot plot {title}: {exc}", field="plot") from exc
+            raise ConfigError(f"cannot plot {self.title}: {exc}", field="plot") from exc
 
-    clearance = result.settings.clearance_m
-    for zone in result.zones:
-        box = zone.box
-        ax.add_patch(
-            Rectangle(
-                (box.xmin, box.ymin),
-                box.width_m,
-                box.height_m,
-                facecolor="#8fb3d9",
-                edgecolor="#2f5f8f",
-                alpha=0.5,
-                lw=0.8,
+    def _used(self, kind: str) -> dict[str, Any]:
+        if kind not in self.drawn:
+            self.drawn.append(kind)
+        return {k: v for k, v in _STYLE[kind].items() if k != "label"}
+
+    def _patch(self, kind: str, outline: Sequence[XY], zorder: float) -> None:
+        from matplotlib.patches import Polygon
+
+        self.ax.add_patch(Polygon(list(outline), closed=True, zorder=zorder, **self._used(kind)))
+
+    def _line(self, kind: str, points: Sequence[XY], zorder: float) -> None:
+        self.ax.plot([p[0] for p in points], [p[1] for p in points], zorder=zorder, **self._used(kind))
+
+    def draw(self) -> None:
+        self._fence()
+        self._zones()
+        self._legs()
+        self._items()
+        self._finish()
+
+    def _fence(self) -> None:
+        home = self.result.original.home_position
+        for zone in self.result.fence:
+            kind = "inclusion" if zone.inclusion else "exclusion"
+            shape = zone.shape
+            if isinstance(shape, PolygonShape):
+                self._patch(kind, [self.local(lat, lon) for lat, lon in shape.vertices], 0.5)
+                continue
+            if zone.around_home and home is None:
+                continue
+            from matplotlib.patches import Circle
+
+            centre = (
+                self.local(home.lat_deg, home.lon_deg)
+                if zone.around_home and home
+                else self.local(shape.lat_deg, shape.lon_deg)
             )
-        )
-        if clearance:
-            grown = box.grown(clearance)
-            ax.add_patch(
-                Rectangle(
-                    (grown.xmin, grown.ymin),
-                    grown.width_m,
-                    grown.height_m,
-                    fill=False,
-                    ls="--",
-                    edgecolor="#2f5f8f",
-                    lw=0.6,
+            self.ax.add_patch(Circle(centre, shape.radius_m, zorder=0.5, **self._used(kind)))
+
+    def _zones(self) -> None:
+        zones = self.result.zones
+        clearance = self.result.settings.clearance_m
+        labels = len(zones) <= _MAX_LABELS
+        for zone in zones:
+            box = zone.box
+            self._patch("safe", _corners(box.xmin, box.ymin, box.xmax, box.ymax), 1)
+            if clearance:
+                grown = box.grown(clearance)
+                self._patch("clearance", _corners(grown.xmin, grown.ymin, grown.xmax, grown.ymax), 1.1)
+            if zone.footprint_m:
+                self._patch("obstacle", zone.footprint_m, 1.2)
+            else:
+                centre = ((box.xmin + box.xmax) / 2, (box.ymin + box.ymax) / 2)
+                self._line("point", [centre], 1.2)
+            if labels:
+                label = zone.id if zone.height_m is None else f"{zone.id} ({zone.height_m:g} m)"
+                self.ax.annotate(
+                    label,
+                    (box.xmax, box.ymax),
+                    fontsize=6.5,
+                    color="#1f3f5f",
+                    xytext=(2, 2),
+                    textcoords="offset points",
                 )
-            )
-        if len(result.zones) <= _MAX_LABELS:
-            label = zone.id if zone.height_m is None else f"{zone.id} ({zone.height_m:g} m)"
-            ax.annotate(label, (box.xmax, box.ymax), fontsize=6, color="#1f3f5f")
-    labelled = False
-    for leg in result.legs:
-        start, end = local(*leg.route[0]), local(*leg.route[-1])
-        ax.plot(
-            [start[0], end[0]],
-            [start[1], end[1]],
-            ls="--",
-            color="grey",
-            lw=0.9,
-            label=None if labelled else "straight legs",
-        )
-        labelled = True
-    shown: set[str] = set()
-    for leg in result.legs:
-        points = [local(lat, lon) for lat, lon in leg.route]
-        if leg.status is LegStatus.REWRITTEN:
-            color, name = "#1b9e77", "rewritten legs"
-        elif leg.status is LegStatus.BLOCKED:
-            color, name = "#d95f02", "crossing, not rewritable (RTL, finite jump, survey)"
-        else:
-            continue
-        ax.plot(
-            [p[0] for p in points],
-            [p[1] for p in points],
-            color=color,
-            lw=2.0,
-            label=None if name in shown else name,
-        )
-        shown.add(name)
+        if self.result.settings.planner == "quicknav" and len(zones) > 1:
+            grown_boxes = [zone.box.grown(clearance).as_tuple() for zone in zones]
+            for rect, members in zip(*merge_rects(grown_boxes), strict=True):
+                if len(members) > 1:
+                    self._patch("merged", _corners(*rect), 1.3)
+                    if labels:
+                        names = "+".join(zones[i].id for i in members)
+                        self.ax.annotate(
+                            f"merged {names}",
+                            (rect[0], rect[1]),
+                            fontsize=6,
+                            color="#6a3d9a",
+                            xytext=(0, -9),
+                            textcoords="offset points",
+                        )
+
+    def _legs(self) -> None:
+        for leg in self.result.legs:
+            start, end = self.local(*leg.route[0]), self.local(*leg.route[-1])
+            if leg.kind is LegKind.JUMP:
+                self._arrow("jump", start, end)
+            elif leg.kind is LegKind.RETURN:
+                self._arrow("rtl", start, end)
+            else:
+                self._line("straight", [start, end], 2)
+            if leg.status is not LegStatus.CLEAR:
+                self._flown(leg)
+        exits = [self.local(*w.point) for w in self.result.warnings if w.code in _FENCE_CODES and w.point]
+        if exits:
+            self._line("exit", exits, 5)
+
+    def _flown(self, leg: LegOutcome) -> None:
+        points = [self.local(lat, lon) for lat, lon in leg.route]
+        self._line("rewritten" if leg.status is LegStatus.REWRITTEN else "blocked", points, 3)
         for point in leg.inserted:
-            x, y = local(point.lat_deg, point.lon_deg)
-            ax.plot([x], [y], "s", color="#e7298a", ms=4)
-            ax.annotate(
-                str(point.seq), (x, y), fontsize=7, color="#e7298a", xytext=(3, 3), textcoords="offset points"
-            )
-    _draw_items(ax, result, local)
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel(f"x east of {frame.origin_name} (m)")
-    ax.set_ylabel(f"y north of {frame.origin_name} (m)")
-    totals = sum(leg.length_m for leg in result.legs), sum(leg.straight_length_m for leg in result.legs)
-    ax.set_title(
-        f"{title}: {totals[1]:.0f} m -> {totals[0]:.0f} m, {result.inserted_count} points inserted",
-        fontsize=9,
-    )
-    ax.grid(True, lw=0.3)
-    if shown or result.legs:
-        ax.legend(fontsize=7, loc="best")
-
-
-def _draw_items(ax: Any, result: RewriteResult, local: Any) -> None:
-    # Labels are the rewritten mission's seqs, so that they match the file written.
-    mission = result.original
-    inserted = {point.seq for leg in result.legs for point in leg.inserted}
-    new_seqs = [seq for seq in range(1, len(result.mission) + 1) if seq not in inserted]
-    points: list[tuple[int, tuple[float, float]]] = []
-    home = mission.home_position
-    if home is not None:
-        points.append((0, local(home.lat_deg, home.lon_deg)))
-    for index, item in enumerate(mission.items):
-        position = item.position
-        if position is None or (position.lat_deg, position.lon_deg) == (0.0, 0.0) or not item.is_destination:
-            continue
-        points.append((new_seqs[index], local(position.lat_deg, position.lon_deg)))
-    ax.plot([p[1][0] for p in points], [p[1][1] for p in points], "o", color="black", ms=3.5, lw=0)
-    if len(points) <= _MAX_LABELS:
-        for seq, (x, y) in points:
-            ax.annotate(
-                "home" if seq == 0 else str(seq),
-                (x, y),
-                fontsize=7,
-                xytext=(3, -9),
+            xy = self.local(point.lat_deg, point.lon_deg)
+            self._line("avoidance", [xy], 4)
+            self.ax.annotate(
+                str(point.seq),
+                xy,
+                fontsize=7.5,
+                fontweight="bold",
+                color="#c51b7d",
+                xytext=(4, 4),
                 textcoords="offset points",
+                zorder=6,
+                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.7},
             )
-    jumps = [leg for leg in result.legs if leg.kind is LegKind.JUMP]
-    for leg in jumps:
-        start, end = local(*leg.route[0]), local(*leg.route[-1])
-        ax.annotate("", xy=end, xytext=start, arrowprops={"arrowstyle": "->", "color": "#7570b3", "lw": 0.8})
+
+    def _arrow(self, kind: str, start: XY, end: XY) -> None:
+        style = self._used(kind)
+        self.ax.annotate(
+            "",
+            xy=end,
+            xytext=start,
+            zorder=3.5,  # above a blocked leg drawn over the same line
+            arrowprops={
+                "arrowstyle": "-|>",
+                "color": style["color"],
+                "lw": style["lw"],
+                "ls": style["ls"],
+                "mutation_scale": 12,
+            },
+        )
+
+    def _items(self) -> None:
+        result = self.result
+        inserted = {point.seq for leg in result.legs for point in leg.inserted}
+        new_seqs = [seq for seq in range(1, len(result.mission) + 1) if seq not in inserted]
+        home = result.original.home_position
+        if home is not None:
+            self._line("home", [self.local(home.lat_deg, home.lon_deg)], 4.5)
+        points: list[tuple[int, XY]] = []
+        for index, item in enumerate(result.original.items):
+            position = item.position
+            if (
+                position is None
+                or (position.lat_deg, position.lon_deg) == (0.0, 0.0)
+                or not item.is_destination
+            ):
+                continue
+            points.append((new_seqs[index], self.local(position.lat_deg, position.lon_deg)))
+        if points:
+            self._line("item", [xy for _, xy in points], 4.5)
+        if len(points) <= _MAX_LABELS:
+            for seq, xy in points:
+                self.ax.annotate(
+                    str(seq), xy, fontsize=7.5, xytext=(4, -10), textcoords="offset points", zorder=6
+                )
+
+    def _finish(self) -> None:
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Patch
+
+        ax, result = self.ax, self.result
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.autoscale_view()
+        ax.set_xlabel(f"x east of {self.frame.origin_name} (m)")
+        ax.set_ylabel(f"y north of {self.frame.origin_name} (m)")
+        legs = result.legs
+        straight = sum(leg.straight_length_m for leg in legs)
+        flown = sum(leg.length_m for leg in legs)
+        rewritten = sum(leg.status is LegStatus.REWRITTEN for leg in legs)
+        detected = len({oid for leg in legs for oid in leg.detected})
+        settings = result.settings
+        ax.set_title(
+            f"{self.title}\n{rewritten} of {len(legs)} legs rewritten, {result.inserted_count} avoidance points, "
+            f"{detected} of {len(result.zones)} obstacles on the route, {len(result.warnings)} warning(s)\n"
+            f"{straight:,.1f} m -> {flown:,.1f} m ({flown - straight:+,.1f} m); planner {settings.planner}, "
+            f"clearance {settings.clearance_m:g} m",
+            fontsize=9,
+        )
+        ax.grid(True, lw=0.3)
+        handles: list[Any] = []
+        for kind in (k for k in _STYLE if k in self.drawn):  # mission marks first, as in _STYLE
+            style = dict(_STYLE[kind])
+            label = style.pop("label")
+            if "facecolor" in style:
+                handles.append(Patch(label=label, **style))
+            elif kind in ("jump", "rtl"):
+                handles.append(Line2D([], [], marker=">", ms=5, label=label, **style))
+            else:
+                handles.append(Line2D([], [], label=label, **style))
+        if handles:
+            ax.legend(
+                handles=handles,
+                fontsize=7,
+                loc="upper center",
+                bbox_to_anchor=(0.5, -0.09),
+                ncol=3,
+                frameon=False,
+            )
+
+
+def _corners(xmin: float, ymin: float, xmax: float, ymax: float) -> list[XY]:
+    return [(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]

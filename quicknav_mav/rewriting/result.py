@@ -47,6 +47,9 @@ class SafeZone:
         ring: the zone's four corners (SW, SE, NE, NW) as (lat, lon) degrees, for maps.
         height_m: top above home, metres; None = infinitely tall.
         source: where the obstacle was read from.
+        footprint_m: the obstacle itself in the local frame, metres: a polygon's vertices, a
+            circle as a 36-gon, a local box's corners; empty for a point obstacle (its box's
+            centre is the point). For plots.
     """
 
     id: str
@@ -54,6 +57,7 @@ class SafeZone:
     ring: tuple[tuple[float, float], ...]
     height_m: float | None
     source: str | None
+    footprint_m: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

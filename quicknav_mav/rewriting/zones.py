@@ -62,6 +62,25 @@ def _box(spec: ObstacleSpec, margin_m: float, points: list[tuple[float, float]])
     return Box(shape.xmin_m, shape.ymin_m, shape.xmax_m, shape.ymax_m).grown(margin_m)
 
 
+def _footprint(spec: ObstacleSpec, points: list[tuple[float, float]]) -> tuple[tuple[float, float], ...]:
+    shape = spec.shape
+    if isinstance(shape, PolygonShape):
+        return tuple(points)
+    if isinstance(shape, CircleShape):
+        (x, y), r = points[0], shape.radius_m
+        return tuple(
+            (x + r * math.cos(k * math.pi / 18), y + r * math.sin(k * math.pi / 18)) for k in range(36)
+        )
+    if isinstance(shape, LocalBoxShape):
+        return (
+            (shape.xmin_m, shape.ymin_m),
+            (shape.xmax_m, shape.ymin_m),
+            (shape.xmax_m, shape.ymax_m),
+            (shape.xmin_m, shape.ymax_m),
+        )
+    return ()
+
+
 def safe_zones(obstacles: ObstacleSet, frame: LocalFrame) -> tuple[SafeZone, ...]:
     """Every obstacle's safe zone in ``frame``, in input order.
 
@@ -75,6 +94,7 @@ def safe_zones(obstacles: ObstacleSet, frame: LocalFrame) -> tuple[SafeZone, ...
     anchors = [_anchors(spec) for spec in specs]
     projected = frame.to_local_many([p for group in anchors for p in group])
     boxes: list[Box] = []
+    footprints: list[tuple[tuple[float, float], ...]] = []
     at = 0
     for spec, group in zip(specs, anchors, strict=True):
         points = projected[at : at + len(group)]
@@ -91,6 +111,7 @@ def safe_zones(obstacles: ObstacleSet, frame: LocalFrame) -> tuple[SafeZone, ...
                     f"{frame.origin_name}, beyond the {frame.max_radius_m / 1000:.0f} km the local frame is faithful in"
                 )
         boxes.append(box)
+        footprints.append(_footprint(spec, points))
     corners = [
         xy
         for box in boxes
@@ -104,6 +125,7 @@ def safe_zones(obstacles: ObstacleSet, frame: LocalFrame) -> tuple[SafeZone, ...
             ring=tuple(rings[4 * k : 4 * k + 4]),
             height_m=spec.height_m,
             source=spec.source,
+            footprint_m=footprint,
         )
-        for k, (spec, box) in enumerate(zip(specs, boxes, strict=True))
+        for k, (spec, box, footprint) in enumerate(zip(specs, boxes, footprints, strict=True))
     )
