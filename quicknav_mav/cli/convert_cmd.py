@@ -36,7 +36,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, QuicknavError
+from ..errors import ConfigError, FenceFormatError, QuicknavError
 from ..formats import (
     conversion_losses,
     dump_flight_plan,
@@ -81,16 +81,25 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     """Add the ``convert`` subcommand."""
     parser = subparsers.add_parser(
         "convert",
+        usage="quicknav-mav convert IN [IN ...] [-o OUT | --out-dir DIR | --in-place] [options]",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
         help="rewrite mission files around obstacles, or convert between .plan and .waypoints",
         description=(
-            "Read missions (.plan, .waypoints), route every leg around the obstacles, check every "
-            "leg against the geofence, and write them in the format the output suffix names. "
-            "Without --obstacles it converts (and checks) only; without -o, --out-dir or "
-            "--in-place it is a dry run that prints the report."
+            "Read missions (.plan, .waypoints), route every leg around the obstacles, check every\n"
+            "leg against the geofence, and write them in the format the output suffix names.\n"
+            "Without --obstacles it converts (and checks) only; without -o, --out-dir or\n"
+            "--in-place it is a dry run that prints the report. Nothing is written unless\n"
+            "every input, obstacle and fence file is valid."
         ),
         epilog=(
-            "example: quicknav-mav convert mission.plan --obstacles obstacles.yaml --clearance 2 "
-            "-o rewritten.plan --report report.json --plot route.png"
+            "examples:\n"
+            "  quicknav-mav convert mission.plan --obstacles obstacles.yaml --clearance 2 -o out.plan\n"
+            "  quicknav-mav convert mission.waypoints --fence fence.txt --obstacles-from-fence \\\n"
+            "      --clearance 2 -o out.waypoints --report report.json --plot route.png\n"
+            "  quicknav-mav convert *.plan --obstacles obstacles.yaml --out-dir rewritten\n"
+            "  quicknav-mav convert survey.plan -o survey.waypoints      (format conversion only)\n"
+            "\n"
+            "docs/rewrite.md has every rule, warning code and report field."
         ),
     )
     parser.add_argument("inputs", nargs="+", metavar="IN", help="mission files (.plan, .waypoints, .txt)")
@@ -116,7 +125,10 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         help="the geofence's exclusion zones are obstacles too (each input's own, or --fence)",
     )
     around.add_argument(
-        "--planner", choices=["quicknav", "shortest"], default="quicknav", help="default: quicknav"
+        "--planner",
+        choices=["quicknav", "shortest"],
+        default="quicknav",
+        help="quicknav: the paper's corner rule (default); shortest: the exact shortest way round",
     )
     around.add_argument(
         "--altitude",
@@ -130,7 +142,8 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         type=_metres,
         default=0.0,
         metavar="M",
-        help="grow every safe zone by M metres (default 0)",
+        help="grow every safe zone by M metres (default 0; the autopilot's turn radius, e.g. 2, "
+        "keeps early turns out of the zones)",
     )
     around.add_argument(
         "--allow-unsupported",
@@ -166,19 +179,37 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     parser.set_defaults(handler=run)
 
 
+def _read_fence_file(name: str, flag: str) -> Mission:
+    """A fence file given to ``flag``; a file without fence items is a mistake, said so."""
+    try:
+        fence = read_fence(name)
+    except FenceFormatError as exc:
+        exc.message += f" ({flag} takes a fence file: WPL fence items, a legacy 'lat lon' list or a .plan)"
+        raise
+    if not fence.items:
+        raise ConfigError(
+            f"the file holds no fence items; {flag} takes fence files"
+            + (" or obstacle YAML (.yaml)" if flag == "--obstacles" else ""),
+            path=name,
+            field=flag,
+        )
+    return fence
+
+
 def _read_obstacle_files(paths: list[str], fence_given: bool) -> ObstacleSet:
     combined = ObstacleSet()
     for name in paths:
         if Path(name).suffix.lower() in _OBSTACLE_SUFFIXES:
             found = read_obstacles(name)
         else:
-            fence = read_fence(name)
+            fence = _read_fence_file(name, "--obstacles")
             found = fence_obstacles(fence, source=Path(name).name)
             if not fence_given and any(zone.inclusion for zone in fence_zones(fence)):
                 log.warning(
-                    "%s: --obstacles uses only its exclusion zones; give it as --fence too to check "
-                    "every leg against its inclusion zones",
+                    "%s: --obstacles uses only its %d exclusion zone(s); give it as --fence too to "
+                    "check every leg against its inclusion zones",
                     name,
+                    len(found.obstacles),
                 )
         combined = found if not combined.obstacles else combined.merged_with(found)
     return combined
@@ -219,9 +250,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``convert``; returns the exit status (user errors raise and exit 2 via the CLI)."""
     inputs = [Path(name) for name in args.inputs]
     outputs = output_paths(args, inputs)
-    fence = None if args.fence is None else read_fence(args.fence)
-    if fence is not None and not fence.items:
-        raise ConfigError(f"{args.fence}: the file holds no fence items", field="--fence")
+    fence = None if args.fence is None else _read_fence_file(args.fence, "--fence")
     shared = _read_obstacle_files(args.obstacles, fence is not None)
     progress = Progress(len(inputs))
     done: list[Converted] = []

@@ -18,6 +18,7 @@ from ..formats import write_bytes_atomic, write_text_atomic
 from ..formats.files import PLAN_SUFFIXES, WAYPOINTS_SUFFIXES
 from ..formats.geojson import (
     dump_geojson,
+    fence_features,
     mission_features,
     obstacle_features,
     point_feature,
@@ -86,7 +87,8 @@ def output_paths(args: argparse.Namespace, inputs: list[Path]) -> list[Path | No
         suffix = output.suffix.lower()
         if suffix not in PLAN_SUFFIXES | WAYPOINTS_SUFFIXES:
             raise ConfigError(
-                f"{output}: unknown output type {suffix or '(no suffix)'!r}; use .plan, .waypoints or .txt",
+                f"unknown output type {suffix or '(no suffix)'!r}; use .plan, .waypoints or .txt",
+                path=output,
                 field="-o",
             )
         if not args.in_place and any(_same(output, other) for other in inputs):
@@ -100,9 +102,7 @@ def output_paths(args: argparse.Namespace, inputs: list[Path]) -> list[Path | No
         if any(_same(extra, source) for source in inputs):
             raise ConfigError(f"{extra} is an input; choose another name for the report, plot or GeoJSON")
     if args.plot is not None and Path(args.plot).suffix.lower() not in PLOT_FORMATS:
-        raise ConfigError(
-            f"{args.plot}: --plot writes .png or .svg files; choose one of those suffixes", field="--plot"
-        )
+        raise ConfigError("--plot writes .png or .svg files; choose one of those suffixes", path=args.plot)
     return outputs
 
 
@@ -125,8 +125,8 @@ def _avoidance_features(result: RewriteResult) -> list[dict[str, Any]]:
 
 
 def render_geojson(done: list[Converted]) -> str:
-    """Every input's missions, obstacles, safe zones and avoidance points, each feature tagged
-    with its ``input``."""
+    """Every input's missions, obstacles, safe zones, geofence and avoidance points, each
+    feature tagged with its ``input``."""
     features: list[dict[str, Any]] = []
     for item in done:
         result = item.result
@@ -135,6 +135,7 @@ def render_geojson(done: list[Converted]) -> str:
             *mission_features(result.mission, prefix="rewritten"),
             *obstacle_features(item.obstacles),
             *(polygon_feature(zone.ring, {"role": "safe-zone", "id": zone.id}) for zone in result.zones),
+            *fence_features(result.fence, result.original.home_position),
             *_avoidance_features(result),
         ]
         for feature in own:

@@ -19,6 +19,9 @@ rewritten-route    LineString  the rewritten route
 obstacle           Polygon     id, source, height_m (polygon footprints)
 obstacle           Point       id, radius_m for circles, half_size_m for points
 safe-zone          Polygon     id (the grown box each obstacle became, given by the caller)
+fence-inclusion    Polygon     id, group, seqs (a geofence zone the vehicle must stay in)
+fence-inclusion    Point       id, group, seqs, radius_m for circles (centre; home for 5005)
+fence-exclusion    as above    id, seqs (a zone it must stay out of)
 =================  ==========  ==========================================================
 
 Items at latitude/longitude 0, 0 ("where the vehicle is") are left out of the points and the
@@ -32,12 +35,14 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from ..mission.model import Mission, MissionItem
+from ..mission.fence import FenceZone
+from ..mission.model import Mission, MissionItem, Position
 from ..mission.obstacles import CircleShape, ObstacleSet, PointShape, PolygonShape
 
 __all__ = [
     "LatLon",
     "dump_geojson",
+    "fence_features",
     "line_feature",
     "mission_features",
     "obstacle_features",
@@ -144,6 +149,31 @@ def obstacle_features(obstacles: ObstacleSet) -> list[Feature]:
                 point_feature(
                     shape.lat_deg, shape.lon_deg, {**common, "half_size_m": obstacles.half_size_of(spec)}
                 )
+            )
+    return features
+
+
+def fence_features(zones: Iterable[FenceZone], home: Position | None) -> list[Feature]:
+    """The geofence's zones: polygons as Polygons, circles as a centre Point with ``radius_m``
+    (GeoJSON has no circle); a home circle (5005) is centred on ``home`` and left out without one."""
+    features: list[Feature] = []
+    for zone in zones:
+        properties = {
+            "role": "fence-inclusion" if zone.inclusion else "fence-exclusion",
+            "id": zone.id,
+            "group": zone.group,
+            "seqs": [zone.first_seq, zone.last_seq],
+        }
+        shape = zone.shape
+        if isinstance(shape, PolygonShape):
+            features.append(polygon_feature(shape.vertices, properties))
+        elif not zone.around_home:
+            features.append(
+                point_feature(shape.lat_deg, shape.lon_deg, {**properties, "radius_m": shape.radius_m})
+            )
+        elif home is not None:
+            features.append(
+                point_feature(home.lat_deg, home.lon_deg, {**properties, "radius_m": shape.radius_m})
             )
     return features
 

@@ -28,7 +28,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from ..errors import UnsupportedItemError
+from ..errors import InvalidMissionError, UnsupportedItemError
+from ..mission.fence import fence_zones
 from ..mission.model import Command, Extras, Frame, Mission, MissionItem, MissionType, command_name
 from .plan_json import JsonObject, Where, json_number, ordered_object
 
@@ -149,20 +150,12 @@ def _unsupported(item: MissionItem, index: int, what: str) -> UnsupportedItemErr
     )
 
 
-def _vertex_count(item: MissionItem, index: int, remaining: int) -> int:
-    count = item.param1
-    if count is None or not count.is_integer() or not 3 <= count <= remaining:
-        raise UnsupportedItemError(
-            f"polygon vertex count (param1) is {count!r}, but {remaining} vertices of this kind follow; "
-            "a polygon needs param1 = its vertex count >= 3",
-            item=Mission.seq_of(index),
-            field="param1",
-        )
-    return int(count)
-
-
 def dump_fence(fence: Mission, extras: Mapping[str, Any]) -> JsonObject:
-    """The ``geoFence`` object (version 2) for a FENCE list."""
+    """The ``geoFence`` object (version 2) for a FENCE list (zones as ``mission.fence`` groups them)."""
+    try:
+        starts = {zone.first_seq: zone for zone in fence_zones(fence)}
+    except InvalidMissionError as exc:
+        raise UnsupportedItemError(exc.message, item=exc.item, field=exc.field) from exc
     out: dict[str, Any] = {}
     polygons: list[JsonObject] = []
     circles: list[JsonObject] = []
@@ -170,18 +163,16 @@ def dump_fence(fence: Mission, extras: Mapping[str, Any]) -> JsonObject:
     index = 0
     while index < len(items):
         item = items[index]
+        zone = starts.get(Mission.seq_of(index))
         if item.command == _RETURN:
             if "breachReturn" in out:
                 raise _unsupported(item, index, "appears twice; a fence has one return point")
             out["breachReturn"] = [json_number(item.x), json_number(item.y), json_number(item.z)]
             index += 1
-        elif item.command in (_POLY_IN, _POLY_OUT):
-            run = 0
-            while index + run < len(items) and items[index + run].command == item.command:
-                run += 1
-            count = _vertex_count(item, index, run)
+        elif zone is not None and item.command in (_POLY_IN, _POLY_OUT):
+            count = zone.last_seq - zone.first_seq + 1
             polygon = {
-                "inclusion": item.command == _POLY_IN,
+                "inclusion": zone.inclusion,
                 "polygon": [[json_number(v.x), json_number(v.y)] for v in items[index : index + count]],
                 "version": 1,
             }

@@ -310,3 +310,153 @@ def test_a_fence_file_converts_to_a_fence_file(tmp_path: Path) -> None:
     assert main(["convert", str(fence), "-o", str(tmp_path / "fence.waypoints")]) == 0
     written = read_flight_plan(tmp_path / "fence.waypoints")
     assert written.fence.items == read_flight_plan(fence).fence.items and len(written.fence.items) == 24
+
+
+def rfc7946_problems(document: dict) -> list[str]:  # type: ignore[type-arg]
+    """What in a GeoJSON document breaks RFC 7946 (positions [lon, lat], closed rings of at
+    least four positions, exterior rings counter-clockwise, no ``crs``)."""
+    problems: list[str] = []
+    if document.get("type") != "FeatureCollection" or "crs" in document:
+        problems.append("not a FeatureCollection, or has a crs member")
+
+    def position(p: object, where: str) -> None:
+        ok = isinstance(p, list) and len(p) in (2, 3) and all(isinstance(v, int | float) for v in p)
+        if not ok or not (-180 <= p[0] <= 180 and -90 <= p[1] <= 90):  # type: ignore[index]
+            problems.append(f"{where}: bad position {p!r}")
+
+    for index, feature in enumerate(document.get("features", [])):
+        where = f"feature {index} ({feature.get('properties', {}).get('role')})"
+        geometry = feature.get("geometry") or {}
+        kind, coordinates = geometry.get("type"), geometry.get("coordinates")
+        if feature.get("type") != "Feature" or not isinstance(feature.get("properties"), dict):
+            problems.append(f"{where}: not a Feature with properties")
+        if kind == "Point":
+            position(coordinates, where)
+        elif kind == "LineString":
+            if len(coordinates) < 2:
+                problems.append(f"{where}: a LineString needs two positions")
+            for p in coordinates:
+                position(p, where)
+        elif kind == "Polygon":
+            for number, ring in enumerate(coordinates):
+                for p in ring:
+                    position(p, where)
+                if len(ring) < 4 or ring[0] != ring[-1]:
+                    problems.append(f"{where}: ring {number} is not closed with four positions")
+                area2 = sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(ring, ring[1:], strict=False))
+                if (area2 > 0) != (number == 0):
+                    problems.append(f"{where}: ring {number} breaks the right-hand rule")
+        else:
+            problems.append(f"{where}: unexpected geometry {kind!r}")
+    return problems
+
+
+def test_the_documented_example_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    args = [
+        "convert",
+        str(MISSIONS / "example.plan"),
+        "--obstacles",
+        str(MISSIONS / "example-obstacles.yaml"),
+        "--clearance",
+        "2",
+        "--out-dir",
+        str(out),
+        "--report",
+        str(out / "report.json"),
+        "--plot",
+        str(out / "example.png"),
+        "--geojson",
+        str(out / "example.geojson"),
+    ]
+    assert main(args) == 0, capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == [
+        "example.geojson",
+        "example.plan",
+        "example.png",
+        "report.json",
+    ]
+    document = json.loads((out / "example.geojson").read_text())
+    assert rfc7946_problems(document) == []
+    # lon/lat order, not lat/lon: every position lies near ArduPilot's SITL home (149 E, 35 S).
+    points = [f["geometry"]["coordinates"] for f in document["features"] if f["geometry"]["type"] == "Point"]
+    assert points and all(148 < lon < 150 and -36 < lat < -35 for lon, lat in points)
+    # The same rewrite as WPL reads back to the same items as the .plan.
+    assert main(args[:6] + ["-o", str(tmp_path / "example.waypoints")]) == 0
+    wpl = read_flight_plan(tmp_path / "example.waypoints").mission.items
+    plan = read_flight_plan(out / "example.plan").mission.items
+    assert [i.wire_fields() for i in wpl] == [i.wire_fields() for i in plan]
+
+
+def test_the_rfc7946_check_finds_what_it_looks_for() -> None:
+    square = [[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]]
+    good = {"type": "Feature", "properties": {}, "geometry": {"type": "Polygon", "coordinates": [square]}}
+    assert rfc7946_problems({"type": "FeatureCollection", "features": [good]}) == []
+    clockwise = {**good, "geometry": {"type": "Polygon", "coordinates": [square[::-1]]}}
+    open_ring = {**good, "geometry": {"type": "Polygon", "coordinates": [square[:-1]]}}
+    lat_lon = {**good, "geometry": {"type": "Point", "coordinates": [-35.3, 149.1, 0, 0]}}
+    problems = rfc7946_problems({"type": "FeatureCollection", "features": [clockwise, open_ring, lat_lon]})
+    assert len(problems) == 3
+
+
+def test_a_fence_is_checked_and_its_policy_applies(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rover = (
+        CORPUS
+        / "waypoints/ardupilot__ArduRover_Tests-PolyFenceObjectAvoidance-rover-path-planning-mission.txt"
+    )
+    fence = CORPUS / "fence/ardupilot__ArduRover_Tests-PolyFenceObjectAvoidance-rover-path-planning-fence.txt"
+    out = tmp_path / "rover.waypoints"
+    geojson = tmp_path / "rover.geojson"
+    args = ["convert", str(rover), "--fence", str(fence), "--obstacles-from-fence", "-o", str(out)]
+    assert main([*args, "--geojson", str(geojson), "--report", str(tmp_path / "r.json")]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.count("warning [leg-leaves-fence]") == 2 and captured.err == ""
+    report = json.loads((tmp_path / "r.json").read_text())["missions"][0]
+    assert report["fence"]["rule"] == "all" and len(report["fence"]["zones"]) == 3
+    assert [w["fence_zone_ids"] for w in report["warnings"]] == [["inclusion-poly-1"]] * 2
+    roles = {f["properties"]["role"] for f in json.loads(geojson.read_text())["features"]}
+    assert {"fence-inclusion", "fence-exclusion"} <= roles
+    assert rfc7946_problems(json.loads(geojson.read_text())) == []
+    out.unlink()
+    assert main([*args, "--fence-policy", "strict"]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert "leaves the geofence" in line and "inclusion-poly-1" in line and not out.exists()
+
+
+def test_a_fence_file_given_as_obstacles_says_its_inclusion_zones_are_not_checked(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    rover = (
+        CORPUS
+        / "waypoints/ardupilot__ArduRover_Tests-PolyFenceObjectAvoidance-rover-path-planning-mission.txt"
+    )
+    fence = CORPUS / "fence/ardupilot__ArduRover_Tests-PolyFenceObjectAvoidance-rover-path-planning-fence.txt"
+    assert main(["convert", str(rover), "--obstacles", str(fence)]) == 0
+    (line,) = capsys.readouterr().err.splitlines()
+    assert "uses only its 2 exclusion zone(s); give it as --fence too" in line
+
+
+@pytest.mark.parametrize(
+    ("flag", "name", "message"),
+    [
+        (
+            "--obstacles",
+            "example.plan",
+            "holds no fence items; --obstacles takes fence files or obstacle YAML",
+        ),
+        ("--fence", "example.plan", "holds no fence items; --fence takes fence files"),
+        ("--fence", "example.waypoints", "--fence takes a fence file"),
+    ],
+)
+def test_a_mission_given_where_a_fence_belongs_is_one_clear_line(
+    work: Path, capsys: pytest.CaptureFixture[str], flag: str, name: str, message: str
+) -> None:
+    before = snapshot(work)
+    assert (
+        main(["convert", str(work / "example.plan"), flag, str(work / name), "-o", str(work / "o.plan")]) == 2
+    )
+    (line,) = capsys.readouterr().err.splitlines()
+    assert message in line and name in line
+    assert snapshot(work) == before
