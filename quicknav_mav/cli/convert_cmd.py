@@ -55,25 +55,24 @@ _OBSTACLE_SUFFIXES = frozenset({".yaml", ".yml"})
 log = logging.getLogger(__name__)
 
 
-def _altitude(text: str) -> float | str:
-    if text == "leg":
-        return "leg"
+def _finite(text: str, expected: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected metres above home or 'leg', got {text!r}") from None
+        value = math.nan
     if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"the altitude must be a finite number of metres, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
     return value
 
 
+def _altitude(text: str) -> float | str:
+    return "leg" if text == "leg" else _finite(text, "metres above home or 'leg'")
+
+
 def _metres(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected metres, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"the clearance must be a number of metres >= 0, got {text!r}")
+    value = _finite(text, "a clearance in metres >= 0")
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a clearance in metres >= 0, got {text!r}")
     return value
 
 

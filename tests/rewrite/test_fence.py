@@ -253,13 +253,16 @@ def test_the_polyfence_rover_mission_cuts_its_fences_notch_on_both_legs():
 
 
 def inside_latlon(lat: float, lon: float, ring: tuple[tuple[float, float], ...]) -> bool:
-    """PNPOLY on latitude/longitude, as PX4's ``insidePolygon`` does (independent of our frame)."""
-    inside = False
-    for i in range(len(ring)):
-        (y1, x1), (y2, x2) = ring[i - 1], ring[i]
-        if (y1 > lat) != (y2 > lat) and lon < x1 + (lat - y1) * (x2 - x1) / (y2 - y1):
-            inside = not inside
-    return inside
+    """Winding number of the ring around (lat, lon) in plain latitude/longitude, as the autopilots
+    treat polygon edges: another method than the rewriter's ray casting in the local frame."""
+    winding = 0
+    for (lat1, lon1), (lat2, lon2) in zip(ring, ring[1:] + ring[:1], strict=True):
+        side = (lon2 - lon1) * (lat - lat1) - (lon - lon1) * (lat2 - lat1)
+        if lat1 <= lat < lat2 and side > 0:
+            winding += 1
+        elif lat2 <= lat < lat1 and side < 0:
+            winding -= 1
+    return winding != 0
 
 
 def test_the_px4_geofence_plan_rewritten_round_obstacles_on_its_legs_stays_in_its_fence():
