@@ -210,7 +210,7 @@ def format_report(result: RewriteResult, *, source: str | None = None, output: s
     shown = [leg for leg in result.legs if leg.status is not LegStatus.CLEAR]
     if shown:
         lines.append(
-            f"  {'leg':<22} {'status':<10} {'obstacles':<28} {'inserted seq':<13} {'before m':>9} {'after m':>9}"
+            f"  {'leg (input seqs)':<22} {'status':<10} {'obstacles':<28} {'new seqs':<13} {'before m':>9} {'after m':>9}"
         )
         for leg in shown:
             seqs = [p.seq for p in leg.inserted]

@@ -85,6 +85,8 @@ def output_paths(args: argparse.Namespace, inputs: list[Path]) -> list[Path | No
         if output is None:
             continue
         suffix = output.suffix.lower()
+        if output.is_dir():
+            raise ConfigError("is a directory; give a file name, or --out-dir DIR", path=output, field="-o")
         if suffix not in PLAN_SUFFIXES | WAYPOINTS_SUFFIXES:
             raise ConfigError(
                 f"unknown output type {suffix or '(no suffix)'!r}; use .plan, .waypoints or .txt",
