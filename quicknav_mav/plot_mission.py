@@ -215,13 +215,19 @@ class _Panel:
                 self._line("point", [centre], 1.2)
             if labels:
                 label = zone.id if zone.height_m is None else f"{zone.id} ({zone.height_m:g} m)"
+                # Below the box's middle, on a white ground: its corners are where avoidance
+                # points go, and a detour may run along its top or bottom edge.
                 self.ax.annotate(
                     label,
-                    (box.xmax, box.ymax),
+                    ((box.xmin + box.xmax) / 2, box.ymin),
                     fontsize=6.5,
                     color="#1f3f5f",
-                    xytext=(2, 2),
+                    ha="center",
+                    va="top",
+                    xytext=(0, -3),
                     textcoords="offset points",
+                    zorder=3.6,  # above the legs, below the avoidance points
+                    bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.6},
                 )
         if self.result.settings.planner == "quicknav" and len(zones) > 1:
             grown_boxes = [zone.box.grown(clearance).as_tuple() for zone in zones]
