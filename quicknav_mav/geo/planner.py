@@ -298,6 +298,11 @@ class Planner:
             return self._leg(start, goal, LegSolution([(sx, sy), (gx, gy)], [], []), self._qn_ids, None)
         if self._quicknav is None:
             return self._leg(start, goal, self._run_shortest(sx, sy, gx, gy), self._safety_ids, None)
+        # Merging is a planning device, not a new obstacle: a leg that enters no obstacle's own
+        # safe zone (it may cross the gap between two boxes that were merged) stays straight.
+        # Without this, re-planning a fallback path that runs through such a gap would add corners.
+        if self._checker.first_violation([(sx, sy), (gx, gy)]) is None:
+            return self._leg(start, goal, LegSolution([(sx, sy), (gx, gy)], [], []), self._qn_ids, None)
         if end_in_merged:
             return self._fallback(start, goal, "end inside merged box")
         try:

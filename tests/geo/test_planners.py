@@ -101,11 +101,28 @@ def test_trap_refinement_that_would_loop_falls_back_to_shortest(monkeypatch: pyt
 
 def test_a_leg_ending_inside_a_merged_box_is_planned_by_shortest() -> None:
     # The L-shaped pair merges into Box(0, 0, 4, 4); (3.5, 3.5) is in no obstacle but in it.
+    # The first leg enters no obstacle and stays straight (merging is a planning device, not a
+    # new obstacle); the second must pass A, and QuickNav cannot start inside a merged box.
     obs = [Obstacle("A", Box(0, 0, 4, 2)), Obstacle("B", Box(0, 0, 2, 4))]
-    route = plan_route([P(6, 6), P(3.5, 3.5), P(6, 1)], obs)
-    assert route.fallback_legs == (0, 1)
-    assert {leg.fallback_reason for leg in route.legs} == {"end inside merged box"}
+    route = plan_route([P(6, 6), P(3.5, 3.5), P(3.5, -1)], obs)
+    assert route.legs[0].path == (P(6, 6), P(3.5, 3.5)) and not route.legs[0].fallback
+    assert route.fallback_legs == (1,)
+    assert route.legs[1].fallback_reason == "end inside merged box"
+    assert route.legs[1].inserted
     assert not path_enters_any(xy(route.path), [o.box.as_tuple() for o in obs])
+
+
+def test_a_leg_through_the_gap_between_merged_boxes_stays_straight() -> None:
+    # C overlaps A and B, so all three merge into Box(0, 0, 5, 2); the leg passes between A and
+    # B below C and enters no obstacle.
+    obs = [
+        Obstacle("A", Box(0, 0, 2, 2)),
+        Obstacle("B", Box(3, 0, 5, 2)),
+        Obstacle("C", Box(1.5, 1, 3.5, 1.5)),
+    ]
+    for name in ("quicknav", "bruteforce"):
+        route = plan_route([P(2.5, -3), P(2.5, 0.5)], obs, planner=name)
+        assert route.inserted == () and route.path == (P(2.5, -3), P(2.5, 0.5))
 
 
 def test_waypoint_inside_a_box_names_the_index_and_the_obstacles() -> None:
