@@ -14,6 +14,13 @@ dialect, protocol version or sequence number is shared between links or processe
   one byte and scanning again, and counts all of it in ``ParseStats``. Bad bytes are never
   fatal. A frame still incomplete is abandoned early when a complete, valid frame starts inside
   it, so a cut-off frame never holds back the good one behind it.
+* **Fast paths.** Unsigned frames of the transfer messages (``codec_messages.fast_encode`` and
+  ``FAST_DECODERS``) are framed, checksummed and unpacked here without pymavlink objects; the
+  bytes are identical to pymavlink's (MAVLink 2 payloads trimmed of trailing zeros, MAVLink 1
+  without extensions) and so are the checks (a wrong CRC is a bad frame). The X.25 checksum
+  (CRC-16/MCRF4XX) runs in C: it is the reflected form of ``binascii.crc_hqx``'s CRC-CCITT, so
+  bit-reversing every input byte and the result gives it (``crc16_mcrf4xx``). While signing is
+  on, and for signed frames, everything goes through pymavlink, which owns the signature.
 * **Errors.** pymavlink's ``MAVError``/``struct.error`` on decode become a counted bad frame; on
   encode they become ``LocalProtocolError`` (we built a message the wire cannot carry).
 
@@ -23,6 +30,7 @@ ArduPilot/PX4 numbering in ``wire_items`` (re-exported here).
 
 from __future__ import annotations
 
+import binascii
 import struct
 from dataclasses import dataclass
 from typing import Any
@@ -30,7 +38,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as dialect
 
 from ..errors import LocalProtocolError
-from .codec_messages import V1_BASE_LEN, from_pymavlink, to_pymavlink
+from .codec_messages import FAST_DECODERS, V1_BASE_LEN, fast_encode, from_pymavlink, to_pymavlink
 from .messages import Message
 from .wire_items import (
     Flavour,
@@ -46,6 +54,7 @@ from .wire_items import (
 __all__ = [
     "Flavour",
     "MavCodec",
+    "crc16_mcrf4xx",
     "ParseStats",
     "f32",
     "find_marker",
@@ -62,6 +71,21 @@ _V1 = 0xFE
 _V2 = 0xFD
 _SIGNED = 0x01
 _SIGNATURE_LEN = 13
+_V2_HEADER = struct.Struct("<BBBBBBBHB")  # marker, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
+_V1_HEADER = struct.Struct("<BBBBBB")  # marker, len, seq, sys, comp, msgid
+_CRC = struct.Struct("<H")
+_REVERSED = bytes(int(f"{i:08b}"[::-1], 2) for i in range(256))  # each byte's bits reversed
+
+
+def crc16_mcrf4xx(data: bytes | bytearray, crc_extra: int) -> int:
+    """MAVLink's X.25 checksum (CRC-16/MCRF4XX) of ``data`` followed by the CRC_EXTRA byte.
+
+    CRC-16/MCRF4XX is CRC-CCITT (``binascii.crc_hqx``, polynomial 0x1021) with reflected input
+    and output and initial value 0xFFFF (its own reflection): reversing the bits of every input
+    byte, and then of the 16-bit result, turns one into the other, at C speed.
+    """
+    crc = binascii.crc_hqx(data.translate(_REVERSED) + _REVERSED[crc_extra : crc_extra + 1], 0xFFFF)
+    return (_REVERSED[crc & 0xFF] << 8) | _REVERSED[crc >> 8]
 
 
 @dataclass(slots=True)
@@ -147,12 +171,28 @@ class MavCodec:
         Raises:
             LocalProtocolError: a field does not fit its wire type, or the message is unknown.
         """
+        mav = self._mav
         try:
-            frame = self._pack(message)
+            fast = None if mav.signing.sign_outgoing else fast_encode(message)
+            frame = self._pack(message) if fast is None else self._frame(*fast)
         except (struct.error, dialect.MAVError, TypeError, ValueError, OverflowError, AttributeError) as exc:
             raise LocalProtocolError(f"cannot encode {_describe(message)}: {exc}") from exc
-        self._mav.seq = (self._mav.seq + 1) % 256
+        mav.seq = (mav.seq + 1) % 256
         return frame
+
+    def _frame(self, msgid: int, crc_extra: int, payload: bytes, v1_length: int) -> bytes:
+        """An unsigned frame around ``payload``, byte for byte what pymavlink would send."""
+        mav = self._mav
+        if self._mavlink1:
+            body = payload[:v1_length]  # MAVLink 1 has no extensions and no trimming
+            head = _V1_HEADER.pack(_V1, len(body), mav.seq, mav.srcSystem, mav.srcComponent, msgid)
+        else:
+            body = payload.rstrip(b"\0") or payload[:1]  # MAVLink 2 trims trailing zeros (keeps one)
+            head = _V2_HEADER.pack(
+                _V2, len(body), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent, msgid & 0xFFFF, msgid >> 16
+            )
+        checked = head[1:] + body
+        return head[:1] + checked + _CRC.pack(crc16_mcrf4xx(checked, crc_extra))
 
     def _pack(self, message: Message) -> bytes:
         built, payload = to_pymavlink(message)
@@ -283,6 +323,15 @@ class MavCodec:
             probe = candidate + 1
 
     def _decode_frame(self, buf: bytearray, start: int, length: int) -> Message | None:
+        if buf[start] == _V2:
+            flags = buf[start + 2]
+            msgid = buf[start + 7] | (buf[start + 8] << 8) | (buf[start + 9] << 16)
+        else:
+            flags = 0
+            msgid = buf[start + 5]
+        fast = FAST_DECODERS.get(msgid)
+        if fast is not None and not flags and self._mav.signing.secret_key is None:
+            return self._decode_fast(buf, start, length, fast)
         frame = bytearray(buf[start : start + length])
         try:
             raw = self._mav.decode(frame)
@@ -295,6 +344,26 @@ class MavCodec:
         try:
             message = from_pymavlink(raw, payload, 1 if frame[0] == _V1 else 2)
         except (ValueError, struct.error, UnicodeError):
+            return None
+        return message
+
+    @staticmethod
+    def _decode_fast(buf: bytearray, start: int, length: int, fast: tuple[int, int, Any]) -> Message | None:
+        """An unsigned frame with a fast decoder: the CRC checked, the payload unpacked."""
+        crc_extra, size, build = fast
+        end = start + length
+        if crc16_mcrf4xx(buf[start + 1 : end - 2], crc_extra) != buf[end - 2] | (buf[end - 1] << 8):
+            return None
+        if buf[start] == _V2:
+            version, header, src_system, src_component = 2, 10, buf[start + 5], buf[start + 6]
+        else:
+            version, header, src_system, src_component = 1, 6, buf[start + 3], buf[start + 4]
+        payload = bytes(buf[start + header : end - 2])
+        if len(payload) < size:  # MAVLink 2 trims trailing zeros; MAVLink 1 has no extensions
+            payload = payload.ljust(size, b"\0")
+        try:
+            message: Message = build(payload, src_system, src_component, version)
+        except (ValueError, struct.error):  # pragma: no cover - a padded payload always unpacks
             return None
         return message
 

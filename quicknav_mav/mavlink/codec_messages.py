@@ -7,11 +7,22 @@ error mapping; this module only maps fields.
 pymavlink's shipped dialect predates the ``opaque_id`` and ``mission_id`` extensions of
 MISSION_COUNT, MISSION_ACK and MISSION_CURRENT, so those are packed and unpacked here with our
 own layouts (extensions never change a message's CRC_EXTRA).
+
+**Fast paths.** The messages a transfer exchanges once per item (MISSION_ITEM_INT, the item
+requests) and the few around them (COUNT, ACK, REQUEST_LIST, CLEAR_ALL) are packed and unpacked
+by ``fast_encode`` / ``FAST_DECODERS`` with precompiled ``struct.Struct`` layouts, straight to
+and from our message classes: building a pymavlink message object and running its generic
+``decode`` cost more than the whole rest of a round trip (measured: 25-35 us of a 1,000-item
+download's ~60 us per item on both ends). The layouts and CRC_EXTRA values are pymavlink's own
+(its ``unpacker.format`` and ``crc_extra``; ``tests/mavlink/test_codec_fast.py`` checks that
+both paths give the same bytes and the same messages). Everything else, and every signed
+frame, still goes through pymavlink.
 """
 
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as dialect
@@ -35,7 +46,7 @@ from .messages import (
 )
 from .wire_items import float_to_wire_int, wire_int_to_float
 
-__all__ = ["V1_BASE_LEN", "from_pymavlink", "to_pymavlink"]
+__all__ = ["FAST_DECODERS", "FastDecoder", "V1_BASE_LEN", "fast_encode", "from_pymavlink", "to_pymavlink"]
 
 # Extension layouts pymavlink's dialect does not know (wire order: base fields by size, then
 # extensions in XML order). Payloads shorter than these are zero-padded, as MAVLink 2 trims.
@@ -232,3 +243,147 @@ def from_pymavlink(raw: Any, payload: bytes, version: int) -> Message:
         return StatusText(severity=raw.severity, text=text.rstrip("\0"), **head)
     fields = tuple((field, getattr(raw, field)) for field in raw.get_fieldnames())
     return OtherMessage(name=name, fields=fields, **head)
+
+
+# -- fast paths ------------------------------------------------------------------------------
+
+_ITEM_INT = dialect.MAVLink_mission_item_int_message.unpacker  # "<ffffiifHHBBBBBB", 38 bytes
+_ITEM_FLOAT = dialect.MAVLink_mission_item_message.unpacker  # "<fffffffHHBBBBBB", 38 bytes
+_REQUEST = dialect.MAVLink_mission_request_int_message.unpacker  # "<HBBB": seq, ts, tc, type
+_TARGETS_TYPE = dialect.MAVLink_mission_request_list_message.unpacker  # "<BBB": ts, tc, type
+_ID_ITEM_INT = dialect.MAVLink_mission_item_int_message.id
+_ID_ITEM = dialect.MAVLink_mission_item_message.id
+_ID_REQUEST_INT = dialect.MAVLink_mission_request_int_message.id
+_ID_REQUEST = dialect.MAVLink_mission_request_message.id
+_ID_COUNT = dialect.MAVLink_mission_count_message.id
+_ID_ACK = dialect.MAVLink_mission_ack_message.id
+_ID_LIST = dialect.MAVLink_mission_request_list_message.id
+_ID_CLEAR = dialect.MAVLink_mission_clear_all_message.id
+
+
+def _crc_extra(msgid: int) -> int:
+    return int(dialect.mavlink_map[msgid].crc_extra)
+
+
+def fast_encode(m: Message) -> tuple[int, int, bytes, int] | None:
+    """(msgid, CRC_EXTRA, full payload, MAVLink 1 payload length) for a transfer message.
+
+    None for every message without a fast path (the caller then uses pymavlink).
+
+    Raises:
+        struct.error, TypeError, OverflowError: a field does not fit its wire type.
+    """
+    if isinstance(m, MissionItemInt):
+        if m.legacy:
+            return None
+        payload = _ITEM_INT.pack(
+            m.param1, m.param2, m.param3, m.param4, m.x, m.y, m.z, m.seq, m.command,
+            m.target_system, m.target_component, m.frame, m.current, m.autocontinue, m.mission_type,
+        )  # fmt: skip
+        return _ID_ITEM_INT, _CRC_ITEM_INT, payload, 37
+    if isinstance(m, MissionRequest):
+        payload = _REQUEST.pack(m.seq, m.target_system, m.target_component, m.mission_type)
+        if m.legacy:
+            return _ID_REQUEST, _CRC_REQUEST, payload, 4
+        return _ID_REQUEST_INT, _CRC_REQUEST_INT, payload, 4
+    if isinstance(m, MissionAck):
+        payload = _ACK_EXT.pack(m.target_system, m.target_component, m.result, m.mission_type, m.opaque_id)
+        return _ID_ACK, _CRC_ACK, payload, 3
+    if isinstance(m, MissionCount):
+        payload = _COUNT_EXT.pack(m.count, m.target_system, m.target_component, m.mission_type, m.opaque_id)
+        return _ID_COUNT, _CRC_COUNT, payload, 4
+    if isinstance(m, MissionRequestList):
+        return _ID_LIST, _CRC_LIST, _TARGETS_TYPE.pack(m.target_system, m.target_component, m.mission_type), 2
+    if isinstance(m, MissionClearAll):
+        return (
+            _ID_CLEAR,
+            _CRC_CLEAR,
+            _TARGETS_TYPE.pack(m.target_system, m.target_component, m.mission_type),
+            2,
+        )
+    return None
+
+
+_CRC_ITEM_INT = _crc_extra(_ID_ITEM_INT)
+_CRC_REQUEST = _crc_extra(_ID_REQUEST)
+_CRC_REQUEST_INT = _crc_extra(_ID_REQUEST_INT)
+_CRC_ACK = _crc_extra(_ID_ACK)
+_CRC_COUNT = _crc_extra(_ID_COUNT)
+_CRC_LIST = _crc_extra(_ID_LIST)
+_CRC_CLEAR = _crc_extra(_ID_CLEAR)
+
+
+def _item_int(p: bytes, src_system: int, src_component: int, version: int) -> Message:
+    p1, p2, p3, p4, x, y, z, seq, command, ts, tc, frame, current, auto, mt = _ITEM_INT.unpack_from(p)
+    return MissionItemInt(
+        target_system=ts, target_component=tc, seq=seq, frame=frame, command=command, current=current,
+        autocontinue=auto, param1=p1, param2=p2, param3=p3, param4=p4, x=x, y=y, z=z, mission_type=mt,
+        src_system=src_system, src_component=src_component, mavlink_version=version,
+    )  # fmt: skip
+
+
+def _item_float(p: bytes, src_system: int, src_component: int, version: int) -> Message:
+    p1, p2, p3, p4, x, y, z, seq, command, ts, tc, frame, current, auto, mt = _ITEM_FLOAT.unpack_from(p)
+    return MissionItemInt(
+        target_system=ts, target_component=tc, seq=seq, frame=frame, command=command, current=current,
+        autocontinue=auto, param1=p1, param2=p2, param3=p3, param4=p4,
+        x=float_to_wire_int(x, frame), y=float_to_wire_int(y, frame), z=z, mission_type=mt, legacy=True,
+        src_system=src_system, src_component=src_component, mavlink_version=version,
+    )  # fmt: skip
+
+
+def _request(legacy: bool) -> Callable[[bytes, int, int, int], Message]:
+    def build(p: bytes, src_system: int, src_component: int, version: int) -> Message:
+        seq, ts, tc, mission_type = _REQUEST.unpack_from(p)
+        return MissionRequest(
+            target_system=ts, target_component=tc, seq=seq, mission_type=mission_type, legacy=legacy,
+            src_system=src_system, src_component=src_component, mavlink_version=version,
+        )  # fmt: skip
+
+    return build
+
+
+def _count(p: bytes, src_system: int, src_component: int, version: int) -> Message:
+    count, ts, tc, mission_type, opaque_id = _COUNT_EXT.unpack_from(p)
+    return MissionCount(
+        target_system=ts, target_component=tc, count=count, mission_type=mission_type, opaque_id=opaque_id,
+        src_system=src_system, src_component=src_component, mavlink_version=version,
+    )  # fmt: skip
+
+
+def _ack(p: bytes, src_system: int, src_component: int, version: int) -> Message:
+    ts, tc, result, mission_type, opaque_id = _ACK_EXT.unpack_from(p)
+    return MissionAck(
+        target_system=ts, target_component=tc, result=result, mission_type=mission_type, opaque_id=opaque_id,
+        src_system=src_system, src_component=src_component, mavlink_version=version,
+    )  # fmt: skip
+
+
+def _targets_type(
+    cls: type[MissionRequestList] | type[MissionClearAll],
+) -> Callable[[bytes, int, int, int], Message]:
+    def build(p: bytes, src_system: int, src_component: int, version: int) -> Message:
+        ts, tc, mission_type = _TARGETS_TYPE.unpack_from(p)
+        return cls(
+            target_system=ts, target_component=tc, mission_type=mission_type,
+            src_system=src_system, src_component=src_component, mavlink_version=version,
+        )  # fmt: skip
+
+    return build
+
+
+FastDecoder = tuple[int, int, Callable[[bytes, int, int, int], Message]]
+"""(CRC_EXTRA, payload size with every extension, build(payload, src_system, src_component,
+mavlink_version)); the payload given to ``build`` is zero-padded to at least that size."""
+
+FAST_DECODERS: dict[int, FastDecoder] = {
+    _ID_ITEM_INT: (_CRC_ITEM_INT, _ITEM_INT.size, _item_int),
+    _ID_ITEM: (_crc_extra(_ID_ITEM), _ITEM_FLOAT.size, _item_float),
+    _ID_REQUEST_INT: (_CRC_REQUEST_INT, _REQUEST.size, _request(False)),
+    _ID_REQUEST: (_CRC_REQUEST, _REQUEST.size, _request(True)),
+    _ID_COUNT: (_CRC_COUNT, _COUNT_EXT.size, _count),
+    _ID_ACK: (_CRC_ACK, _ACK_EXT.size, _ack),
+    _ID_LIST: (_CRC_LIST, _TARGETS_TYPE.size, _targets_type(MissionRequestList)),
+    _ID_CLEAR: (_CRC_CLEAR, _TARGETS_TYPE.size, _targets_type(MissionClearAll)),
+}
+"""Fast decoders by message id, for unsigned frames (signed ones go through pymavlink)."""

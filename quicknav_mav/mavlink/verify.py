@@ -2,7 +2,8 @@
 
 Layer: adapters (mavlink). Pure: imports ``mission.model`` and ``wire_items``.
 
-Both sides are compared after passing through the wire encoding (``quantize_item``): params
+Both sides are compared after passing through the wire encoding (``quantized_fields``, the
+fields of ``quantize_item`` without building the item): params
 and z as float32, x/y as degE7 (or metres*1e4, or raw ints). So float32 and degE7 rounding is
 never a mismatch, for any autopilot: the wire cannot carry more, and every autopilot stores at
 least that. On top of that, these differences are tolerated, and nothing else:
@@ -30,7 +31,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..mission.model import Frame, Mission, MissionItem, MissionType, command_name, is_global_frame
-from .wire_items import Flavour, quantize_item
+from .wire_items import Flavour, quantized_fields
 
 __all__ = ["VerifyPolicy", "compare_missions"]
 
@@ -86,11 +87,13 @@ def _frame(frame: int, policy: VerifyPolicy) -> int:
 
 
 def _item_differences(seq: int, sent: MissionItem, got: MissionItem, policy: VerifyPolicy) -> list[str]:
-    a = quantize_item(sent)
-    b = quantize_item(got)
-    heightless = a.mission_type == MissionType.FENCE and not policy.fence_altitudes
+    sent_fields = quantized_fields(sent)
+    got_fields = quantized_fields(got)
+    if sent_fields == got_fields and policy.z_tolerance_m >= 0:
+        return []  # identical on the wire: no rule below can find a difference
+    heightless = sent.mission_type == MissionType.FENCE and not policy.fence_altitudes
     out: list[str] = []
-    for name, left, right in zip(_FIELDS, a.wire_fields(), b.wire_fields(), strict=True):
+    for name, left, right in zip(_FIELDS, sent_fields, got_fields, strict=True):
         if name == "autocontinue" and not policy.compare_autocontinue:
             continue
         if name == "z" and heightless:
@@ -106,7 +109,7 @@ def _item_differences(seq: int, sent: MissionItem, got: MissionItem, policy: Ver
                 continue
         elif left == right:
             continue
-        out.append(f"seq {seq} ({command_name(a.command)}): {name} sent {left!r}, read back {right!r}")
+        out.append(f"seq {seq} ({command_name(sent.command)}): {name} sent {left!r}, read back {right!r}")
     return out
 
 

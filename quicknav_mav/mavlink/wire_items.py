@@ -49,6 +49,7 @@ __all__ = [
     "mission_from_wire",
     "mission_to_wire",
     "quantize_item",
+    "quantized_fields",
     "shortest_f32",
 ]
 
@@ -85,11 +86,29 @@ def f32(value: float) -> float:
     return result
 
 
+_SHORTEST: dict[float, float] = {}
+_SHORTEST_MAX = 4096  # distinct float32 values remembered (params and altitudes repeat a lot)
+_F32_INTEGERS = 2.0**24  # every integer up to this magnitude is a float32, and its own shortest
+_F32_MAX = 3.4028234663852886e38  # the largest float32: anything within packs without overflow
+
+
 def shortest_f32(value: float) -> float:
     """The shortest decimal that rounds to the same float32 as ``value``."""
     if not math.isfinite(value):
         return value
     target = f32(value)
+    if target.is_integer() and -_F32_INTEGERS <= target <= _F32_INTEGERS:
+        return target  # a whole float32 below 2**24: no shorter decimal names another value
+    known = _SHORTEST.get(target)
+    if known is None:
+        known = _shortest_f32(target)
+        if len(_SHORTEST) >= _SHORTEST_MAX:
+            _SHORTEST.clear()
+        _SHORTEST[target] = known
+    return known
+
+
+def _shortest_f32(target: float) -> float:
     for digits in range(1, 10):
         candidate = float(f"{target:.{digits}g}")
         try:
@@ -103,6 +122,8 @@ def shortest_f32(value: float) -> float:
 def _float_out(name: str, value: float | None, seq: int) -> float:
     if value is None:
         return math.nan
+    if -_F32_MAX <= value <= _F32_MAX:
+        return float(value)  # fits a float32 (only the rounding is left to the wire)
     try:
         f32(value)
     except OverflowError:
@@ -204,26 +225,80 @@ def item_to_wire(
 
 def item_from_wire(wire: MissionItemInt) -> MissionItem:
     """A received MISSION_ITEM_INT as a model item (seq numbering is the caller's business)."""
+    return _item_from_wire(wire, MissionType(wire.mission_type))
+
+
+def _item_from_wire(wire: MissionItemInt, mission_type: MissionType) -> MissionItem:
+    frame = wire.frame
     return MissionItem(
         command=wire.command,
-        frame=wire.frame,
+        frame=frame,
         param1=_float_in(wire.param1),
         param2=_float_in(wire.param2),
         param3=_float_in(wire.param3),
         param4=_float_in(wire.param4),
-        x=_int_in(wire.x, wire.frame),
-        y=_int_in(wire.y, wire.frame),
+        x=_int_in(wire.x, frame),
+        y=_int_in(wire.y, frame),
         z=_float_in(wire.z),
         current=wire.current,
         autocontinue=wire.autocontinue,
-        mission_type=MissionType(wire.mission_type),
+        mission_type=mission_type,
     )
 
 
+def _quantize_float(name: str, value: float | None) -> float | None:
+    return _float_in(_float_out(name, value, 0))
+
+
+def _quantize_int(name: str, value: float | None, frame: int) -> float | None:
+    return _int_in(_int_out(name, value, frame, 0), frame)
+
+
 def quantize_item(item: MissionItem) -> MissionItem:
-    """``item`` as it comes back after a trip over the wire (float32 params, degE7 x/y)."""
-    back = item_from_wire(item_to_wire(item, 0, target_system=0, target_component=0))
-    return back.with_changes(current=item.current, extras=item.extras, block=item.block)
+    """``item`` as it comes back after a trip over the wire (float32 params, degE7 x/y).
+
+    Raises:
+        InvalidMissionError: a value the wire cannot carry.
+    """
+    frame = item.frame
+    return MissionItem(
+        command=item.command,
+        frame=frame,
+        param1=_quantize_float("param1", item.param1),
+        param2=_quantize_float("param2", item.param2),
+        param3=_quantize_float("param3", item.param3),
+        param4=_quantize_float("param4", item.param4),
+        x=_quantize_int("x", item.x, frame),
+        y=_quantize_int("y", item.y, frame),
+        z=_quantize_float("z", item.z),
+        current=item.current,
+        autocontinue=item.autocontinue,
+        mission_type=MissionType(item.mission_type),
+        extras=item.extras,
+        block=item.block,
+    )
+
+
+def quantized_fields(item: MissionItem) -> tuple[object, ...]:
+    """``quantize_item(item).wire_fields()``, without building the item (for comparisons).
+
+    Raises:
+        InvalidMissionError: a value the wire cannot carry.
+    """
+    frame = item.frame
+    return (
+        item.command,
+        frame,
+        _quantize_float("param1", item.param1),
+        _quantize_float("param2", item.param2),
+        _quantize_float("param3", item.param3),
+        _quantize_float("param4", item.param4),
+        _quantize_int("x", item.x, frame),
+        _quantize_int("y", item.y, frame),
+        _quantize_float("z", item.z),
+        item.autocontinue,
+        int(MissionType(item.mission_type)),
+    )
 
 
 def _shift_seq_refs(item: MissionItem, delta: int, wire_seq: int) -> MissionItem:
@@ -292,7 +367,8 @@ def mission_from_wire(
     wire_items: Sequence[MissionItemInt], flavour: Flavour, mission_type: MissionType
 ) -> Mission:
     """A downloaded wire list (seq 0..n-1, in order) as a model mission."""
-    items = [item_from_wire(wire).with_changes(mission_type=mission_type) for wire in wire_items]
+    mission_type = MissionType(mission_type)
+    items = [_item_from_wire(wire, mission_type) for wire in wire_items]
     if mission_type != MissionType.MISSION:
         return Mission(items=tuple(items), mission_type=mission_type)
     if flavour.home_on_wire:

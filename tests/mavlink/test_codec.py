@@ -220,19 +220,33 @@ def test_scanner_survives_random_corruption(seed: int, chunk: int) -> None:
     assert got == intact
 
 
-def test_a_frame_found_inside_an_abandoned_one_is_decoded_once() -> None:
+@pytest.mark.parametrize("path", ["fast", "pymavlink"])
+def test_a_frame_found_inside_an_abandoned_one_is_decoded_once(path: str) -> None:
     # Decoding is not idempotent once signing is on (stream timestamps move), so the scanner
-    # must keep what its look-ahead decoded instead of decoding the frame again.
+    # must keep what its look-ahead decoded instead of decoding the frame again. With a key
+    # set (unsigned frames allowed) frames go through pymavlink's decode; without, the fast path.
     frames = _frames(2)
     codec = MavCodec(255, 190)
-    calls: list[int] = []
-    real_decode = codec.mavlink_instance.decode
+    calls: list[bytes] = []
+    if path == "pymavlink":
+        mav = codec.mavlink_instance
+        mav.signing.secret_key = bytes(32)
+        mav.signing.allow_unsigned_callback = lambda _mav, _msgid: True
+        real_decode = mav.decode
 
-    def counting(frame):  # type: ignore[no-untyped-def]
-        calls.append(bytes(frame))
-        return real_decode(frame)
+        def counting(frame):  # type: ignore[no-untyped-def]
+            calls.append(bytes(frame))
+            return real_decode(frame)
 
-    codec.mavlink_instance.decode = counting
+        mav.decode = counting
+    else:
+        real_fast = codec._decode_fast
+
+        def counting_fast(buf, start, length, fast):  # type: ignore[no-untyped-def]
+            calls.append(bytes(buf[start : start + length]))
+            return real_fast(buf, start, length, fast)
+
+        codec._decode_fast = counting_fast  # type: ignore[method-assign]
     cut_off = b"\xfd\xff\x00" + b"\x00" * 7  # announces 267 bytes, far more than follow
     messages = codec.feed(cut_off + frames[1])
     assert [m.seq for m in messages] == [1]  # type: ignore[attr-defined]
