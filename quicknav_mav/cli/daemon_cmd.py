@@ -27,6 +27,7 @@ from ..mavlink.link import RealClock
 from ..mavlink.link_url import open_link, parse_link_url
 from ..mavlink.signing import SigningConfig, load_signing_config
 from ..mission.obstacles import ObstacleSet
+from .signing_flags import add_signing_options
 
 __all__ = ["build_daemon", "register", "run"]
 
@@ -104,20 +105,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         default=None,
         help="force the mission numbering (default: from HEARTBEAT)",
     )
-    p.add_argument(
-        "--signing-key", metavar="FILE", help="MAVLink 2 signing key: 32 raw bytes or 64 hex characters"
-    )
-    p.add_argument(
-        "--signing-passphrase-file", metavar="FILE", help="signing passphrase (first line; key = SHA-256)"
-    )
-    p.add_argument(
-        "--require-signing",
-        action="store_true",
-        default=None,
-        help="drop unsigned frames (RADIO_STATUS excepted)",
-    )
-    p.add_argument("--signing-state", metavar="FILE", help="keeps the signing timestamp across restarts")
-    p.add_argument("--link-id", type=int, metavar="N", help="MAVLink 2 signing link id (default 0)")
+    add_signing_options(p, defaults_unset=True)
     p.set_defaults(handler=run)
 
 

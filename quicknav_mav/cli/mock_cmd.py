@@ -19,6 +19,7 @@ import argparse
 import logging
 import signal
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
@@ -28,12 +29,14 @@ from ..errors import ConfigError, QuicknavError
 from ..formats import read_fence, read_flight_plan
 from ..mavlink.link import Link, RealClock
 from ..mavlink.link_url import open_link, parse_link_url
+from ..mavlink.signing import SigningConfig
 from ..mission.model import Mission
 from ..testing.autopilot import MockAutopilot
 from ..testing.autopilot_failures import FailureMode, parse_failure
 from ..testing.autopilot_items import Flavour, Timeouts
 from ..testing.autopilot_runner import AutopilotThread
 from ..testing.faults import Faults, FaultyLink
+from .signing_flags import add_signing_options, signing_config
 
 __all__ = ["register", "run"]
 
@@ -83,6 +86,20 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "--heartbeat", type=float, default=1.0, metavar="S", help="HEARTBEAT period (default 1 s)"
     )
     parser.add_argument("--sysid", type=int, default=1, help="our system id (default 1)")
+    parser.add_argument(
+        "--armed", action="store_true", help="report the vehicle armed (HEARTBEAT MAV_MODE_FLAG_SAFETY_ARMED)"
+    )
+    parser.add_argument(
+        "--no-routing", dest="routing", action="store_false",
+        help="do not forward traffic between the ports (ArduPilot routes it; default: route)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--mavlink1", action="store_true",
+        help="every port speaks MAVLink 1 only (SERIALn_PROTOCOL 1): fence and rally transfers are refused",
+    )  # fmt: skip
+    add_signing_options(
+        parser, link_id_help="signing link id of the first port; port i uses N + i (default 0)"
+    )
     parser.set_defaults(handler=run)
 
 
@@ -154,6 +171,11 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise ConfigError(str(exc), field="--fail") from None
     preloads = _preloads(args)
+    signing = signing_config(args)
+    if signing is not None and signing.link_id + len(args.listen) - 1 > 255:
+        raise ConfigError(
+            f"--link-id {signing.link_id} with {len(args.listen)} ports passes 255", field="--link-id"
+        )
     if not args.quiet:
         logging.getLogger("quicknav_mav.testing").setLevel(logging.INFO)
         log.setLevel(logging.INFO)
@@ -170,7 +192,8 @@ def run(args: argparse.Namespace) -> int:
         ]
         mock = MockAutopilot(
             links, clock, flavour=args.flavour, capacity=args.capacity, failure=failure, timeouts=timeouts,
-            system_id=args.sysid, heartbeat_period_s=args.heartbeat,
+            system_id=args.sysid, heartbeat_period_s=args.heartbeat, armed=args.armed, signing=signing,
+            routing=args.routing, mavlink1=args.mavlink1,
         )  # fmt: skip
         for preload in preloads:
             mock.load(preload)
@@ -180,10 +203,11 @@ def run(args: argparse.Namespace) -> int:
         raise
     stop = threading.Event()
     log.info(
-        "mock %s autopilot, system %d, on %s%s%s",
+        "mock %s autopilot, system %d, on %s%s%s%s",
         args.flavour, args.sysid, ", ".join(args.listen),
         "" if faults.none else f"; faults {faults} seed {args.seed}",
         f"; scripted failure {failure}" if failure else "",
+        _describe_options(args, signing),
     )  # fmt: skip
     for preload in preloads:
         log.info("preloaded %s list: %d items", preload.mission_type.name.lower(), len(preload.items))
@@ -196,10 +220,29 @@ def run(args: argparse.Namespace) -> int:
                     break
         finally:
             runner.stop()
+        for state in mock.signing:
+            state.close(time.time())
     if runner.error is not None:
         raise runner.error
     _summary(mock, links)
     return 0
+
+
+def _describe_options(args: argparse.Namespace, signing: SigningConfig | None) -> str:
+    """The options worth a word in the start-up line (never the key itself)."""
+    words = []
+    if args.armed:
+        words.append("armed")
+    if not args.routing:
+        words.append("no routing")
+    if args.mavlink1:
+        words.append("MAVLink 1 only")
+    if signing is not None:
+        required = ", required" if signing.require_signing else ""
+        words.append(
+            f"signing (link ids {signing.link_id}..{signing.link_id + len(args.listen) - 1}{required})"
+        )
+    return "".join(f"; {word}" for word in words)
 
 
 def _summary(mock: MockAutopilot, links: list[Link]) -> None:
@@ -208,7 +251,12 @@ def _summary(mock: MockAutopilot, links: list[Link]) -> None:
         extra = ""
         if isinstance(link, FaultyLink):
             extra = f"; faults out {link.outbound}, in {link.inbound}"
+        if mock.signing:
+            counters = mock.signing[index].counters
+            extra += f"; signing: {counters.good} good, {counters.rejected} rejected"
         log.info(
             "link %d: %d messages, %d bad frames, %d bytes skipped%s",
             index, stats.messages, stats.bad_frames, stats.skipped_bytes, extra,
         )  # fmt: skip
+    if mock.router is not None:
+        log.info("routing: %d messages forwarded between ports", mock.router.forwarded)

@@ -10,6 +10,7 @@ Examples::
     quicknav-mav download --connect udpin:0.0.0.0:14550 -o mission.plan
     quicknav-mav upload --connect tcp:127.0.0.1:5760 mission.waypoints
     quicknav-mav rewrite --connect udpout:127.0.0.1:14550 --obstacles site.yaml --report r.json
+    quicknav-mav upload --connect udpin:0.0.0.0:14550 --signing-key fleet.key --link-id 2 m.plan
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
@@ -33,6 +35,7 @@ from ..mavlink.protocol import TransferConfig
 from ..mavlink.tlog import TlogWriter
 from ..mission.model import FlightPlan, Mission, MissionType, PlanSettings
 from ..mission.obstacles import ObstacleSet
+from .signing_flags import add_signing_options, link_signing, signing_config
 
 log = logging.getLogger(__name__)
 
@@ -110,8 +113,14 @@ def _link_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--compid", type=int, default=1, help="the autopilot's component id (default 1)")
     group.add_argument("--our-sysid", type=int, default=255, help="our system id (default 255)")
     group.add_argument("--our-compid", type=int, default=190, help="our component id (default 190)")
-    group.add_argument("--mavlink1", action="store_true", help="send MAVLink 1 (missions only)")
+    versions = group.add_mutually_exclusive_group()
+    versions.add_argument(
+        "--mavlink1", dest="mavlink", action="store_const", const=1,
+        help="force MAVLink 1 (missions only; default: answer in the version the autopilot speaks)",
+    )  # fmt: skip
+    versions.add_argument("--mavlink2", dest="mavlink", action="store_const", const=2, help="force MAVLink 2")
     group.add_argument("--tlog", metavar="FILE", help="record the session's traffic to a .tlog")
+    add_signing_options(parser)
 
 
 @dataclass(frozen=True)
@@ -151,18 +160,22 @@ def _progress(phase: str, done: int, total: int) -> None:
 @contextmanager
 def _client(args: argparse.Namespace) -> Iterator[MissionClient]:
     options = _check(args)
+    signing = link_signing(signing_config(args))  # a bad key file fails before the link opens
+    mavlink1 = None if args.mavlink is None else args.mavlink == 1
     tap = TlogWriter(args.tlog) if args.tlog else None
     link = open_link(args.connect)
     try:
         yield MissionClient(
             link, RealClock(), flavour=options.flavour, target_system=args.sysid, target_component=args.compid,
             source_system=args.our_sysid, source_component=args.our_compid, config=options.config,
-            attempts=args.attempts, mavlink1=args.mavlink1, tap=tap, progress=_progress,
+            attempts=args.attempts, mavlink1=mavlink1, tap=tap, progress=_progress, signing=signing,
         )  # fmt: skip
     finally:
         link.close()
         if tap is not None:
             tap.close()
+        if signing is not None:
+            signing.close(time.time())
 
 
 def _warn_losses(losses: tuple[str, ...]) -> None:

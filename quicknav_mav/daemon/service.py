@@ -239,12 +239,13 @@ class Daemon:
         return 0
 
     def _connection(self, link: Link) -> MavConnection:
-        connection = MavConnection(
-            link, self.clock, source_system=self.settings.sysid, source_component=self.settings.compid
+        return MavConnection(
+            link,
+            self.clock,
+            source_system=self.settings.sysid,
+            source_component=self.settings.compid,
+            signing=self.signing,
         )
-        if self.signing is not None:
-            self.signing.attach(connection.codec)
-        return connection
 
     def _wait_s(self, session: _Session, now: float) -> float:
         wake = session.last_heard + self.settings.reconnect_after
@@ -316,9 +317,8 @@ class Daemon:
             source_system=self.settings.sysid,
             source_component=self.settings.compid,
             config=config,
+            signing=self.signing,
         )
-        if self.signing is not None:
-            self.signing.attach(client.connection.codec)
         session.client = client
         session.connection = client.connection
         self.watcher.autopilot = (heartbeat.src_system, AUTOPILOT_COMPONENT)

@@ -258,6 +258,11 @@ class MissionWatcher:
         return wake
 
     @property
+    def own_ids(self) -> frozenset[int]:
+        """The plan ids of our own uploads (from their ACKs): never an alarm."""
+        return frozenset(self._own_ids)
+
+    @property
     def pending(self) -> frozenset[Reason]:
         """Reasons waiting for the next check."""
         return frozenset(self._pending)

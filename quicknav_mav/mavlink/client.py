@@ -8,7 +8,8 @@ What an upload does, in order (``upload``):
 1. Encode the whole list (``mission_to_wire``): an item the wire cannot carry fails here, before
    anything is sent.
 2. Learn the flavour from the autopilot's HEARTBEAT, unless it was given.
-3. Download the list that is on the vehicle now and keep it: the original.
+3. Download the list that is on the vehicle now and keep it: the original (skipped when the
+   caller passes ``original=``, having just downloaded it).
 4. Upload: MISSION_COUNT, then items as the vehicle requests them. Never MISSION_CLEAR_ALL.
 5. Verify: download again and compare (``verify.compare_missions``). Success needs both an
    ACCEPTED MISSION_ACK and a matching read-back.
@@ -27,14 +28,14 @@ list by then) goes through step 7 like any other final failure.
 
 Incoming messages count only if they come from ``target_system``/``target_component`` and are
 addressed to us (or broadcast): other vehicles, other components and other ground stations'
-traffic is ignored.
+traffic is ignored (``link_peer.AutopilotLink``, which also picks the MAVLink version to speak
+and the upload's patience for the flavour).
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from dataclasses import replace
 
 from ..errors import (
     LinkTimeout,
@@ -42,15 +43,18 @@ from ..errors import (
     MissionStateUnknown,
     ProtocolError,
     RemoteProtocolError,
+    TransferTimeout,
     VerifyMismatch,
 )
 from ..mission.model import Mission, MissionItem, MissionType
 from .codec import ParseStats
 from .connection import MavConnection, PacketTap
 from .link import Clock, Link
-from .messages import Heartbeat, MavAutopilot, Message, MissionItemInt, MissionResult, is_for
+from .link_peer import AutopilotLink, upload_config
+from .messages import Heartbeat, MissionAck, MissionItemInt, MissionResult
 from .outcome import FINAL_RESULTS, UploadReport, is_transient, with_note
 from .protocol import TIMEOUT, ClearMachine, DownloadMachine, Machine, Step, TransferConfig, UploadMachine
+from .signing import LinkSigning
 from .verify import VerifyPolicy, compare_missions
 from .wire_items import Flavour, mission_from_wire, mission_to_wire
 
@@ -60,9 +64,6 @@ log = logging.getLogger(__name__)
 
 ProgressCallback = Callable[[str, int, int], None]
 """Called as ``progress(phase, done, total)``; phase is "download", "upload" or "verify"."""
-
-MAV_TYPE_GCS = 6
-_HEARTBEAT_PERIOD_S = 1.0
 
 
 class MissionClient:
@@ -85,9 +86,12 @@ class MissionClient:
             upload with ERROR (PX4 while its previous transfer runs; PX4 gives up on a dead
             transfer after 5 s).
         verify_policy: tolerated read-back differences; None picks the flavour's.
-        mavlink1: send MAVLink 1 (MISSION lists only; FENCE/RALLY need MAVLink 2).
+        mavlink1: True forces MAVLink 1, False MAVLink 2; None (the default) sends MAVLink 2
+            until the autopilot's HEARTBEAT arrives as MAVLink 1, then answers in MAVLink 1.
+            FENCE and RALLY transfers need MAVLink 2 and are refused over MAVLink 1.
         tap: records every frame both ways (a ``TlogWriter``).
         progress: called as ``progress(phase, done, total)``.
+        signing: MAVLink 2 signing state of the link (shared with anything else on it).
     """
 
     def __init__(
@@ -106,9 +110,10 @@ class MissionClient:
         heartbeat_timeout_s: float = 5.0,
         busy_wait_s: float = 5.0,
         verify_policy: VerifyPolicy | None = None,
-        mavlink1: bool = False,
+        mavlink1: bool | None = None,
         tap: PacketTap | None = None,
         progress: ProgressCallback | None = None,
+        signing: LinkSigning | None = None,
     ) -> None:
         if attempts < 1 or download_attempts < 1:
             raise ValueError("attempts must be at least 1")
@@ -117,9 +122,17 @@ class MissionClient:
             clock,
             source_system=source_system,
             source_component=source_component,
-            mavlink1=mavlink1,
             tap=tap,
+            signing=signing,
         )
+        self.autopilot = AutopilotLink(
+            self.connection,
+            target_system=target_system,
+            target_component=target_component,
+            mavlink1=mavlink1,
+            heartbeat_timeout_s=heartbeat_timeout_s,
+        )
+        """The autopilot on the link: its last HEARTBEAT, the MAVLink version spoken to it."""
         self.clock = clock
         self.target_system = target_system
         self.target_component = target_component
@@ -128,13 +141,10 @@ class MissionClient:
         self.config = config or TransferConfig()
         self.attempts = attempts
         self.download_attempts = download_attempts
-        self.heartbeat_timeout_s = heartbeat_timeout_s
         self.busy_wait_s = busy_wait_s
         self.progress = progress
         self._flavour = flavour
         self._verify_policy = verify_policy
-        self.heartbeat: Heartbeat | None = None
-        self.ignored = 0
         self.retries = 0
 
     # -- connection state ----------------------------------------------------------------
@@ -143,6 +153,16 @@ class MissionClient:
     def stats(self) -> ParseStats:
         """Decoded messages, bad frames and skipped bytes on the link so far."""
         return self.connection.stats
+
+    @property
+    def heartbeat(self) -> Heartbeat | None:
+        """The autopilot's last HEARTBEAT, once one arrived."""
+        return self.autopilot.heartbeat
+
+    @property
+    def ignored(self) -> int:
+        """Messages dropped: from another system or component, or addressed to someone else."""
+        return self.autopilot.ignored
 
     @property
     def flavour(self) -> Flavour:
@@ -159,7 +179,7 @@ class MissionClient:
 
     def send_heartbeat(self) -> None:
         """Send our HEARTBEAT (a ground station), which also tells a udpin peer where we are."""
-        self.connection.send(Heartbeat(type=MAV_TYPE_GCS, autopilot=MavAutopilot.INVALID, system_status=4))
+        self.autopilot.send_heartbeat()
 
     def wait_heartbeat(self) -> Heartbeat:
         """Wait for a HEARTBEAT from the target, sending ours every second meanwhile.
@@ -167,37 +187,7 @@ class MissionClient:
         Raises:
             LinkTimeout: none arrived within ``heartbeat_timeout_s``.
         """
-        deadline = self.clock.monotonic() + self.heartbeat_timeout_s
-        next_beat = self.clock.monotonic()
-        while True:
-            now = self.clock.monotonic()
-            if now >= deadline:
-                raise LinkTimeout(
-                    f"no HEARTBEAT from system {self.target_system} component {self.target_component} "
-                    f"in {self.heartbeat_timeout_s:g} s; check --connect and --sysid/--compid, or give --flavour"
-                )
-            if now >= next_beat:
-                self.send_heartbeat()
-                next_beat = now + _HEARTBEAT_PERIOD_S
-            try:
-                batch = self.connection.recv(min(deadline, next_beat) - now)
-            except LinkTimeout:
-                continue
-            for message in batch:
-                if isinstance(message, Heartbeat) and self._from_target(message):
-                    self.heartbeat = message
-                    return message
-
-    def _from_target(self, message: Message) -> bool:
-        return message.src_system == self.target_system and message.src_component == self.target_component
-
-    def _accept(self, message: Message) -> bool:
-        if isinstance(message, Heartbeat) and self._from_target(message):
-            self.heartbeat = message
-        if self._from_target(message) and is_for(message, self.source_system, self.source_component):
-            return True
-        self.ignored += 1
-        return False
+        return self.autopilot.wait_heartbeat()
 
     # -- running a machine ---------------------------------------------------------------
 
@@ -221,13 +211,14 @@ class MissionClient:
             except LinkTimeout:
                 continue  # the deadline check above fires the timeout
             for message in batch:
-                if self._accept(message):
+                if self.autopilot.accept(message):
                     step = self._apply(machine.handle(message, self.clock.monotonic()), phase)
                     if step.done:
                         break
         self.retries += machine.total_retries
         if step.error is not None:
-            raise step.error
+            hint = self.autopilot.signing_hint() if isinstance(step.error, TransferTimeout) else ""
+            raise with_note(step.error, hint) if hint else step.error
 
     def _targets(self) -> dict[str, int]:
         return {"target_system": self.target_system, "target_component": self.target_component}
@@ -247,6 +238,7 @@ class MissionClient:
             TransferTimeout, MissionResultError, RemoteProtocolError, LinkError.
         """
         flavour = self.flavour
+        self.autopilot.require_mavlink2(mission_type, "download")
         for attempt in range(1, self.download_attempts + 1):
             machine = DownloadMachine(int(mission_type), config=self.config, **self._targets())
             try:
@@ -255,20 +247,10 @@ class MissionClient:
                 if attempt == self.download_attempts or not is_transient(exc):
                     raise
                 log.info("%s attempt %d of %d: %s", phase, attempt, self.download_attempts, exc)
-                self._settle(self.config.timeout_s)
+                self.autopilot.settle(self.config.timeout_s)
                 continue
             return mission_from_wire(machine.items, flavour, mission_type)
         raise AssertionError("unreachable")  # pragma: no cover
-
-    def _settle(self, seconds: float) -> None:
-        """Let the vehicle finish or time out a dead transfer: read and drop traffic for a while."""
-        deadline = self.clock.monotonic() + seconds
-        while (remaining := deadline - self.clock.monotonic()) > 0:
-            try:
-                for message in self.connection.recv(remaining):
-                    self._accept(message)
-            except LinkTimeout:
-                pass
 
     def clear(self, mission_type: MissionType = MissionType.MISSION) -> None:
         """Delete the list on the vehicle with MISSION_CLEAR_ALL (never part of an upload).
@@ -276,26 +258,45 @@ class MissionClient:
         Raises:
             TransferTimeout, MissionResultError, LinkError.
         """
+        _ = self.flavour  # the HEARTBEAT also says which MAVLink version to speak
+        self.autopilot.require_mavlink2(mission_type, "clear")
         machine = ClearMachine(int(mission_type), config=self.config, **self._targets())
         self._run(machine, machine.start(self.clock.monotonic()), "clear")
 
-    def upload(self, mission: Mission, *, verify: bool = True) -> UploadReport:
+    def upload(
+        self, mission: Mission, *, verify: bool = True, original: Mission | None = None
+    ) -> UploadReport:
         """Upload ``mission``, verify it by reading it back, and restore the original on failure.
+
+        Args:
+            mission: the list to upload (its ``mission_type`` says which).
+            verify: read the list back after the ACK and compare (always, in the product).
+            original: the list the vehicle holds now, when the caller has just downloaded it
+                (the daemon has): the read before uploading is skipped, and this is the list
+                kept for a restore. None reads it from the vehicle first.
 
         Raises:
             InvalidMissionError: an item the wire cannot carry (nothing was sent).
-            UploadRejected: the autopilot refused (``.result``); DENIED comes at once.
+            UploadRejected: the autopilot refused (``.result``); DENIED comes at once; FENCE or
+                RALLY over MAVLink 1 (UNSUPPORTED, nothing sent).
             TransferTimeout, VerifyMismatch, RemoteProtocolError: the retries ran out; the message
                 says whether the vehicle's list is unchanged or was restored.
             MissionStateUnknown: restoring the original failed too.
             LinkError: the transport failed.
+            ValueError: ``original`` is of another mission type.
         """
         mission_type = mission.mission_type
+        if original is not None and original.mission_type != mission_type:
+            raise ValueError(
+                f"original is a {original.mission_type.name} list, the upload a {mission_type.name} list"
+            )
         flavour = self.flavour
+        self.autopilot.require_mavlink2(mission_type, "upload")
         mission_to_wire(
             mission, flavour, target_system=self.target_system, target_component=self.target_component
         )  # refuse bad items before any transfer
-        original = self.download(mission_type, phase="download")
+        if original is None:
+            original = self.download(mission_type, phase="download")
         home = self._home_for(mission, original, flavour)
         wire = mission_to_wire(
             mission,
@@ -337,6 +338,7 @@ class MissionClient:
 
         Raises the last attempt's error; DENIED and results a retry cannot change at once.
         """
+        acked_again = False
         for attempt in range(1, self.attempts + 1):
             try:
                 opaque_id = self._upload_once(wire, expected.mission_type)
@@ -351,31 +353,31 @@ class MissionClient:
                     raise
                 if exc.result in FINAL_RESULTS and not busy:
                     raise
-                self._settle(self.busy_wait_s if busy else self.config.timeout_s)
+                if busy and not acked_again:
+                    # PX4 stays in its download state until the downloader's final MISSION_ACK
+                    # (or 5 s): when ours was lost, our own download is what keeps it busy.
+                    # Say it again (anyone else's ACK is ignored) and retry soon.
+                    acked_again = True
+                    self.connection.send(self._download_ack(expected.mission_type))
+                    self.autopilot.settle(self.config.timeout_s)
+                    continue
+                self.autopilot.settle(self.busy_wait_s if busy else self.config.timeout_s)
             except RemoteProtocolError as exc:
                 log.info("upload attempt %d of %d: %s", attempt, self.attempts, exc)
                 if attempt == self.attempts:
                     raise
-                self._settle(self.config.timeout_s)
+                self.autopilot.settle(self.config.timeout_s)
         raise AssertionError("unreachable")  # pragma: no cover
 
+    def _download_ack(self, mission_type: MissionType) -> MissionAck:
+        return MissionAck(result=MissionResult.ACCEPTED, mission_type=int(mission_type), **self._targets())
+
     def _upload_once(self, wire: tuple[MissionItemInt, ...], mission_type: MissionType) -> int:
-        machine = UploadMachine(wire, int(mission_type), config=self._upload_config(), **self._targets())
+        machine = UploadMachine(
+            wire, int(mission_type), config=upload_config(self.config, self.flavour), **self._targets()
+        )
         self._run(machine, machine.start(self.clock.monotonic()), "upload")
         return machine.opaque_id
-
-    def _upload_config(self) -> TransferConfig:
-        if self._flavour is Flavour.ARDUPILOT:
-            # ArduPilot's noise (INVALID_SEQUENCE for a duplicate item, DENIED for a stale
-            # download request once our upload holds its lock) is not an error, and an item it
-            # did not ask for is DENIED, so never re-send the last one to get the ACK.
-            return replace(
-                self.config,
-                ignore_invalid_sequence=True,
-                ask_ack_again=False,
-                ignore_denied_once_started=True,
-            )
-        return self.config
 
     def _policy(self, flavour: Flavour) -> VerifyPolicy:
         return self._verify_policy or VerifyPolicy.for_flavour(flavour)

@@ -2,9 +2,14 @@
 
 Layer: adapters (mavlink). Imports ``errors``, ``link``, ``codec`` and ``messages``.
 
-Both ends use it: the transfer client and the mock autopilot. ``recv`` returns a non-empty
-batch of decoded messages or raises ``LinkTimeout`` when the deadline passes on the link's
-clock; bad bytes never reach the caller (they are counted in ``stats``).
+Both ends use it: the transfer client and the daemon. ``recv`` returns a non-empty batch of
+decoded messages or raises ``LinkTimeout`` when the deadline passes on the link's clock; bad
+bytes (and, with signing, refused frames) never reach the caller: they are counted in ``stats``.
+
+MAVLink 1 and 2 frames are always read. What is sent follows ``mavlink1``, which may change at
+any time (the client switches to MAVLink 1 when the autopilot speaks it); the sequence number
+runs on across a switch. With ``signing`` every MAVLink 2 frame sent is signed and incoming
+frames are checked with the link's shared ``LinkSigning`` (MAVLink 1 frames cannot be signed).
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from ..errors import LinkTimeout
 from .codec import MavCodec, ParseStats
 from .link import Clock, Link
 from .messages import Message
+from .signing import LinkSigning, is_signed_frame
 
 __all__ = ["MavConnection", "PacketTap"]
 
@@ -33,8 +39,10 @@ class MavConnection:
         clock: the clock that ``link`` times its ``recv`` with.
         source_system: our system id on every frame sent.
         source_component: our component id.
-        mavlink1: send MAVLink 1 frames.
+        mavlink1: send MAVLink 1 frames (changeable later through ``mavlink1``).
         tap: records every frame in both directions (a ``TlogWriter``), if given.
+        signing: the link's MAVLink 2 signing state, shared with every other connection on the
+            same link (their outgoing timestamps must form one stream); None: no signing.
     """
 
     def __init__(
@@ -46,11 +54,21 @@ class MavConnection:
         source_component: int = 190,
         mavlink1: bool = False,
         tap: PacketTap | None = None,
+        signing: LinkSigning | None = None,
     ) -> None:
         self.link = link
         self.clock = clock
-        self.codec = MavCodec(source_system, source_component, mavlink1=mavlink1)
+        self.codec = MavCodec(source_system, source_component)
+        # A second encoder for MAVLink 1, so the version can change without touching the codec.
+        self._codec_v1 = MavCodec(source_system, source_component, mavlink1=True)
+        self.mavlink1 = mavlink1
         self.tap = tap
+        self.signing = signing
+        self.signed_received = 0
+        """Signed frames received and accepted (without ``signing``: signed frames not checked)."""
+        if signing is not None:
+            signing.attach(self.codec)
+            signing.attach(self._codec_v1)
 
     @property
     def stats(self) -> ParseStats:
@@ -64,7 +82,13 @@ class MavConnection:
             LocalProtocolError: the message cannot be encoded.
             LinkClosed, LinkError: the transport failed.
         """
-        frame = self.codec.encode(message)
+        if self.mavlink1:
+            encoder, other = self._codec_v1, self.codec
+        else:
+            encoder, other = self.codec, self._codec_v1
+        encoder.mavlink_instance.seq = other.mavlink_instance.seq  # one sequence across versions
+        frame = encoder.encode(message)
+        other.mavlink_instance.seq = encoder.mavlink_instance.seq
         self.link.send(frame)
         if self.tap is not None:
             self.tap.record(frame, outgoing=True)
@@ -82,8 +106,10 @@ class MavConnection:
             chunk = self.link.recv(max(remaining, 0.0))
             frames = self.codec.feed_frames(chunk)
             if frames:
-                if self.tap is not None:
-                    for _, frame in frames:
+                for _, frame in frames:
+                    if is_signed_frame(frame):
+                        self.signed_received += 1
+                    if self.tap is not None:
                         self.tap.record(frame, outgoing=False)
                 return [message for message, _ in frames]
             if self.clock.monotonic() >= deadline:

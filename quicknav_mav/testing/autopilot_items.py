@@ -18,6 +18,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import IntEnum
 
+from ..mavlink.messages import MissionItemInt
 from ..mavlink.messages import MissionResult as Result
 from ..mavlink.wire_items import Flavour
 
@@ -43,6 +44,8 @@ __all__ = [
     "WireItem",
     "WritePartial",
     "plan_crc32",
+    "wire_item_of",
+    "wire_message_of",
 ]
 
 ANY_TYPE = 255
@@ -119,6 +122,46 @@ class WireItem:
 
     def __hash__(self) -> int:
         return hash(self.key())
+
+
+def wire_item_of(message: MissionItemInt) -> WireItem:
+    """The stored form of a received MISSION_ITEM_INT."""
+    return WireItem(
+        frame=message.frame,
+        command=message.command,
+        current=message.current,
+        autocontinue=message.autocontinue,
+        param1=message.param1,
+        param2=message.param2,
+        param3=message.param3,
+        param4=message.param4,
+        x=message.x,
+        y=message.y,
+        z=message.z,
+    )
+
+
+def wire_message_of(
+    item: WireItem, seq: int, mission_type: int, *, target_system: int = 0, target_component: int = 0
+) -> MissionItemInt:
+    """``item`` as the MISSION_ITEM_INT at ``seq``."""
+    return MissionItemInt(
+        target_system=target_system,
+        target_component=target_component,
+        seq=seq,
+        frame=item.frame,
+        command=item.command,
+        current=item.current,
+        autocontinue=item.autocontinue,
+        param1=item.param1,
+        param2=item.param2,
+        param3=item.param3,
+        param4=item.param4,
+        x=item.x,
+        y=item.y,
+        z=item.z,
+        mission_type=mission_type,
+    )
 
 
 def plan_crc32(items: Iterable[WireItem]) -> int:

@@ -4,6 +4,10 @@ over real loopback UDP."""
 from __future__ import annotations
 
 import json
+import signal
+import socket
+import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -165,3 +169,116 @@ def test_download_fence_to_waypoints(tmp_path: Path) -> None:
         url = f"udpout:127.0.0.1:{link.local_address[1]}"
         assert main(["download", "--connect", url, "--type", "fence", "-o", str(out), *FAST]) == 0
     assert fields(read_flight_plan(out).fence) == fields(fence)
+
+
+# ---- MAVLink 2 signing: the CLI client against the mock-autopilot process ----------------------
+
+SECRET = bytes(range(100, 132))
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+@pytest.fixture
+def signed_vehicle(tmp_path: Path) -> Iterator[tuple[str, Path, subprocess.Popen[str]]]:
+    """``quicknav-mav mock-autopilot`` as a process that signs and requires signing."""
+    key = tmp_path / "fleet.key"
+    key.write_bytes(SECRET)
+    port = free_udp_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "quicknav_mav", "-v", "mock-autopilot", "--listen", f"udpin:127.0.0.1:{port}",
+         "--flavour", "px4", "--signing-key", str(key), "--require-signing", "--link-id", "3"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        yield f"udpout:127.0.0.1:{port}", key, proc
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGTERM)
+            proc.communicate(timeout=10)
+
+
+def _stop(proc: subprocess.Popen[str]) -> str:
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=10)
+    assert proc.returncode == 0, stderr
+    return stderr
+
+
+def _plan(tmp_path: Path) -> Path:
+    source = tmp_path / "new.waypoints"
+    write_flight_plan(source, FlightPlan(mission=Mission(items=leg_mission().items[:2])))
+    return source
+
+
+def _secret_forms(path: Path) -> list[str]:
+    return [SECRET.hex(), SECRET.hex().upper(), repr(SECRET), path.read_bytes().decode("latin-1")]
+
+
+def test_a_signed_upload_to_a_signed_mock_autopilot_works(signed_vehicle, tmp_path: Path, capsys) -> None:
+    url, key, proc = signed_vehicle
+    source = _plan(tmp_path)
+    state = tmp_path / "signing.state"
+    argv = ["-vv", "upload", "--connect", url, str(source), "--signing-key", str(key),
+            "--link-id", "7", "--signing-state", str(state), *FAST]  # fmt: skip
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert "uploaded 2 MISSION items (px4), verified" in captured.out
+    assert state.read_text().strip().isdigit()  # the timestamp survives this run
+    log = _stop(proc)
+    assert "mission upload from 255/190 on link 0: ACCEPTED, 2 items stored" in log
+    assert "signing (link ids 3..3, required)" in log
+    for secret in _secret_forms(key):
+        assert secret not in captured.out + captured.err + log
+
+
+def test_an_unsigned_upload_is_rejected_with_one_line_and_status_3(
+    signed_vehicle, tmp_path: Path, capsys
+) -> None:
+    url, key, proc = signed_vehicle
+    argv = ["upload", "--connect", url, str(_plan(tmp_path)), "--timeout", "0.2", "--retries", "1"]
+    assert main(argv) == 3
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "the vehicle signs its frames (MAVLink 2 signing) and ours are unsigned" in err
+    assert "--signing-key" in err
+    log = _stop(proc)
+    assert "ACCEPTED" not in log  # nothing reached the vehicle
+
+
+def test_a_wrong_key_is_rejected(signed_vehicle, tmp_path: Path, capsys) -> None:
+    url, key, proc = signed_vehicle
+    wrong = tmp_path / "wrong.pass"
+    wrong.write_text("another fleet\n")
+    argv = ["upload", "--connect", url, str(_plan(tmp_path)), "--signing-passphrase-file", str(wrong),
+            "--flavour", "px4", "--timeout", "0.2", "--retries", "1"]  # fmt: skip
+    assert main(argv) == 3
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "failed the signature check: the signing key is not the vehicle's" in err
+    assert "another fleet" not in err
+    log = _stop(proc)
+    assert "ACCEPTED" not in log
+    assert "signing: 0 good" in log and " rejected" in log  # the mock refused every frame of ours
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--require-signing"], "--require-signing needs --signing-key FILE"),
+        (["--signing-key", "/nonexistent.key"], "nonexistent.key"),
+        (["--signing-key", "KEY", "--link-id", "300"], "link_id 300 must be 0-255"),
+    ],
+)
+def test_signing_flag_errors_are_one_line_and_status_2(flags, message, tmp_path: Path, capsys) -> None:
+    key = tmp_path / "k"
+    key.write_bytes(SECRET)
+    flags = [str(key) if flag == "KEY" else flag for flag in flags]
+    argv = ["download", "--connect", "udpout:127.0.0.1:9", "-o", str(tmp_path / "x.plan"), *flags]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert SECRET.hex() not in err

@@ -2,11 +2,17 @@
 a companion port (like two telemetry radios), the daemon in a thread this rig owns and joins,
 and MAVSDK (its C++ core through the ``mavsdk`` package) as the ground station.
 
+The mock runs its firmware's own timers (ArduPilot re-requests an upload item after 1 s) and
+routes between its ports as ArduPilot does, so the ground station hears the daemon's HEARTBEAT
+and STATUSTEXT. With ``loss`` both of the mock's ports drop that fraction of the frames in each
+direction: the daemon's link and the ground station's.
+
 Waits are polls with bounded deadlines, never fixed sleeps.
 """
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -21,9 +27,9 @@ from quicknav_mav.mavlink.link_udp import UdpLink
 from quicknav_mav.mavlink.signing import SigningConfig
 from quicknav_mav.mission.model import Mission
 from quicknav_mav.testing.autopilot import MockAutopilot
-from quicknav_mav.testing.autopilot_items import Timeouts
 from quicknav_mav.testing.autopilot_runner import AutopilotThread
 from quicknav_mav.testing.faults import Faults, FaultyLink
+from quicknav_mav.testing.mavsdk_peer import to_mavsdk
 
 from .helpers import HOME_LAT, HOME_LON, OBSTACLES, settings
 
@@ -49,15 +55,9 @@ class E2ERig:
     daemons: list[tuple[Daemon, threading.Thread]] = field(default_factory=list)
     errors: list[BaseException] = field(default_factory=list)
 
-    def start_daemon(
-        self, *, loss: float = 0.0, signing: SigningConfig | None = None, **changes: Any
-    ) -> Daemon:
+    def start_daemon(self, *, signing: SigningConfig | None = None, **changes: Any) -> Daemon:
         def open_link() -> Link:
-            link: Link = UdpLink.connect("127.0.0.1", self.companion_port)
-            if loss:
-                faults = Faults(drop=loss)
-                link = FaultyLink(link, self.clock, outbound=faults, inbound=faults, seed=7)
-            return link
+            return UdpLink.connect("127.0.0.1", self.companion_port)
 
         daemon = Daemon(
             replace(settings(**FAST), connect=f"udpout:127.0.0.1:{self.companion_port}", **changes),
@@ -106,9 +106,6 @@ def e2e_rig(
             FaultyLink(link, clock, outbound=Faults(drop=loss), inbound=Faults(drop=loss), seed=index)
             for index, link in enumerate(links)
         ]
-    # The firmware's own re-request timer (ArduPilot 1 s) scaled down like the daemon's timeouts,
-    # so that a lost request costs a fraction of a second in these tests, not a whole attempt.
-    mock_args.setdefault("timeouts", Timeouts(item_retry_s=0.2, upload_timeout_s=4.0))
     mock = MockAutopilot(links, clock, flavour=flavour, mission=mission, **mock_args)
     runner = AutopilotThread(mock).start()
     rig = E2ERig(mock, gcs.local_address[1], companion.local_address[1], clock)
@@ -123,34 +120,72 @@ def e2e_rig(
                 raise runner.error
 
 
-class Gcs:
-    """MAVSDK as the ground station, on the mock's ground-station port."""
+@dataclass(frozen=True)
+class ReceivedText:
+    """A STATUSTEXT as MAVSDK received it."""
 
-    def __init__(self, port: int, *, timeout_s: float = 5.0) -> None:
+    system: int
+    component: int
+    severity: int
+    text: str
+
+
+class Gcs:
+    """MAVSDK as the ground station, on the mock's ground-station port.
+
+    It records every STATUSTEXT it receives, through MAVSDK's ``MavlinkDirect`` plugin, with the
+    sender's ids (the daemon's come from component 191, routed by the autopilot).
+
+    Args:
+        port: the mock's ground-station port.
+        attempts: upload attempts. On a lossy link ArduPilot's final MISSION_ACK is lost now and
+            then, and ArduPilot cannot be asked for it again: MAVSDK then reports TIMEOUT, and a
+            user presses Upload again. Only TIMEOUT is retried.
+    """
+
+    def __init__(self, port: int, *, timeout_s: float = 5.0, attempts: int = 1) -> None:
         from mavsdk import ComponentType, Configuration, Mavsdk
+        from mavsdk.plugins.mavlink_direct import MavlinkDirect
         from mavsdk.plugins.mission_raw import MissionRaw
 
+        self.attempts = attempts
+        self.texts: list[ReceivedText] = []
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         self._mavsdk.add_any_connection(f"udpout://127.0.0.1:{port}")
         system = self._mavsdk.first_autopilot(timeout_s)
         if system is None:
             raise AssertionError("MAVSDK found no autopilot")
         self.mission_raw = MissionRaw(system)
+        self._direct = MavlinkDirect(system)
+        self._direct.subscribe_message("STATUSTEXT", self._on_text)
+        self._beating: set[int] = set()
+        self._direct.subscribe_message("HEARTBEAT", lambda m, _u: self._beating.add(m.component_id))
+
+    def heartbeat_components(self) -> set[int]:
+        """The components of the vehicle's system that MAVSDK heard a HEARTBEAT from."""
+        return set(self._beating)
+
+    def _on_text(self, message: Any, _user_data: Any) -> None:
+        fields = json.loads(message.fields_json)
+        text = fields.get("text", "")
+        self.texts.append(
+            ReceivedText(message.system_id, message.component_id, int(fields.get("severity", 0)), text)
+        )
+
+    def texts_from(self, component: int) -> list[str]:
+        return [t.text for t in list(self.texts) if t.component == component]
 
     def upload(self, mission: Mission, flavour: str) -> None:
-        from mavsdk.plugins.mission_raw import MissionItem
+        from mavsdk.plugins.mission_raw import MissionRawError
 
-        items = []
-        wire = _wire(mission, flavour)
-        for seq, w in enumerate(wire):
-            items.append(
-                MissionItem(
-                    seq=seq, frame=w.frame, command=w.command, current=1 if seq == 0 else 0,
-                    autocontinue=w.autocontinue, param1=w.param1, param2=w.param2, param3=w.param3,
-                    param4=w.param4, x=w.x, y=w.y, z=w.z, mission_type=0,
-                )
-            )  # fmt: skip
-        self.mission_raw.upload_mission(items)
+        items = to_mavsdk(_wire(mission, flavour))
+        for attempt in range(1, self.attempts + 1):
+            try:
+                self.mission_raw.upload_mission(items)
+                return
+            except MissionRawError as exc:
+                if exc.result.name != "TIMEOUT" or attempt == self.attempts:
+                    raise
 
     def download(self) -> list[Any]:
         return list(self.mission_raw.download_mission())
@@ -170,8 +205,8 @@ def _wire(mission: Mission, flavour: str) -> tuple[Any, ...]:
 
 
 @contextmanager
-def mavsdk_gcs(port: int) -> Iterator[Gcs]:
-    gcs = Gcs(port)
+def mavsdk_gcs(port: int, *, attempts: int = 1) -> Iterator[Gcs]:
+    gcs = Gcs(port, attempts=attempts)
     try:
         yield gcs
     finally:

@@ -1,9 +1,13 @@
 """End to end over loopback UDP: MAVSDK uploads, the daemon rewrites, MAVSDK reads it back.
 
-The mock autopilot serves two ports (ground station, companion). The daemon polls every 0.3 s.
+The mock autopilot serves two ports (ground station, companion) with ArduPilot's or PX4's own
+timers, and routes between them, so MAVSDK hears the daemon's STATUSTEXT as a ground station
+would on a real vehicle. The daemon polls every 0.3 s.
 """
 
 from __future__ import annotations
+
+import re
 
 import pytest
 
@@ -14,6 +18,9 @@ from .helpers import CROSSING, OBSTACLES, OTHER_CROSSING
 
 DETECT_S = 2.0
 LOSSY_BUDGET_S = 10.0
+TEXT_S = 2.0
+REWRITTEN = re.compile(r"^QuickNav: (\d+) avoidance points?, \+(\d+) m$")
+DAEMON_COMPONENT = 191
 
 
 def avoidance_points(items, flavour: str) -> list:
@@ -30,21 +37,33 @@ def near_obstacle(item, name: str, within_m: float = 40.0) -> bool:
     return (dlat**2 + dlon**2) ** 0.5 <= within_m
 
 
+def rewrite_texts(gcs) -> list[re.Match[str]]:
+    """The daemon's "QuickNav: N avoidance points, +X m" lines as MAVSDK received them."""
+    found = (REWRITTEN.match(text) for text in gcs.texts_from(DAEMON_COMPONENT))
+    return [match for match in found if match is not None]
+
+
 @pytest.mark.parametrize("loss", [0.0, 0.1], ids=["clean", "loss10"])
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
 def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, loss: float) -> None:
-    with e2e_rig(flavour, loss=loss) as rig, mavsdk_gcs(rig.gcs_port) as gcs:
-        daemon = rig.start_daemon(loss=loss)
+    with e2e_rig(flavour, loss=loss) as rig, mavsdk_gcs(rig.gcs_port, attempts=3 if loss else 1) as gcs:
+        daemon = rig.start_daemon()
         wait_for(lambda: daemon.stats.checks >= 1, 5.0, "the daemon's first check")
         gcs.upload(CROSSING, flavour)
-        # On a clean link within 2 s. With 10% loss a lost final ACK costs the client one
-        # upload attempt (its retries run out, 8 x 0.4 s), so allow for one failed attempt.
+        # On a clean link within 2 s. With 10% loss each way ArduPilot's own 1 s re-request
+        # paces every lost item, and a lost final ACK costs the client one upload attempt.
         budget = LOSSY_BUDGET_S if loss else DETECT_S
         wait_for(lambda: daemon.stats.count(Outcome.UPLOADED) >= 1, budget, "the rewrite")
         items = gcs.download()
         points = avoidance_points(items, flavour)
         assert len(points) > len(CROSSING.items)
         assert any(near_obstacle(p, "tower") for p in points)
+        # The ground station is told, through the autopilot's routing, by the daemon itself.
+        # (A STATUSTEXT is sent once, so on the lossy link it may be the one frame lost.)
+        if not loss:
+            wait_for(lambda: len(rewrite_texts(gcs)) >= 1, TEXT_S, "the daemon's STATUSTEXT at MAVSDK")
+            told = rewrite_texts(gcs)[0]
+            assert int(told.group(1)) == daemon.stats.outcomes[-1].inserted > 0
 
         # A different mission is rewritten too.
         gcs.upload(OTHER_CROSSING, flavour)
@@ -57,3 +76,25 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, loss: float
         checks = daemon.stats.checks
         wait_for(lambda: daemon.stats.checks >= checks + 3, 5.0, "three more checks")
         assert daemon.stats.count(Outcome.UPLOADED) == 2
+        if not loss:
+            assert len(rewrite_texts(gcs)) == 2
+
+
+def test_mavsdk_hears_the_daemon_heartbeat_through_the_autopilot() -> None:
+    """On a real vehicle a ground station sees the companion as a component of the vehicle."""
+    with e2e_rig("ardupilot") as rig, mavsdk_gcs(rig.gcs_port) as gcs:
+        rig.start_daemon()
+        wait_for(lambda: DAEMON_COMPONENT in gcs.heartbeat_components(), 3.0, "the daemon's HEARTBEAT")
+
+
+def test_without_routing_the_ground_station_hears_nothing_from_the_daemon() -> None:
+    with e2e_rig("ardupilot", routing=False) as rig, mavsdk_gcs(rig.gcs_port) as gcs:
+        daemon = rig.start_daemon()
+        wait_for(lambda: daemon.stats.checks >= 1, 5.0, "the daemon's first check")
+        gcs.upload(CROSSING, "ardupilot")
+        wait_for(lambda: daemon.stats.count(Outcome.UPLOADED) >= 1, DETECT_S, "the rewrite")
+        wait_for(lambda: len(daemon.stats.texts) >= 1, 1.0, "the daemon's STATUSTEXT")
+        checks = daemon.stats.checks
+        wait_for(lambda: daemon.stats.checks >= checks + 2, 3.0, "two more checks")
+        assert rewrite_texts(gcs) == []
+        assert DAEMON_COMPONENT not in gcs.heartbeat_components()

@@ -1,7 +1,7 @@
 """MAVLink 2 signing end to end over loopback UDP: daemon, mock autopilot and a ground station.
 
-The mock autopilot has no signing option yet; ``sign_mock`` attaches a ``LinkSigning`` per port
-to its codecs (the integration point its owner will expose).
+Everything is configured through public options: ``MockAutopilot(signing=...)`` (one link id per
+port), ``Daemon(signing=...)`` and ``MissionClient(signing=LinkSigning(...))``.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import pytest
 from quicknav_mav.daemon.cycle import Outcome
 from quicknav_mav.errors import TransferTimeout
 from quicknav_mav.mavlink.client import MissionClient
+from quicknav_mav.mavlink.link import RealClock
 from quicknav_mav.mavlink.link_udp import UdpLink
 from quicknav_mav.mavlink.protocol import TransferConfig
 from quicknav_mav.mavlink.signing import LinkSigning, SigningConfig, SigningKey
@@ -26,38 +27,24 @@ KEY = SigningKey.from_passphrase("quicknav test fleet")
 WRONG = SigningKey.from_passphrase("another fleet")
 
 
-def sign_mock(mock: MockAutopilot, *, require: bool = True) -> list[LinkSigning]:
-    states = []
-    for index, (codec, codec_v1) in enumerate(zip(mock._codecs, mock._codecs_v1, strict=True)):
-        state = LinkSigning(
-            SigningConfig(key=KEY, link_id=index, require_signing=require), unix_time_s=time.time()
-        )
-        state.attach(codec)
-        state.attach(codec_v1)
-        states.append(state)
-    return states
+def signed(require: bool = True) -> SigningConfig:
+    """The mock's signing: port 0 (ground station) signs with link id 0, port 1 with 1."""
+    return SigningConfig(key=KEY, link_id=0, require_signing=require)
 
 
 def ground_station(port: int, key: SigningKey | None, *, flavour: str) -> MissionClient:
     client = MissionClient(
         UdpLink.connect("127.0.0.1", port),
-        rig_clock(),
+        RealClock(),
         flavour=Flavour(flavour),
         config=TransferConfig(timeout_s=0.2, item_timeout_s=0.05, retries=2),
         attempts=1,
         heartbeat_timeout_s=3.0,
+        signing=None
+        if key is None
+        else LinkSigning(SigningConfig(key=key, link_id=9), unix_time_s=time.time()),
     )
-    if key is not None:
-        LinkSigning(SigningConfig(key=key, link_id=9), unix_time_s=time.time()).attach(
-            client.connection.codec
-        )
     return client
-
-
-def rig_clock():
-    from quicknav_mav.mavlink.link import RealClock
-
-    return RealClock()
 
 
 def held_items(mock: MockAutopilot) -> int:
@@ -66,8 +53,8 @@ def held_items(mock: MockAutopilot) -> int:
 
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
 def test_a_signed_daemon_works_with_a_signed_mock(flavour: str) -> None:
-    with e2e_rig(flavour, mission=CLEAR) as rig:
-        states = sign_mock(rig.mock)
+    with e2e_rig(flavour, mission=CLEAR, signing=signed()) as rig:
+        states = rig.mock.signing
         daemon = rig.start_daemon(signing=SigningConfig(key=KEY, link_id=1))
         wait_for(lambda: daemon.stats.checks >= 1, 5.0, "the signed daemon's first check")
         gcs = ground_station(rig.gcs_port, KEY, flavour=flavour)
@@ -82,8 +69,8 @@ def test_a_signed_daemon_works_with_a_signed_mock(flavour: str) -> None:
 
 
 def test_an_unsigned_upload_to_a_mock_that_requires_signing_is_rejected() -> None:
-    with e2e_rig("ardupilot", mission=CLEAR) as rig:
-        states = sign_mock(rig.mock)
+    with e2e_rig("ardupilot", mission=CLEAR, signing=signed()) as rig:
+        states = rig.mock.signing
         gcs = ground_station(rig.gcs_port, None, flavour="ardupilot")
         try:
             with pytest.raises(TransferTimeout):
@@ -96,8 +83,8 @@ def test_an_unsigned_upload_to_a_mock_that_requires_signing_is_rejected() -> Non
 
 
 def test_a_wrong_key_is_rejected() -> None:
-    with e2e_rig("px4", mission=CLEAR) as rig:
-        states = sign_mock(rig.mock)
+    with e2e_rig("px4", mission=CLEAR, signing=signed()) as rig:
+        states = rig.mock.signing
         gcs = ground_station(rig.gcs_port, WRONG, flavour="px4")
         try:
             with pytest.raises(TransferTimeout):

@@ -119,7 +119,7 @@ def test_px4_own_upload_is_recognised_by_its_plan_id() -> None:
         daemon.run()
         assert daemon.stats.count(Outcome.UPLOADED) == 1
         own_id = rig.mock.opaque_id()
-        assert own_id != 0 and own_id in daemon.watcher._own_ids
+        assert own_id != 0 and own_id in daemon.watcher.own_ids
         assert daemon.watcher.alarms == 0  # our own id in MISSION_CURRENT was no alarm
         later = daemon.stats.outcomes[1:]
         assert later and all(r.outcome is Outcome.UNCHANGED for r in later)

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
 
 from quicknav_mav.daemon.cycle import Outcome
-from quicknav_mav.mavlink.messages import Heartbeat
 
 from .helpers import CLEAR, CROSSING, INSIDE, OTHER_CROSSING, fake_rig
 
@@ -87,28 +84,13 @@ def test_impossible_rewrite_warns_once_not_at_every_poll() -> None:
         assert sum(1 for t in daemon.stats.texts if t.severity == 4) == 1
 
 
-class ArmedMock:
-    """Makes the mock report MAV_MODE_FLAG_SAFETY_ARMED in its HEARTBEAT while ``armed``."""
-
-    def __init__(self, mock) -> None:
-        self.armed = True
-        original = mock._heartbeat  # the mock has no arming hook; see the report
-
-        def heartbeat() -> Heartbeat:
-            beat = original()
-            return dataclasses.replace(beat, base_mode=beat.base_mode | (128 if self.armed else 0))
-
-        mock._heartbeat = heartbeat
-
-
 def test_armed_vehicle_is_not_touched_until_disarmed() -> None:
-    with fake_rig("ardupilot", mission=CLEAR) as rig:
-        arming = ArmedMock(rig.mock)
+    with fake_rig("ardupilot", mission=CLEAR, armed=True) as rig:
         daemon = rig.daemon()
         rig.at_time(3.0, lambda: rig.mock.load(CROSSING))
         seen_while_armed: list[int] = []
         rig.at_time(9.0, lambda: seen_while_armed.append(len(rig.mock.completed)))
-        rig.at_time(9.5, lambda: setattr(arming, "armed", False))
+        rig.at_time(9.5, rig.mock.disarm)
         rig.at_time(16.0, rig.stop.request)
         daemon.run()
         assert seen_while_armed == [0]
@@ -117,8 +99,7 @@ def test_armed_vehicle_is_not_touched_until_disarmed() -> None:
 
 
 def test_allow_armed_rewrites_while_armed() -> None:
-    with fake_rig("ardupilot", mission=CROSSING) as rig:
-        ArmedMock(rig.mock)
+    with fake_rig("ardupilot", mission=CROSSING, armed=True) as rig:
         daemon = rig.daemon(once=True, allow_armed=True)
         assert daemon.run() == 0
         assert len(rig.mock.completed) == 1

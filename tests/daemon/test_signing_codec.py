@@ -29,11 +29,14 @@ def test_a_good_signed_frame_after_a_rejected_one_is_delivered() -> None:
     message = MissionCount(target_system=1, target_component=1, count=3)
     # A forged frame whose tail holds a marker byte that announces a longer frame (random
     # signature bytes often do): the scanner keeps that tail and waits for more bytes.
+    fed = 0
     for _ in range(5000):
         forged = forger.encode(message)
+        fed += len(forged)
         assert receiver.feed(forged) == []
-        if len(receiver._buf) >= 3:  # a complete header announcing more bytes
+        # Nothing was decoded, so what the scanner did not skip it holds, waiting for more.
+        if fed - receiver.stats.skipped_bytes >= 3:  # a complete header announcing more bytes
             break
-    assert len(receiver._buf) >= 3, "no forged frame left a tail; the scenario did not arise"
+    assert fed - receiver.stats.skipped_bytes >= 3, "no forged frame left a tail; the scenario did not arise"
     delivered = receiver.feed(sender.encode(message))
     assert len(delivered) == 1, "the good frame was decoded twice and refused as a replay"

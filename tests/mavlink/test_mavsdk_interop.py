@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import socket
+import time
 from collections.abc import Iterator
 
 import pytest
@@ -176,17 +177,27 @@ def test_mavsdk_is_told_no_space_beyond_the_capacity() -> None:
     assert caught.value.result.name == "TOO_MANY_MISSION_ITEMS"
 
 
-def test_mavsdk_needs_the_mission_int_capability_to_download() -> None:
-    """What MAVSDK needs from an autopilot: once it has an AUTOPILOT_VERSION, a download without
-    MAV_PROTOCOL_CAPABILITY_MISSION_INT fails with INT_MESSAGES_NOT_SUPPORTED (uploads go on)."""
+def test_mavsdk_needs_the_mission_int_capability() -> None:
+    """What MAVSDK needs from an autopilot: once it has an AUTOPILOT_VERSION without
+    MAV_PROTOCOL_CAPABILITY_MISSION_INT, its transfers fail with INT_MESSAGES_NOT_SUPPORTED.
+    Before the version arrives it assumes MISSION_INT, so the first transfer may still work:
+    the test retries (bounded) until MAVSDK has seen the version."""
     link = UdpLink.listen("127.0.0.1", 0)
-    mock = MockAutopilot([link], RealClock(), flavour="px4", capabilities=8192)  # MAVLINK2 only
+    mock = MockAutopilot([link], RealClock(), flavour="px4", capabilities=8192, mission=varied_mission(6))
     wire = list(mission_to_wire(varied_mission(6), Flavour.PX4, target_system=1, target_component=1))
     with AutopilotThread(mock), MavsdkGround(f"udpout://127.0.0.1:{link.local_address[1]}") as gcs:
-        gcs.mission.upload_mission(to_mavsdk(wire))
+        deadline = time.monotonic() + 5.0
+        while True:
+            try:
+                gcs.mission.download_mission()
+            except MissionRawError as exc:
+                refused = exc.result.name
+                break
+            assert time.monotonic() < deadline, "MAVSDK never refused the download"
+            time.sleep(0.05)
         with pytest.raises(MissionRawError) as caught:
-            gcs.mission.download_mission()
-    assert caught.value.result.name == "INT_MESSAGES_NOT_SUPPORTED"
+            gcs.mission.upload_mission(to_mavsdk(wire))
+    assert refused == caught.value.result.name == "INT_MESSAGES_NOT_SUPPORTED"
 
 
 @pytest.mark.parametrize("currents", [(0, 0, 0), (1, 1, 0)], ids=["none", "two"])
