@@ -11,10 +11,13 @@ ground station's accepted upload to the daemon's verified rewrite; prints min / 
    station, one for the companion computer.
 2. The daemon runs on the companion port (in a thread this script owns and joins), watching.
 3. A ground station uploads ``missions/example.plan`` on its port.
-4. The daemon notices (ArduPilot sends the upload's ACK only to the uploader, so it sees the
-   MISSION_CURRENT total change, or its periodic download), rewrites the mission around
-   ``missions/example-obstacles.yaml``, uploads it back and verifies it, and sends a STATUSTEXT.
-5. The ground station reads the mission back from the autopilot; the script prints a summary.
+4. The daemon notices (ArduPilot sends the upload's ACK only to the uploader and does not
+   forward messages addressed to itself, so it sees the MISSION_CURRENT total change, or its
+   periodic download), rewrites the mission around ``missions/example-obstacles.yaml``,
+   uploads it back and verifies it, and sends a STATUSTEXT.
+5. The autopilot routes that STATUSTEXT to the ground station's port, as ArduPilot does. The
+   ground station reads the mission back; the script prints a summary and the STATUSTEXT as
+   the ground station received it.
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ from quicknav_mav.daemon.service import Daemon
 from quicknav_mav.formats import read_flight_plan, read_obstacles
 from quicknav_mav.mavlink.client import MissionClient
 from quicknav_mav.mavlink.codec import MavCodec
-from quicknav_mav.mavlink.link import Link, RealClock
+from quicknav_mav.mavlink.link import RealClock
 from quicknav_mav.mavlink.link_udp import UdpLink
 from quicknav_mav.mavlink.messages import StatusText
 from quicknav_mav.mission.model import Mission
@@ -48,28 +51,27 @@ OBSTACLES = ROOT / "missions" / "example-obstacles.yaml"
 DEADLINE_S = 10.0
 
 
-class TextTap:
-    """A port of the autopilot that also notes every STATUSTEXT arriving from the companion."""
+class GroundTexts:
+    """The ground station's packet tap: keeps every STATUSTEXT it receives from the companion.
 
-    def __init__(self, inner: Link) -> None:
-        self.inner = inner
+    The autopilot routes the daemon's STATUSTEXT from the companion port to the ground station's
+    port, as ArduPilot does; the ground station's client reads it along with its own traffic.
+    """
+
+    def __init__(self, companion: tuple[int, int]) -> None:
+        self.companion = companion
         self._codec = MavCodec(0, 0)
         self.texts: list[StatusText] = []
 
-    @property
-    def closed(self) -> bool:
-        return self.inner.closed
-
-    def send(self, data: bytes) -> None:
-        self.inner.send(data)
-
-    def recv(self, timeout_s: float) -> bytes:
-        data = self.inner.recv(timeout_s)
-        self.texts.extend(m for m in self._codec.feed(data) if isinstance(m, StatusText))
-        return data
-
-    def close(self) -> None:
-        self.inner.close()
+    def record(self, frame: bytes, *, outgoing: bool) -> None:
+        if outgoing:
+            return
+        for message in self._codec.feed(frame):
+            if (
+                isinstance(message, StatusText)
+                and (message.src_system, message.src_component) == self.companion
+            ):
+                self.texts.append(message)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -83,9 +85,9 @@ def main(argv: list[str] | None = None) -> int:
     clock = RealClock()
     plan = read_flight_plan(PLAN)
     gcs_port = UdpLink.listen("127.0.0.1", 0)
-    companion_port = TextTap(UdpLink.listen("127.0.0.1", 0))
-    mock = MockAutopilot([gcs_port, companion_port], clock, flavour=args.flavour)
-    companion_address = companion_port.inner.local_address  # type: ignore[attr-defined]
+    companion_port = UdpLink.listen("127.0.0.1", 0)
+    mock = MockAutopilot([gcs_port, companion_port], clock, flavour=args.flavour)  # routes, as ArduPilot
+    companion_address = companion_port.local_address
     settings = DaemonSettings(
         connect=f"udpout:127.0.0.1:{companion_address[1]}",
         obstacles=(str(OBSTACLES),),
@@ -107,7 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     with AutopilotThread(mock):
         thread.start()
         try:
-            gcs = MissionClient(UdpLink.connect(*gcs_port.local_address), clock)
+            heard = GroundTexts((settings.sysid, settings.compid))
+            gcs = MissionClient(UdpLink.connect(*gcs_port.local_address), clock, tap=heard)
             if args.latency:
                 status = _measure(gcs, daemon, plan.mission, args.latency)
                 return status
@@ -120,8 +123,8 @@ def main(argv: list[str] | None = None) -> int:
                     raise SystemExit("the daemon did not rewrite the mission in time")
                 time.sleep(0.02)
             latency = time.monotonic() - uploaded_at
-            rewritten = gcs.download()
-            status = _summary(original, rewritten, daemon, companion_port.texts, latency)
+            rewritten = gcs.download()  # the ground station reads the STATUSTEXT waiting for it too
+            status = _summary(original, rewritten, daemon, heard.texts, latency)
         finally:
             stop.request("demo over")
             thread.join(timeout=10)
@@ -170,7 +173,10 @@ def _summary(
     )
     print(f"route: +{report.added_m:.0f} m")
     for text in texts:
-        print(f"STATUSTEXT from the companion: {text.text!r} (severity {text.severity})")
+        print(
+            f"ground station received STATUSTEXT from {text.src_system}/{text.src_component} (the companion, "
+            f"routed by the autopilot): {text.text!r} (severity {text.severity})"
+        )
     inserted = [item for item in rewritten.items if replace(item, current=0) not in original.items]
     ok = added == report.inserted > 0 and len(inserted) >= added and bool(texts)
     return 0 if ok else 1

@@ -10,7 +10,8 @@ and (with ``--once``) the exit status. The safety rules live here:
 * nothing is uploaded while the vehicle is armed (unless allowed): the check is retried later;
 * a rewrite that is impossible leaves the mission as it is and sends a WARNING naming the item;
 * an upload is only reported once the read-back matches (``MissionClient.upload(verify=True)``,
-  which restores the original on failure);
+  which restores the original on failure); the list this check downloaded is the original
+  (``upload(original=...)``), so the vehicle is not read twice;
 * on a forced stop in the middle of the upload the transfer is cut, and the mission read at the
   start of the check is put back (verified) before the daemon exits.
 """
@@ -43,7 +44,7 @@ from .config import DaemonSettings
 from .hashing import plan_hash
 from .lifecycle import GuardLink, StopRequest
 from .notify import SEVERITY_WARNING, armed_text, blocked_text, failure_text, rewritten_text, summary
-from .watcher import Check, MissionWatcher
+from .watcher import Check, MissionWatcher, Reason
 
 __all__ = ["CheckRunner", "Outcome"]
 
@@ -85,6 +86,8 @@ class CheckReport:
 
     outcome: Outcome
     at: float = 0.0
+    reasons: frozenset[Reason] = frozenset()
+    """Why the check ran (``watcher.Reason``)."""
     items_before: int = 0
     items_after: int = 0
     inserted: int = 0
@@ -229,7 +232,8 @@ class CheckRunner:
         self, mission: Mission, fence: Mission | None, result: RewriteResult, report: CheckReport
     ) -> CheckReport:
         try:
-            uploaded = self.client.upload(result.mission, verify=True)
+            # The list was read a moment ago: no second read before the upload.
+            uploaded = self.client.upload(result.mission, verify=True, original=mission)
         except LinkClosed:
             if not self.stop.forced:
                 raise
@@ -265,8 +269,6 @@ class CheckRunner:
             self.watcher.retry()
             log.warning("upload failed: %s", exc, extra={"event": "upload_failed"})
             return _with(report, Outcome.RETRY)
-        if plan_hash(uploaded.original, None) != plan_hash(mission, None):
-            return self._undo_race(uploaded.original, report)
         read_back = uploaded.read_back if uploaded.read_back is not None else result.mission
         self.watcher.uploaded(plan_hash(read_back, fence), uploaded.opaque_id)
         self.send_text(rewritten_text(result))
@@ -286,35 +288,12 @@ class CheckRunner:
         )
         return _with(report, Outcome.UPLOADED)
 
-    def _undo_race(self, newer: Mission, report: CheckReport) -> CheckReport:
-        """A ground station uploaded between our read and our upload: give its list back.
-
-        ``MissionClient.upload`` read the vehicle's list just before uploading; if that is not
-        the list we rewrote, our upload replaced a newer mission. Put it back (verified) and
-        check again, so the newer mission is the one rewritten.
-        """
-        log.warning(
-            "the mission changed while it was being rewritten; putting the newer one back",
-            extra={"event": "race"},
-        )
-        try:
-            self.client.upload(newer, verify=True)
-        except (QuicknavError, LinkError) as exc:
-            self.send_text(
-                StatusText(severity=SEVERITY_CRITICAL, text="QuickNav: upload race; CHECK MISSION")
-            )
-            log.critical(
-                "putting the newer mission back failed: %s", exc, extra={"event": "race_restore_failed"}
-            )
-        self.watcher.retry()
-        return _with(report, Outcome.RETRY)
-
     def _restore(self, original: Mission) -> None:
         """After a cut upload: put back the list read at the start of the check, verified.
 
         ArduPilot keeps the cut upload open (and answers DENIED to a download) until its own
-        8 s timeout; ``MissionClient.upload`` always reads the vehicle's list first, so the
-        restore waits for that, within ``RESTORE_BUDGET_S``.
+        8 s timeout; the restore reads the vehicle's list first, so it waits for that, within
+        ``RESTORE_BUDGET_S``.
         """
         self.guard.abortable = False
         clock = self.client.clock
@@ -333,7 +312,7 @@ class CheckRunner:
                     "upload cut by shutdown; the vehicle still has its mission", extra={"event": "aborted"}
                 )
                 return
-            self.client.upload(original, verify=True)
+            self.client.upload(original, verify=True, original=current)
             log.warning(
                 "upload cut by shutdown; the original mission was put back", extra={"event": "restored"}
             )

@@ -260,7 +260,7 @@ class Daemon:
         if check is None:
             return None
         self.stats.checks += 1
-        report = replace(session.runner.run(check), at=check.at)
+        report = replace(session.runner.run(check), at=check.at, reasons=check.reasons)
         self.stats.outcomes.append(report)
         if report.outcome is Outcome.ARMED:
             pass  # no back-off: disarming triggers the next check

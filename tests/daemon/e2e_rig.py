@@ -79,6 +79,15 @@ class E2ERig:
         self.daemons.append((daemon, thread))
         return daemon
 
+    def rewritten_after_ground_station(self) -> bool:
+        """True once the vehicle's latest accepted upload is the daemon's, after the GCS's last.
+
+        (A ground station that retries an upload whose final ACK it lost may overwrite a rewrite
+        the daemon already made; the daemon then rewrites that upload again.)
+        """
+        accepted = [peer.compid for _, peer, result in self.mock.completed if result == 0]
+        return bool(accepted) and accepted[-1] == 191 and 190 in accepted
+
     def uploads_by_companion(self) -> int:
         return sum(1 for _, peer, result in self.mock.completed if peer.compid == 191 and result == 0)
 

@@ -53,7 +53,7 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, loss: float
         # On a clean link within 2 s. With 10% loss each way ArduPilot's own 1 s re-request
         # paces every lost item, and a lost final ACK costs the client one upload attempt.
         budget = LOSSY_BUDGET_S if loss else DETECT_S
-        wait_for(lambda: daemon.stats.count(Outcome.UPLOADED) >= 1, budget, "the rewrite")
+        wait_for(rig.rewritten_after_ground_station, budget, "the rewrite")
         items = gcs.download()
         points = avoidance_points(items, flavour)
         assert len(points) > len(CROSSING.items)
@@ -63,21 +63,27 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, loss: float
         if not loss:
             wait_for(lambda: len(rewrite_texts(gcs)) >= 1, TEXT_S, "the daemon's STATUSTEXT at MAVSDK")
             told = rewrite_texts(gcs)[0]
-            assert int(told.group(1)) == daemon.stats.outcomes[-1].inserted > 0
+            rewrite = next(r for r in daemon.stats.outcomes if r.outcome is Outcome.UPLOADED)
+            assert int(told.group(1)) == rewrite.inserted > 0
 
         # A different mission is rewritten too.
+        first_rewrites = rig.uploads_by_companion()
         gcs.upload(OTHER_CROSSING, flavour)
-        wait_for(lambda: daemon.stats.count(Outcome.UPLOADED) >= 2, budget, "the second rewrite")
+        wait_for(
+            lambda: rig.uploads_by_companion() > first_rewrites and rig.rewritten_after_ground_station(),
+            budget,
+            "the second rewrite",
+        )
         points = avoidance_points(gcs.download(), flavour)
         assert len(points) > len(OTHER_CROSSING.items)
         assert any(near_obstacle(p, "mast") for p in points)
 
         # Nothing happens when nothing changed: several more checks, no more uploads.
-        checks = daemon.stats.checks
+        checks, uploads = daemon.stats.checks, daemon.stats.count(Outcome.UPLOADED)
         wait_for(lambda: daemon.stats.checks >= checks + 3, 5.0, "three more checks")
-        assert daemon.stats.count(Outcome.UPLOADED) == 2
+        assert daemon.stats.count(Outcome.UPLOADED) == uploads == rig.uploads_by_companion()
         if not loss:
-            assert len(rewrite_texts(gcs)) == 2
+            assert uploads == 2 and len(rewrite_texts(gcs)) == 2
 
 
 def test_mavsdk_hears_the_daemon_heartbeat_through_the_autopilot() -> None:
@@ -85,16 +91,3 @@ def test_mavsdk_hears_the_daemon_heartbeat_through_the_autopilot() -> None:
     with e2e_rig("ardupilot") as rig, mavsdk_gcs(rig.gcs_port) as gcs:
         rig.start_daemon()
         wait_for(lambda: DAEMON_COMPONENT in gcs.heartbeat_components(), 3.0, "the daemon's HEARTBEAT")
-
-
-def test_without_routing_the_ground_station_hears_nothing_from_the_daemon() -> None:
-    with e2e_rig("ardupilot", routing=False) as rig, mavsdk_gcs(rig.gcs_port) as gcs:
-        daemon = rig.start_daemon()
-        wait_for(lambda: daemon.stats.checks >= 1, 5.0, "the daemon's first check")
-        gcs.upload(CROSSING, "ardupilot")
-        wait_for(lambda: daemon.stats.count(Outcome.UPLOADED) >= 1, DETECT_S, "the rewrite")
-        wait_for(lambda: len(daemon.stats.texts) >= 1, 1.0, "the daemon's STATUSTEXT")
-        checks = daemon.stats.checks
-        wait_for(lambda: daemon.stats.checks >= checks + 2, 3.0, "two more checks")
-        assert rewrite_texts(gcs) == []
-        assert DAEMON_COMPONENT not in gcs.heartbeat_components()

@@ -137,31 +137,54 @@ def test_a_ground_station_upload_on_px4_is_noticed_by_its_plan_id_before_the_pol
         assert daemon.watcher.alarms >= 1
 
 
-def test_an_upload_between_our_read_and_our_upload_is_put_back_and_rewritten() -> None:
-    from .helpers import OTHER_CROSSING
+def test_the_daemon_reads_the_vehicle_once_per_rewrite() -> None:
+    """The mission a check downloaded is the original of its upload: no second read first."""
+    from quicknav_mav.mavlink.messages import MissionRequestList
 
     with fake_rig("px4", mission=CROSSING) as rig:
-        raced = []
+        reads: list[float] = []
 
         def on_message(message) -> None:
-            # The first time the daemon starts its upload's own read of the vehicle, a ground
-            # station has just replaced the mission (loaded directly, as if uploaded).
-            from quicknav_mav.mavlink.messages import MissionRequestList
+            if isinstance(message, MissionRequestList) and message.mission_type == MissionType.MISSION:
+                reads.append(rig.clock.monotonic())
 
-            if isinstance(message, MissionRequestList) and len(raced) == 1:
-                rig.mock.load(OTHER_CROSSING)
-            if isinstance(message, MissionRequestList):
-                raced.append(message)
+        rig.companion_links[0] = SendHook(rig.companion_links[0], on_message)
+        daemon = rig.daemon(once=True)
+        assert daemon.run() == 0
+        assert daemon.stats.count(Outcome.UPLOADED) == 1
+        assert len(reads) == 2  # the check's download and the upload's read-back, nothing else
+
+
+def test_a_ground_station_upload_under_way_is_not_lost() -> None:
+    """A ground station starts uploading right after the daemon read the mission: ArduPilot
+    denies the daemon's upload (the uploader holds the lock), and the newer mission is the one
+    rewritten once the ground station is done."""
+    from quicknav_mav.mavlink.messages import MissionAck
+
+    from .helpers import OTHER_CROSSING
+
+    gcs = MavCodec(255, 190)
+    with fake_rig("ardupilot", mission=CROSSING) as rig:
+        started = []
+
+        def on_message(message) -> None:
+            # The daemon's download ends with its MISSION_ACK: the ground station begins now.
+            if isinstance(message, MissionAck) and not started:
+                started.append(rig.clock.monotonic())
+                rig.gcs.send(gcs.encode(MissionCount(target_system=1, target_component=1, count=4)))
+
+        def ground_station_done() -> None:
+            rig.mock.load(OTHER_CROSSING)  # as if its upload had completed
 
         rig.companion_links[0] = SendHook(rig.companion_links[0], on_message)
         daemon = rig.daemon()
-        rig.at_time(10.0, rig.stop.request)
+        rig.at_time(9.0, ground_station_done)  # ArduPilot has dropped the silent upload by then
+        rig.at_time(25.0, rig.stop.request)
         daemon.run()
+        outcomes = [r.outcome for r in daemon.stats.outcomes]
+        assert outcomes[0] is Outcome.RETRY  # DENIED: the ground station's upload holds the lock
+        assert outcomes.count(Outcome.UPLOADED) == 1
         held = rig.mock.mission()
-        # The newer mission was not lost: it is the one that ends up rewritten.
         assert len(held.items) > len(OTHER_CROSSING.items)
         flown = iter(strip(held))
-        assert all(item in flown for item in strip(OTHER_CROSSING))  # its items, in order
-        outcomes = [r.outcome for r in daemon.stats.outcomes]
-        assert Outcome.RETRY in outcomes  # the race was seen and undone
-        assert outcomes.count(Outcome.UPLOADED) == 1
+        assert all(item in flown for item in strip(OTHER_CROSSING))  # the newer mission, rewritten
