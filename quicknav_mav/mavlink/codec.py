@@ -219,6 +219,11 @@ class MavCodec:
     def feed_frames(self, data: bytes) -> list[tuple[Message, bytes]]:
         """Like ``feed``, with each message's raw frame (for logging to a tlog)."""
         buf = self._buf
+        if not buf:
+            whole = self._whole_frame(data)
+            if whole is not None:  # the usual datagram: exactly one good transfer frame
+                self.stats.messages += 1
+                return [(whole, bytes(data))]
         buf += data
         out: list[tuple[Message, bytes]] = []
         pos = 0
@@ -270,6 +275,31 @@ class MavCodec:
             pos = start + length
         del buf[:pos]
         return out
+
+    def _whole_frame(self, data: bytes) -> Message | None:
+        """The message when ``data`` is exactly one valid, unsigned frame with a fast decoder.
+
+        None for anything else (several frames, a partial one, garbage, a bad CRC, a signed
+        frame, another message), which the scanner then handles byte by byte.
+        """
+        size = len(data)
+        if size < 8:
+            return None
+        first = data[0]
+        if first == _V2:
+            if data[2] or size != 12 + data[1]:
+                return None
+            msgid = data[7] | (data[8] << 8) | (data[9] << 16)
+        elif first == _V1:
+            if size != 8 + data[1]:
+                return None
+            msgid = data[5]
+        else:
+            return None
+        fast = FAST_DECODERS.get(msgid)
+        if fast is None or self._mav.signing.secret_key is not None:
+            return None
+        return self._decode_fast(data, 0, size, fast)
 
     def _abandon(self, skipped: int) -> None:
         self.stats.bad_frames += 1
@@ -348,7 +378,9 @@ class MavCodec:
         return message
 
     @staticmethod
-    def _decode_fast(buf: bytearray, start: int, length: int, fast: tuple[int, int, Any]) -> Message | None:
+    def _decode_fast(
+        buf: bytes | bytearray, start: int, length: int, fast: tuple[int, int, Any]
+    ) -> Message | None:
         """An unsigned frame with a fast decoder: the CRC checked, the payload unpacked."""
         crc_extra, size, build = fast
         end = start + length

@@ -2,19 +2,26 @@
 
 Layer: adapters (mavlink). Imports ``errors``, ``messages`` and ``protocol_base`` only.
 
-Download rules (devguide "Download a Mission", MAVSDK, QGroundControl); we drive the retries:
+Download rules (devguide "Download a Mission", MAVSDK, QGroundControl, MAVProxy); we drive the
+retries:
 
 * ``start`` sends MISSION_REQUEST_LIST. WAIT_COUNT: MISSION_COUNT(n) answers it; with n = 0 we
   send MISSION_ACK(ACCEPTED) and are done, otherwise we request seq 0. No answer within
   ``timeout_s``: the REQUEST_LIST is sent again, up to ``retries`` times.
-* RECEIVING: we request one item at a time with MISSION_REQUEST_INT. The item with the
-  expected seq (MISSION_ITEM_INT, or the legacy float MISSION_ITEM) is kept and the next one
-  requested; after the last we send MISSION_ACK(ACCEPTED). An item with an earlier seq is a
-  duplicate and is ignored; one with a later seq was not requested (ArduPilot pushes seq 0 when
-  home moves) and is ignored too. No item within ``item_timeout_s``: the request is sent again,
-  up to ``retries`` times for that item (the counter restarts at every new item). A repeated
-  MISSION_COUNT with the same n (the answer to a repeated REQUEST_LIST) is ignored; a different
-  n means the list changed on the vehicle mid-read: ``RemoteProtocolError``.
+* RECEIVING: we request items with MISSION_REQUEST_INT, in seq order, ``download_window`` at a
+  time (1 by default: one request, its item, the next request; ArduPilot takes 5, see
+  ``TransferConfig``). An item we asked for and do not have yet (MISSION_ITEM_INT, or the legacy
+  float MISSION_ITEM) is kept and the next unrequested seq asked for; after the last we send
+  MISSION_ACK(ACCEPTED). An item we have already is a duplicate and is ignored; one we did not
+  ask for is ignored too (ArduPilot pushes seq 0 when home moves). A request whose item does
+  not come within ``item_timeout_s`` is sent again, up to ``retries`` times for that item (each
+  item has its own count). With a window (a vehicle that answers every request on its own) the
+  timer adapts (``protocol_base.RetryTimer``: the round trips measured so far, doubled per
+  retry, between ``min_item_timeout_s`` and ``item_timeout_s``); one request at a time keeps
+  the fixed timer, because PX4 ends a download when a repeated request arrives after the next
+  one, which a request repeated early on a link that holds packets back would do. A
+  repeated MISSION_COUNT with the same n (the answer to a repeated REQUEST_LIST) is ignored; a
+  different n means the list changed on the vehicle mid-read: ``RemoteProtocolError``.
 * Any state: MISSION_ACK with an error result (DENIED while the vehicle receives someone
   else's upload...) ends it with ``MissionResultError``; an ACCEPTED ACK is not part of a
   download and is ignored (a late duplicate of an earlier upload's ACK). When the retries are
@@ -37,7 +44,15 @@ from .messages import (
     MissionRequestList,
     MissionResult,
 )
-from .protocol_base import Machine, State, Step, TransferConfig, mission_result_error, type_name
+from .protocol_base import (
+    Machine,
+    RetryTimer,
+    State,
+    Step,
+    TransferConfig,
+    mission_result_error,
+    type_name,
+)
 
 __all__ = ["ClearMachine", "DownloadMachine"]
 
@@ -49,7 +64,7 @@ class DownloadMachine(Machine):
         mission_type: MISSION, FENCE or RALLY.
         target_system: the autopilot's system id.
         target_component: the autopilot's component id.
-        config: timeouts and retries.
+        config: timeouts, retries and the request window.
 
     Attributes after success:
         items: the wire items, seq 0..n-1.
@@ -78,15 +93,29 @@ class DownloadMachine(Machine):
         self.target_system = target_system
         self.target_component = target_component
         self.count: int | None = None
-        self.received: list[MissionItemInt] = []
+        self.received: list[MissionItemInt | None] = []
+        self.done_count = 0
         self.opaque_id = 0
         self.legacy_items = 0
+        # A repeated request that arrives after the next one ends a PX4 download (it takes only
+        # the next seq or the last one again), and a packet held back by the link looks lost to
+        # a fast timer. So requests are repeated early only to a vehicle that answers each one on
+        # its own, which is also what a window needs: one request at a time keeps the devguide's
+        # fixed item timeout.
+        floor = (
+            self.config.min_item_timeout_s if self.config.download_window > 1 else self.config.item_timeout_s
+        )
+        self.timer = RetryTimer(floor, self.config.item_timeout_s)
+        self._next_seq = 0  # the lowest seq never requested
+        # Outstanding requests: seq -> [first sent, retries so far, due]; in request order.
+        self._pending: dict[int, list[float]] = {}
+        self._started_at = 0.0
 
     @property
     def items(self) -> tuple[MissionItemInt, ...]:
         if self.state is not State.DONE:
             raise LocalProtocolError("download not finished")
-        return tuple(self.received)
+        return tuple(item for item in self.received if item is not None)
 
     def _targets(self) -> dict[str, int]:
         return {"target_system": self.target_system, "target_component": self.target_component}
@@ -111,6 +140,7 @@ class DownloadMachine(Machine):
             raise LocalProtocolError("download machine started twice")
         self.state = State.WAIT_COUNT
         self.deadline = now + self.config.timeout_s
+        self._started_at = now
         return Step(send=(self._request_list(),), deadline=self.deadline)
 
     def _on_count(self, message: MissionCount, now: float) -> Step:
@@ -125,34 +155,58 @@ class DownloadMachine(Machine):
                 ),
                 send=(self._ack(MissionResult.OPERATION_CANCELLED),),
             )
+        if self.retries_used == 0:
+            self.timer.sample(now - self._started_at)  # REQUEST_LIST -> COUNT: a first round trip
         self.count = message.count
         self.opaque_id = message.opaque_id
         if message.count == 0:
             return self._finish(send=(self._ack(MissionResult.ACCEPTED),), progress=(0, 0))
         self.state = State.RECEIVING
-        self._progressed(now, self.config.item_timeout_s)
-        return Step(send=(self._request(0),), deadline=self.deadline, progress=(0, message.count))
+        self.retries_used = 0
+        self.received = [None] * message.count
+        send = self._fill_window(now)
+        return Step(send=send, deadline=self.deadline, progress=(0, message.count))
+
+    def _fill_window(self, now: float) -> tuple[MissionRequest, ...]:
+        """Requests for the next seqs, up to the window; moves the deadline."""
+        assert self.count is not None
+        pending = self._pending
+        sent: list[MissionRequest] = []
+        due = now + self.timer.timeout_s()
+        while len(pending) < self.config.download_window and self._next_seq < self.count:
+            seq = self._next_seq
+            self._next_seq += 1
+            pending[seq] = [now, 0.0, due]
+            sent.append(self._request(seq))
+        self.deadline = min(entry[2] for entry in pending.values()) if pending else None
+        return tuple(sent)
 
     def _on_item(self, item: MissionItemInt, now: float) -> Step:
         assert self.count is not None
-        expected = len(self.received)
-        if item.seq != expected:
+        entry = self._pending.pop(item.seq, None)
+        if entry is None:
             return self._wait()  # a duplicate, or an item we did not ask for
-        self.received.append(item)
+        if entry[1] == 0:
+            self.timer.sample(now - entry[0])  # Karn: only a request sent once is a clean sample
+        self.received[item.seq] = item
+        self.done_count += 1
         self.legacy_items += item.legacy
-        done = len(self.received)
+        done = self.done_count
         if done == self.count:
             return self._finish(send=(self._ack(MissionResult.ACCEPTED),), progress=(done, self.count))
-        self._progressed(now, self.config.item_timeout_s)
-        return Step(send=(self._request(done),), deadline=self.deadline, progress=(done, self.count))
+        send = self._fill_window(now)
+        return Step(send=send, deadline=self.deadline, progress=(done, self.count))
 
     def _on_ack(self, ack: MissionAck, now: float) -> Step:
         if ack.result == MissionResult.ACCEPTED:
             return self._wait()
-        seq = len(self.received) if self.state is State.RECEIVING else None
+        seq = self._lowest_missing() if self.state is State.RECEIVING else None
         return self._fail(
             mission_result_error(ack.result, operation="download", mission_type=self.mission_type, seq=seq)
         )
+
+    def _lowest_missing(self) -> int:
+        return min(self._pending, default=self.done_count)
 
     def on_timeout(self, now: float) -> Step:
         if self.state is State.WAIT_COUNT:
@@ -160,18 +214,25 @@ class DownloadMachine(Machine):
                 return Step(send=(self._request_list(),), deadline=self.deadline)
             what = "no MISSION_COUNT in answer to MISSION_REQUEST_LIST"
             waited = self.config.timeout_s * (self.config.retries + 1)
-            item = None
-        else:
-            seq = len(self.received)
-            if self._retry(now, self.config.item_timeout_s):
-                return Step(send=(self._request(seq),), deadline=self.deadline)
-            what = f"item {seq} of {self.count} never arrived"
-            waited = self.config.item_timeout_s * (self.config.retries + 1)
-            item = seq
+            return self._give_up(what, waited, None)
+        resend: list[MissionRequest] = []
+        for seq, entry in self._pending.items():
+            if entry[2] > now:
+                continue
+            entry[1] += 1
+            self.total_retries += 1
+            if entry[1] > self.config.retries:
+                return self._give_up(f"item {seq} of {self.count} never arrived", now - entry[0], seq)
+            entry[2] = now + self.timer.timeout_s(int(entry[1]))
+            resend.append(self._request(seq))
+        self.deadline = min(entry[2] for entry in self._pending.values())
+        return Step(send=tuple(resend), deadline=self.deadline)
+
+    def _give_up(self, what: str, waited_s: float, item: int | None) -> Step:
         return self._fail(
             TransferTimeout(
                 f"download of the {type_name(self.mission_type)} list timed out: {what} "
-                f"({self.config.retries} retries, {waited:g} s); check the link and the target ids",
+                f"({self.config.retries} retries, {waited_s:.3g} s); check the link and the target ids",
                 item=item,
             ),
             send=(self._ack(MissionResult.OPERATION_CANCELLED),),

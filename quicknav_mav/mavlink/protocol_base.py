@@ -37,6 +37,7 @@ from .messages import Message, MissionResult
 __all__ = [
     "Machine",
     "RESULT_TEXT",
+    "RetryTimer",
     "State",
     "Step",
     "TIMEOUT",
@@ -63,9 +64,31 @@ class TransferConfig:
             requested an item of our upload. ArduPilot takes its single-writer lock at
             MISSION_COUNT, so a DENIED after it asked us for items answers something else: a
             duplicated request of our previous download, which it refuses while receiving.
-        ask_ack_again: when the final ACK does not come, send the last item again (PX4 answers
-            with the ACK again; ArduPilot answers an item it did not ask for with DENIED, so the
-            client turns this off for ArduPilot).
+        ask_ack_again: send the last item again when the final ACK is late (PX4 answers a
+            repeated last item with the ACK again). ArduPilot answers an item once its upload is
+            over with MISSION_ACK(ERROR) (``GCS_MAVLINK::handle_mission_item``: not receiving),
+            which would end a good upload, so the client turns this off for ArduPilot.
+        min_item_timeout_s: the floor of the adaptive item timer. The answer to the vehicle's
+            last request is repeated (upload), and with a ``download_window`` above 1 items are
+            re-requested (download), after ``srtt + 4 * rttvar`` of the round trips measured on
+            this transfer (RFC 6298), doubled per retry, never sooner than this floor
+            (scheduling jitter on a busy computer) and never later than ``item_timeout_s``.
+            Set it to ``item_timeout_s`` for the fixed devguide timer everywhere.
+        download_window: requests outstanding at once on download. 1 (one at a time) is what
+            every autopilot accepts; PX4 ends a download with ERROR when a request arrives out
+            of order (``MavlinkMissionManager::handle_mission_request_both``), which a lost or
+            reordered request in a window would be. ArduPilot answers every request on its own
+            (``MissionItemProtocol::handle_mission_request_int``: any seq below the count), so
+            a window of 5, as MAVProxy keeps, is safe there; such a vehicle also gets its
+            requests repeated on the adaptive timer (one request at a time keeps the fixed
+            ``item_timeout_s``: a repeat overtaken by the next request ends a PX4 download).
+        item_resends: on upload, how many times the item the vehicle asked for last is sent
+            again on the adaptive item timer, before the vehicle asks again. PX4 ignores an
+            item it does not expect (``handle_mission_item``: "Item sequence not expected") and
+            ArduPilot answers it with INVALID_SEQUENCE and goes on, so a repeat is harmless,
+            and when our item was lost it saves the vehicle's re-request period (PX4 250 ms,
+            ArduPilot 1 s). 0 turns it off. The last item is repeated only with
+            ``ask_ack_again``.
     """
 
     timeout_s: float = 1.5
@@ -74,12 +97,51 @@ class TransferConfig:
     ignore_invalid_sequence: bool = False
     ask_ack_again: bool = True
     ignore_denied_once_started: bool = False
+    min_item_timeout_s: float = 0.02
+    download_window: int = 1
+    item_resends: int = 2
 
     def __post_init__(self) -> None:
-        if self.timeout_s <= 0 or self.item_timeout_s <= 0:
+        if self.timeout_s <= 0 or self.item_timeout_s <= 0 or self.min_item_timeout_s <= 0:
             raise ValueError("timeouts must be positive")
-        if self.retries < 0:
+        if self.retries < 0 or self.item_resends < 0:
             raise ValueError("retries must be zero or more")
+        if self.download_window < 1:
+            raise ValueError("the download window must be at least 1")
+
+
+class RetryTimer:
+    """RFC 6298's retransmission timer over measured request/answer round trips.
+
+    ``sample`` only round trips whose request was sent once (Karn's rule: the answer to a
+    repeated request cannot be matched to one sending). Before the first sample the timer is
+    ``ceiling_s``, the devguide's fixed item timeout.
+    """
+
+    __slots__ = ("floor_s", "ceiling_s", "srtt_s", "rttvar_s")
+
+    def __init__(self, floor_s: float, ceiling_s: float) -> None:
+        self.floor_s = min(floor_s, ceiling_s)
+        self.ceiling_s = ceiling_s
+        self.srtt_s: float | None = None
+        self.rttvar_s = 0.0
+
+    def sample(self, rtt_s: float) -> None:
+        """Add one measured round trip (seconds)."""
+        if rtt_s < 0:
+            return
+        if self.srtt_s is None:
+            self.srtt_s, self.rttvar_s = rtt_s, rtt_s / 2
+        else:
+            self.rttvar_s = 0.75 * self.rttvar_s + 0.25 * abs(self.srtt_s - rtt_s)
+            self.srtt_s = 0.875 * self.srtt_s + 0.125 * rtt_s
+
+    def timeout_s(self, retry: int = 0) -> float:
+        """How long to wait for an answer before the ``retry``-th repeat (0: the first wait)."""
+        if self.srtt_s is None:
+            return self.ceiling_s
+        base = max(self.floor_s, self.srtt_s + 4 * self.rttvar_s)
+        return min(self.ceiling_s, base * (1 << min(retry, 16)))
 
 
 @dataclass(frozen=True, slots=True)

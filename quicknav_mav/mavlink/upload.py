@@ -14,11 +14,19 @@ Rules (MAVLink devguide "Upload a Mission", MAVSDK's transfer client, QGroundCon
   duplicated); such re-requests have their own budget of ``2 * retries`` per item, so that a
   lossy link is not cut short while a vehicle stuck re-requesting one item still ends. A
   request ahead of the next seq is ignored (MAVSDK does the same); a request for seq >= n is a
-  protocol error. A timeout only counts a retry: the vehicle re-requests, we do not push items
-  it did not ask for.
+  protocol error. A timeout only counts a retry: the vehicle re-requests, we never push an
+  item it did not ask for.
+* Repeats of the answer (``item_resends``, on the adaptive item timer of
+  ``protocol_base.RetryTimer``, measured from our item to the vehicle's next request): when
+  the vehicle has not asked for anything new a round trip after our item, the item it asked for
+  last is sent again, up to ``item_resends`` times per request. If our item was lost this saves
+  the vehicle's re-request period (PX4 250 ms, ArduPilot 1 s); if its next request was lost
+  instead the repeat is ignored (PX4 drops an item it does not expect; ArduPilot answers
+  INVALID_SEQUENCE, noise there). The last item is repeated so only with ``ask_ack_again``.
+  Repeats are not retries: they never end an upload.
 * WAIT_ACK (last item sent): re-requests are still served; ACCEPTED ends the upload. On a
-  timeout the last item is sent again, because the final ACK may be what was lost (PX4 answers
-  a repeated last item with the ACK again).
+  timeout the last item is sent again when ``ask_ack_again``, because the final ACK may be what
+  was lost (PX4 answers a repeated last item with the ACK again).
 * In every state: MISSION_ACK with an error result ends the upload with ``UploadRejected``
   (except INVALID_SEQUENCE when ``ignore_invalid_sequence``, ArduPilot's noise for a duplicate
   item). With ``ignore_denied_once_started``, a DENIED after the vehicle asked us for items is
@@ -38,7 +46,15 @@ from collections.abc import Sequence
 
 from ..errors import LocalProtocolError, RemoteProtocolError, TransferTimeout
 from .messages import MissionAck, MissionCount, MissionItemInt, MissionRequest, MissionResult
-from .protocol_base import Machine, State, Step, TransferConfig, mission_result_error, type_name
+from .protocol_base import (
+    Machine,
+    RetryTimer,
+    State,
+    Step,
+    TransferConfig,
+    mission_result_error,
+    type_name,
+)
 
 __all__ = ["UploadMachine"]
 
@@ -92,6 +108,14 @@ class UploadMachine(Machine):
         self.rerequests = 0  # re-requests since the last new item
         self.pending_denied = False  # a DENIED came after the vehicle asked for items
         self.rerequest_limit = 2 * self.config.retries
+        self.timer = RetryTimer(self.config.min_item_timeout_s, self.config.item_timeout_s)
+        self.timeout_at: float | None = None  # the protocol timeout (``deadline`` may be sooner)
+        self.resends = 0  # repeats of the answer made so far (all requests)
+        self._answered = -1  # the seq of our latest answer
+        self._answered_at = 0.0
+        self._clean = False  # that answer was the first sending of its item (Karn's rule)
+        self._repeats = 0  # repeats of that answer so far
+        self._repeat_at: float | None = None
 
     @property
     def total(self) -> int:
@@ -110,8 +134,27 @@ class UploadMachine(Machine):
         if self.state is not State.IDLE:
             raise LocalProtocolError("upload machine started twice")
         self.state = State.WAIT_FIRST_REQUEST
-        self.deadline = now + self.config.timeout_s
+        self.deadline = self.timeout_at = now + self.config.timeout_s
+        self._answered_at, self._clean = now, True  # COUNT -> request 0 is a round trip too
         return Step(send=(self._count(),), deadline=self.deadline, progress=(0, self.total))
+
+    def _answer(self, seq: int, now: float, *, first: bool) -> Step:
+        """Send item ``seq`` (asked for), move the timeout, and arm its repeats."""
+        self.timeout_at = now + self.config.timeout_s
+        self._answered, self._answered_at, self._clean, self._repeats = seq, now, first, 0
+        self._arm_repeat(now)
+        progress = (self.next_seq, self.total) if first else None
+        return Step(send=(self.items[seq],), deadline=self.deadline, progress=progress)
+
+    def _arm_repeat(self, now: float) -> None:
+        last = self._answered == self.total - 1
+        allowed = self.config.ask_ack_again or not last
+        if allowed and self._repeats < self.config.item_resends:
+            self._repeat_at = now + self.timer.timeout_s(self._repeats)
+        else:
+            self._repeat_at = None
+        assert self.timeout_at is not None
+        self.deadline = self.timeout_at if self._repeat_at is None else min(self._repeat_at, self.timeout_at)
 
     def _on_request(self, request: MissionRequest, now: float) -> Step:
         seq = request.seq
@@ -126,11 +169,13 @@ class UploadMachine(Machine):
                 send=(self._cancel(),),
             )
         if seq == self.next_seq:
+            if self._clean:
+                self.timer.sample(now - self._answered_at)  # our item (or COUNT) -> this request
             self.next_seq += 1
             self.rerequests = 0
+            self.retries_used = 0
             self.state = State.WAIT_ACK if self.next_seq == self.total else State.SENDING
-            self._progressed(now, self.config.timeout_s)
-            return Step(send=(self.items[seq],), deadline=self.deadline, progress=(self.next_seq, self.total))
+            return self._answer(seq, now, first=True)
         if seq > self.next_seq:
             return self._wait()  # ahead of what we sent: not a valid request, ignore it
         # A re-request means the vehicle is alive but lost our item (or its request was
@@ -143,8 +188,7 @@ class UploadMachine(Machine):
                 self._timeout_error(f"seq {seq} was requested again too often ({self.rerequests} times)"),
                 send=(self._cancel(),),
             )
-        self.deadline = now + self.config.timeout_s
-        return Step(send=(self.items[seq],), deadline=self.deadline)
+        return self._answer(seq, now, first=False)
 
     def _on_ack(self, ack: MissionAck, now: float) -> Step:
         last = self.next_seq - 1 if self.next_seq else None
@@ -158,6 +202,8 @@ class UploadMachine(Machine):
                     ),
                     send=(self._cancel(),),
                 )
+            if self._clean and self.total:
+                self.timer.sample(now - self._answered_at)
             self.opaque_id = ack.opaque_id
             return self._finish(progress=(self.total, self.total))
         if ack.result == MissionResult.INVALID_SEQUENCE and self.config.ignore_invalid_sequence:
@@ -172,6 +218,22 @@ class UploadMachine(Machine):
         )
 
     def on_timeout(self, now: float) -> Step:
+        assert self.timeout_at is not None
+        if self._repeat_at is not None and self._repeat_at <= now < self.timeout_at:
+            # A round trip has passed without a new request: repeat the answer.
+            self._repeats += 1
+            self.resends += 1
+            self.total_retries += 1
+            self._clean = False
+            self._arm_repeat(now)
+            return Step(send=(self.items[self._answered],), deadline=self.deadline)
+        self._repeat_at = None
+        self._clean = False  # whatever comes next may answer a repeat: no clean round trip
+        step = self._on_protocol_timeout(now)
+        self.timeout_at = self.deadline
+        return step
+
+    def _on_protocol_timeout(self, now: float) -> Step:
         if self.pending_denied and self.retries_used >= self.config.retries:
             last = self.next_seq - 1
             return self._fail(
@@ -195,7 +257,7 @@ class UploadMachine(Machine):
             return self._fail(self._timeout_error(what), send=(self._cancel(),))
         if self.state is State.WAIT_ACK and self.config.ask_ack_again:
             # The final ACK may have been lost: PX4 answers a repeated last item with the ACK
-            # again; ArduPilot ignores it (or sends INVALID_SEQUENCE, which is noise there).
+            # again (ArduPilot would answer ERROR, hence ``ask_ack_again`` off there).
             return Step(send=(self.items[-1],), deadline=self.deadline)
         return self._wait()
 

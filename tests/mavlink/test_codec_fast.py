@@ -148,6 +148,11 @@ def test_a_corrupted_fast_frame_is_a_counted_bad_frame() -> None:
         assert [m.seq for m in got] == [4], position  # type: ignore[attr-defined]
         # A flipped message id may name an unknown message: skipped whole and counted as such.
         assert codec.stats.bad_frames + codec.stats.unknown >= 1, position
+        # The same as separate datagrams (the whole-frame shortcut must check as much).
+        alone = MavCodec(1, 1)
+        assert alone.feed(bytes(bad)) == [], position
+        assert [m.seq for m in alone.feed(good)] == [4], position  # type: ignore[attr-defined]
+        assert alone.stats.bad_frames + alone.stats.unknown >= 1, position
 
 
 def test_signing_sends_through_pymavlink() -> None:

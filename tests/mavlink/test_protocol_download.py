@@ -19,6 +19,7 @@ from quicknav_mav.mavlink.protocol import (
     TIMEOUT,
     ClearMachine,
     DownloadMachine,
+    RetryTimer,
     TransferConfig,
     mission_result_error,
 )
@@ -163,3 +164,69 @@ def test_unknown_result_codes_still_map() -> None:
 
 def test_denied_is_distinguishable_for_back_off() -> None:
     assert mission_result_error(14, operation="upload", mission_type=0).result == MissionResult.DENIED
+
+
+# -- the request window and the adaptive timer --------------------------------------------------
+
+
+def window_config(**changes) -> TransferConfig:
+    return TransferConfig(download_window=5, min_item_timeout_s=0.01, item_timeout_s=0.25, **changes)
+
+
+def seqs(step) -> list[int]:  # type: ignore[no-untyped-def]
+    return [m.seq for m in step.send if isinstance(m, MissionRequest)]
+
+
+def test_a_window_keeps_five_requests_out_and_takes_items_in_any_order() -> None:
+    machine = DownloadMachine(0, config=window_config())
+    machine.start(0.0)
+    assert seqs(machine.handle(count(8), 0.001)) == [0, 1, 2, 3, 4]
+    assert seqs(machine.handle(item(2), 0.002)) == [5]
+    assert seqs(machine.handle(item(2), 0.002)) == []  # a duplicate
+    assert seqs(machine.handle(item(7), 0.002)) == []  # never asked for: ignored
+    for seq, expected in ((0, [6]), (1, [7]), (3, []), (4, []), (5, []), (6, [])):
+        step = machine.handle(item(seq), 0.003)
+        assert seqs(step) == expected and not step.done
+    step = machine.handle(item(7), 0.004)
+    assert step.done and step.error is None and step.progress == (8, 8)
+    assert [i.seq for i in machine.items] == list(range(8))
+
+
+def test_a_lost_request_in_a_window_is_repeated_on_its_own() -> None:
+    machine = DownloadMachine(0, config=window_config(retries=2))
+    machine.start(0.0)
+    machine.handle(count(3), 0.002)  # a 2 ms round trip: the timer drops to its 10 ms floor
+    machine.handle(item(0), 0.004)
+    machine.handle(item(2), 0.004)
+    step = machine.handle(TIMEOUT, 0.013)
+    assert seqs(step) == [1] and step.deadline == pytest.approx(0.013 + 0.02)  # doubled for a retry
+    assert seqs(machine.handle(TIMEOUT, 0.033)) == [1]
+    step = machine.handle(TIMEOUT, 0.2)
+    assert isinstance(step.error, TransferTimeout) and step.error.item == 1
+    assert "item 1 of 3 never arrived (2 retries" in str(step.error)
+
+
+def test_one_request_at_a_time_keeps_the_fixed_item_timeout() -> None:
+    # A PX4 download ends when a repeated request overtakes the next one: never repeat early.
+    machine = DownloadMachine(0, config=TransferConfig(min_item_timeout_s=0.01, item_timeout_s=0.25))
+    machine.start(0.0)
+    machine.handle(count(3), 0.001)
+    step = machine.handle(item(0), 0.002)
+    assert seqs(step) == [1] and step.deadline == pytest.approx(0.252)
+
+
+def test_the_retry_timer_follows_rfc_6298_within_its_bounds() -> None:
+    timer = RetryTimer(0.02, 0.25)
+    assert timer.timeout_s() == 0.25  # nothing measured yet: the devguide's item timeout
+    timer.sample(0.1)
+    assert timer.timeout_s() == 0.25  # srtt + 4 rttvar = 0.3 s is above the ceiling
+    fast = RetryTimer(0.02, 0.25)
+    for _ in range(20):
+        fast.sample(0.001)
+    assert fast.timeout_s() == pytest.approx(0.02)  # the floor
+    assert fast.timeout_s(retry=2) == pytest.approx(0.08)  # doubled per retry
+    assert fast.timeout_s(retry=10) == 0.25  # never beyond the ceiling
+    mid = RetryTimer(0.001, 0.25)
+    mid.sample(0.04)
+    mid.sample(0.06)  # rttvar 0.75 * 0.02 + 0.25 * 0.02, srtt 0.0425
+    assert mid.timeout_s() == pytest.approx(0.0425 + 4 * 0.02)

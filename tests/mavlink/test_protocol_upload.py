@@ -86,7 +86,8 @@ def test_re_requests_are_answered_again_until_their_budget_is_spent() -> None:
     machine.handle(request(1), 0.0)
     assert [m.seq for m in machine.handle(request(1), 0.1).send] == [1]  # type: ignore[attr-defined]
     assert [m.seq for m in machine.handle(request(0), 0.2).send] == [0]  # type: ignore[attr-defined]
-    assert machine.deadline == pytest.approx(1.7)  # a live vehicle moves the deadline
+    assert machine.timeout_at == pytest.approx(1.7)  # a live vehicle moves the timeout
+    assert machine.deadline == pytest.approx(0.22)  # the answer is repeated a round trip later
     for k in range(2):
         assert not machine.handle(request(1), 0.3 + k).done
     step = machine.handle(request(1), 0.5)
@@ -228,3 +229,64 @@ def test_denied_after_the_vehicle_asked_for_items_is_noise_when_configured() -> 
     step = silent.handle(TIMEOUT, 9.0)  # the vehicle stopped for good: the DENIED was meant
     assert isinstance(step.error, UploadRejected) and step.error.result == MissionResult.DENIED
     assert step.error.item == 0
+
+
+# -- repeats of the answer on the adaptive timer ------------------------------------------------
+
+
+def test_the_asked_for_item_is_repeated_a_round_trip_later_then_the_vehicle_is_waited_for() -> None:
+    config = TransferConfig(item_resends=2, min_item_timeout_s=0.01, item_timeout_s=0.25)
+    machine = UploadMachine(items(3), 0, config=config)
+    machine.start(0.0)
+    machine.handle(request(0), 0.004)  # COUNT -> request: a 4 ms round trip
+    step = machine.handle(request(1), 0.008)  # item 0 -> request 1: another
+    assert step.deadline == pytest.approx(0.008 + 0.01)  # srtt + 4 rttvar is below the 10 ms floor
+    repeats = [machine.handle(TIMEOUT, t) for t in (0.0181, 0.039)]
+    assert [[m.seq for m in r.send] for r in repeats] == [[1], [1]]  # type: ignore[attr-defined]
+    assert machine.deadline == pytest.approx(1.508)  # two repeats spent: wait for the vehicle
+    assert machine.resends == 2 and machine.retries_used == 0 and not repeats[-1].done
+    step = machine.handle(request(2), 0.5)  # the vehicle asked again later: served, new repeats
+    assert [m.seq for m in step.send] == [2] and step.deadline < 0.6  # type: ignore[attr-defined]
+    assert machine.handle(ack(), 0.51).error is None
+
+
+def test_a_new_request_cancels_the_repeat() -> None:
+    machine = UploadMachine(items(3), 0, config=TransferConfig(min_item_timeout_s=0.01))
+    machine.start(0.0)
+    machine.handle(request(0), 0.001)
+    machine.handle(request(1), 0.002)
+    machine.handle(request(2), 0.003)  # before the repeat of 1 was due
+    assert machine.handle(TIMEOUT, 0.0125).send == ()  # 1's old repeat time: nothing for 1
+    step = machine.handle(TIMEOUT, 0.05)
+    assert [m.seq for m in step.send] == [2]  # type: ignore[attr-defined]
+
+
+def test_the_last_item_is_repeated_only_where_a_repeat_gets_the_ack_again() -> None:
+    for ask_again, expected in ((True, [[1], [1]]), (False, [[], []])):
+        config = TransferConfig(ask_ack_again=ask_again, min_item_timeout_s=0.01)
+        machine = UploadMachine(items(2), 0, config=config)
+        machine.start(0.0)
+        machine.handle(request(0), 0.001)
+        machine.handle(request(1), 0.002)
+        sent = [[m.seq for m in machine.handle(TIMEOUT, t).send] for t in (0.05, 0.1)]  # type: ignore[attr-defined]
+        assert sent == expected, ask_again
+
+
+def test_repeats_off_is_the_pull_only_upload() -> None:
+    machine = UploadMachine(items(3), 0, config=TransferConfig(item_resends=0))
+    machine.start(0.0)
+    step = machine.handle(request(0), 0.001)
+    assert step.deadline == pytest.approx(1.501)
+    assert machine.handle(TIMEOUT, 1.0).send == ()
+
+
+def test_no_round_trip_is_measured_across_a_repeat() -> None:
+    # Karn's rule: after a repeat, the next request may answer either sending.
+    config = TransferConfig(min_item_timeout_s=0.001, item_timeout_s=0.25)
+    machine = UploadMachine(items(3), 0, config=config)
+    machine.start(0.0)
+    machine.handle(request(0), 0.002)
+    srtt = machine.timer.srtt_s
+    machine.handle(TIMEOUT, 1.0)  # past every timer: a repeat or a protocol timeout
+    machine.handle(request(1), 1.2)
+    assert machine.timer.srtt_s == srtt
