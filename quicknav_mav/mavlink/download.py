@@ -107,6 +107,7 @@ class DownloadMachine(Machine):
         )
         self.timer = RetryTimer(floor, self.config.item_timeout_s)
         self._next_seq = 0  # the lowest seq never requested
+        self._window = self.config.download_window
         # Outstanding requests: seq -> [first sent, retries so far, due]; in request order.
         self._pending: dict[int, list[float]] = {}
         self._started_at = 0.0
@@ -171,9 +172,15 @@ class DownloadMachine(Machine):
         """Requests for the next seqs, up to the window; moves the deadline."""
         assert self.count is not None
         pending = self._pending
-        sent: list[MissionRequest] = []
         due = now + self.timer.timeout_s()
-        while len(pending) < self.config.download_window and self._next_seq < self.count:
+        seq = self._next_seq
+        if not pending and seq < self.count and self._window == 1:  # one at a time: the usual case
+            self._next_seq = seq + 1
+            pending[seq] = [now, 0.0, due]
+            self.deadline = due
+            return (self._request(seq),)
+        sent: list[MissionRequest] = []
+        while len(pending) < self._window and self._next_seq < self.count:
             seq = self._next_seq
             self._next_seq += 1
             pending[seq] = [now, 0.0, due]

@@ -118,30 +118,33 @@ class RetryTimer:
     ``ceiling_s``, the devguide's fixed item timeout.
     """
 
-    __slots__ = ("floor_s", "ceiling_s", "srtt_s", "rttvar_s")
+    __slots__ = ("floor_s", "ceiling_s", "srtt_s", "rttvar_s", "_first")
 
     def __init__(self, floor_s: float, ceiling_s: float) -> None:
         self.floor_s = min(floor_s, ceiling_s)
         self.ceiling_s = ceiling_s
         self.srtt_s: float | None = None
         self.rttvar_s = 0.0
+        self._first = ceiling_s  # timeout_s(0), kept up to date by sample()
 
     def sample(self, rtt_s: float) -> None:
         """Add one measured round trip (seconds)."""
         if rtt_s < 0:
             return
-        if self.srtt_s is None:
-            self.srtt_s, self.rttvar_s = rtt_s, rtt_s / 2
+        srtt = self.srtt_s
+        if srtt is None:
+            srtt, rttvar = rtt_s, rtt_s / 2
         else:
-            self.rttvar_s = 0.75 * self.rttvar_s + 0.25 * abs(self.srtt_s - rtt_s)
-            self.srtt_s = 0.875 * self.srtt_s + 0.125 * rtt_s
+            rttvar = 0.75 * self.rttvar_s + 0.25 * abs(srtt - rtt_s)
+            srtt = 0.875 * srtt + 0.125 * rtt_s
+        self.srtt_s, self.rttvar_s = srtt, rttvar
+        self._first = min(self.ceiling_s, max(self.floor_s, srtt + 4 * rttvar))
 
     def timeout_s(self, retry: int = 0) -> float:
         """How long to wait for an answer before the ``retry``-th repeat (0: the first wait)."""
-        if self.srtt_s is None:
-            return self.ceiling_s
-        base = max(self.floor_s, self.srtt_s + 4 * self.rttvar_s)
-        return min(self.ceiling_s, base * (1 << min(retry, 16)))
+        if not retry or self.srtt_s is None:
+            return self._first
+        return min(self.ceiling_s, self._first * (1 << min(retry, 16)))
 
 
 @dataclass(frozen=True, slots=True)
@@ -257,17 +260,18 @@ class Machine:
 
     def handle(self, event: Message | Timeout, now: float) -> Step:
         """Feed one received message, or ``TIMEOUT`` once ``now`` has reached the deadline."""
-        if self.finished or self.state is State.IDLE:
+        state = self.state
+        if state is State.DONE or state is State.FAILED or state is State.IDLE:
             raise LocalProtocolError(
-                f"{self.operation} machine got {type(event).__name__} in state {self.state.value}"
+                f"{self.operation} machine got {type(event).__name__} in state {state.value}"
             )
-        if isinstance(event, Timeout):
+        if event is TIMEOUT or isinstance(event, Timeout):
             if self.deadline is not None and now < self.deadline:
                 return self._wait()  # early wake-up: nothing is due yet
             return self.on_timeout(now)
         if getattr(event, "mission_type", self.mission_type) != self.mission_type:
             return self._wait()  # a stale message of another list
-        method = self.TABLE.get((self.state, type(event)))
+        method = self.TABLE.get((state, type(event)))
         if method is None:
             return self._wait()
         step: Step = getattr(self, method)(event, now)

@@ -108,6 +108,7 @@ class UploadMachine(Machine):
         self.rerequests = 0  # re-requests since the last new item
         self.pending_denied = False  # a DENIED came after the vehicle asked for items
         self.rerequest_limit = 2 * self.config.retries
+        self._last = len(self.items) - 1
         self.timer = RetryTimer(self.config.min_item_timeout_s, self.config.item_timeout_s)
         self.timeout_at: float | None = None  # the protocol timeout (``deadline`` may be sooner)
         self.resends = 0  # repeats of the answer made so far (all requests)
@@ -147,14 +148,16 @@ class UploadMachine(Machine):
         return Step(send=(self.items[seq],), deadline=self.deadline, progress=progress)
 
     def _arm_repeat(self, now: float) -> None:
-        last = self._answered == self.total - 1
-        allowed = self.config.ask_ack_again or not last
-        if allowed and self._repeats < self.config.item_resends:
-            self._repeat_at = now + self.timer.timeout_s(self._repeats)
+        timeout_at = self.timeout_at
+        assert timeout_at is not None
+        config = self.config
+        if self._repeats < config.item_resends and (config.ask_ack_again or self._answered != self._last):
+            repeat_at = now + self.timer.timeout_s(self._repeats)
+            self._repeat_at = repeat_at
+            self.deadline = repeat_at if repeat_at < timeout_at else timeout_at
         else:
             self._repeat_at = None
-        assert self.timeout_at is not None
-        self.deadline = self.timeout_at if self._repeat_at is None else min(self._repeat_at, self.timeout_at)
+            self.deadline = timeout_at
 
     def _on_request(self, request: MissionRequest, now: float) -> Step:
         seq = request.seq
