@@ -13,10 +13,7 @@ from __future__ import annotations
 
 import argparse
 import logging
-import signal
-from collections.abc import Iterator
-from contextlib import contextmanager
-from types import FrameType
+from collections.abc import Callable
 from typing import Any
 
 from ..daemon.config import FLAVOURS, PLANNERS, DaemonSettings, load_settings
@@ -27,7 +24,7 @@ from ..mavlink.link import RealClock
 from ..mavlink.link_url import open_link, parse_link_url
 from ..mavlink.signing import SigningConfig, load_signing_config
 from ..mission.obstacles import ObstacleSet
-from .signing_flags import add_signing_options
+from .mavlink_options import add_signing_options, altitude_arg, stop_signals
 
 __all__ = ["build_daemon", "register", "run"]
 
@@ -39,15 +36,6 @@ _FLAG_KEYS = (
     "allow_armed", "once", "dry_run", "sysid", "compid", "target_system", "flavour", "signing_key",
     "signing_passphrase_file", "require_signing", "signing_state", "link_id",
 )  # fmt: skip
-
-
-def _altitude(text: str) -> float | str:
-    if text == "leg":
-        return text
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is neither metres nor 'leg'") from None
 
 
 def register(subparsers: argparse._SubParsersAction[Any]) -> None:
@@ -76,7 +64,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     p.add_argument("--planner", choices=PLANNERS, default=None, help="avoidance planner (default quicknav)")
     p.add_argument(
         "--altitude",
-        type=_altitude,
+        type=altitude_arg,
         metavar="M|leg",
         help="avoidance waypoint altitude above home (default 10)",
     )
@@ -167,12 +155,10 @@ def build_daemon(settings: DaemonSettings, stop: StopRequest) -> Daemon:
     )
 
 
-@contextmanager
-def _signal_handlers(stop: StopRequest) -> Iterator[None]:
-    """SIGTERM/SIGINT request a stop (a second one forces it) for the duration of the run."""
+def _on_signal(stop: StopRequest) -> Callable[[str], None]:
+    """The first SIGTERM/SIGINT stops after the transfer; a second cuts it and restores."""
 
-    def handle(signum: int, frame: FrameType | None) -> None:
-        name = signal.Signals(signum).name
+    def handle(name: str) -> None:
         stop.request(f"{name} received")
         log.warning(
             "%s: %s",
@@ -181,12 +167,7 @@ def _signal_handlers(stop: StopRequest) -> Iterator[None]:
             extra={"event": "signal", "signal": name, "forced": stop.forced},
         )
 
-    previous = {sig: signal.signal(sig, handle) for sig in (signal.SIGTERM, signal.SIGINT)}
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    return handle
 
 
 def run(args: argparse.Namespace) -> int:
@@ -194,5 +175,5 @@ def run(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     stop = StopRequest()
     daemon = build_daemon(settings, stop)
-    with _signal_handlers(stop):
+    with stop_signals(_on_signal(stop)):
         return daemon.run()

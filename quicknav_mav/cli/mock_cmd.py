@@ -17,12 +17,9 @@ from __future__ import annotations
 
 import argparse
 import logging
-import signal
 import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
-from types import FrameType
+from collections.abc import Callable
 from typing import Any
 
 from ..errors import ConfigError, QuicknavError
@@ -36,7 +33,7 @@ from ..testing.autopilot_failures import FailureMode, parse_failure
 from ..testing.autopilot_items import Flavour, Timeouts
 from ..testing.autopilot_runner import AutopilotThread
 from ..testing.faults import Faults, FaultyLink
-from .signing_flags import add_signing_options, signing_config
+from .mavlink_options import add_signing_options, signing_config, stop_signals
 
 __all__ = ["register", "run"]
 
@@ -147,18 +144,12 @@ def _check(args: argparse.Namespace) -> None:
         raise ConfigError(f"--sysid must be 1-255, not {args.sysid}", field="--sysid")
 
 
-@contextmanager
-def _stop_on_signals(stop: threading.Event) -> Iterator[None]:
-    def handle(signum: int, _frame: FrameType | None) -> None:
-        log.info("%s: stopping", signal.Signals(signum).name)
+def _stopper(stop: threading.Event) -> Callable[[str], None]:
+    def handle(name: str) -> None:
+        log.info("%s: stopping", name)
         stop.set()
 
-    previous = {sig: signal.signal(sig, handle) for sig in (signal.SIGTERM, signal.SIGINT)}
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    return handle
 
 
 def run(args: argparse.Namespace) -> int:
@@ -212,7 +203,7 @@ def run(args: argparse.Namespace) -> int:
     for preload in preloads:
         log.info("preloaded %s list: %d items", preload.mission_type.name.lower(), len(preload.items))
     runner = AutopilotThread(mock)
-    with _stop_on_signals(stop):
+    with stop_signals(_stopper(stop)):
         runner.start()
         try:
             while not stop.wait(0.2):

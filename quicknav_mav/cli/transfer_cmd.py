@@ -35,7 +35,7 @@ from ..mavlink.protocol import TransferConfig
 from ..mavlink.tlog import TlogWriter
 from ..mission.model import FlightPlan, Mission, MissionType, PlanSettings
 from ..mission.obstacles import ObstacleSet
-from .signing_flags import add_signing_options, link_signing, signing_config
+from .mavlink_options import add_signing_options, altitude_arg, link_signing, signing_config
 
 log = logging.getLogger(__name__)
 
@@ -79,7 +79,10 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     )
     rewrite.add_argument("--planner", choices=["quicknav", "shortest", "bruteforce"], default="quicknav")
     rewrite.add_argument(
-        "--altitude", default=None, help="avoidance waypoint altitude above home, m, or 'leg'"
+        "--altitude",
+        type=altitude_arg,
+        default=None,
+        help="avoidance waypoint altitude above home, m, or 'leg'",
     )
     rewrite.add_argument(
         "--clearance", type=float, default=0.0, metavar="M", help="extra clearance around zones, m"
@@ -258,7 +261,7 @@ def run_rewrite(args: argparse.Namespace) -> int:
         raise ConfigError(f"must be >= 0, got {args.clearance:g}", field="--clearance")
     from ..rewrite import DEFAULT_ALTITUDE_M, rewrite_mission  # the planner stack, only when needed
 
-    altitude: float | str = DEFAULT_ALTITUDE_M if args.altitude is None else _altitude(args.altitude)
+    altitude: float | str = DEFAULT_ALTITUDE_M if args.altitude is None else args.altitude
     file_obstacles = (
         _obstacles(args, None) if args.obstacles else None
     )  # bad files fail before the link opens
@@ -291,15 +294,6 @@ def run_rewrite(args: argparse.Namespace) -> int:
     _write_report(args, report)
     print(f"{_rewrite_line(result)}; {_upload_line(uploaded, result.mission)}")
     return 0
-
-
-def _altitude(text: str) -> float | str:
-    if text == "leg":
-        return text
-    try:
-        return float(text)
-    except ValueError:
-        raise ConfigError(f"expected metres or 'leg', got {text!r}", field="--altitude") from None
 
 
 def _rewrite_line(result: Any) -> str:

@@ -41,11 +41,8 @@ from ..mavlink.messages import (
     CommandLong,
     Message,
     MissionAck,
-    MissionClearAll,
     MissionCount,
-    MissionItemInt,
     MissionRequest,
-    MissionRequestList,
     OtherMessage,
     StatusText,
     is_for,
@@ -55,25 +52,19 @@ from ..mission.model import Mission, MissionType
 from .autopilot_ardupilot import DEFAULT_HOME, ArduPilotEngine
 from .autopilot_failures import Failure, parse_failure
 from .autopilot_items import (
-    Ack,
     AckOut,
-    ClearAll,
-    Count,
     CountOut,
     Flavour,
-    Incoming,
-    Item,
     ItemOut,
     Outgoing,
     Peer,
-    Request,
-    RequestList,
     RequestOut,
     Result,
     TextOut,
     Timeouts,
     WireItem,
-    WritePartial,
+    event_of,
+    int_field,
     wire_item_of,
     wire_message_of,
 )
@@ -97,11 +88,6 @@ MSG_HOME_POSITION = 242
 MAV_COMP_ID_MISSIONPLANNER = 190
 
 _TYPE_NAMES = {0: "mission", 1: "fence", 2: "rally", 255: "all"}
-
-
-def _int_field(message: OtherMessage, name: str) -> int:
-    value = message.get(name, 0)
-    return int(value) if isinstance(value, int | float) else 0
 
 
 class MockAutopilot:
@@ -317,31 +303,11 @@ class MockAutopilot:
             self._command(peer, message)
             return
         if isinstance(message, OtherMessage) and message.name == "MISSION_SET_CURRENT":
-            self._set_current(peer, _int_field(message, "seq"))
+            self._set_current(peer, int_field(message, "seq"))
             return
-        event = self._event_of(peer, message)
+        event = event_of(peer, message)
         if event is not None:
             self._emit(self.engine.handle(event, self.clock.monotonic()))
-
-    @staticmethod
-    def _event_of(peer: Peer, m: Message) -> Incoming | None:
-        if isinstance(m, MissionRequestList):
-            return RequestList(peer, m.mission_type)
-        if isinstance(m, MissionRequest):
-            return Request(peer, m.mission_type, m.seq, m.legacy)
-        if isinstance(m, MissionCount):
-            return Count(peer, m.mission_type, m.count)
-        if isinstance(m, MissionItemInt):
-            return Item(peer, m.mission_type, m.seq, wire_item_of(m), m.legacy)
-        if isinstance(m, MissionAck):
-            return Ack(peer, m.mission_type, m.result)
-        if isinstance(m, MissionClearAll):
-            return ClearAll(peer, m.mission_type)
-        if isinstance(m, OtherMessage) and m.name == "MISSION_WRITE_PARTIAL_LIST":
-            return WritePartial(
-                peer, _int_field(m, "mission_type"), _int_field(m, "start_index"), _int_field(m, "end_index")
-            )
-        return None
 
     def _command(self, peer: Peer, cmd: CommandLong) -> None:
         result = MAV_RESULT_UNSUPPORTED

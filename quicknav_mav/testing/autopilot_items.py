@@ -18,12 +18,22 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import IntEnum
 
-from ..mavlink.messages import MissionItemInt
+from ..mavlink.messages import (
+    Message,
+    MissionAck,
+    MissionClearAll,
+    MissionCount,
+    MissionItemInt,
+    MissionRequest,
+    MissionRequestList,
+    OtherMessage,
+)
 from ..mavlink.messages import MissionResult as Result
 from ..mavlink.wire_items import Flavour
 
 __all__ = [
     "ANY_TYPE",
+    "ITEM_FIELDS",
     "Ack",
     "ClearAll",
     "Count",
@@ -43,6 +53,8 @@ __all__ = [
     "Timeouts",
     "WireItem",
     "WritePartial",
+    "event_of",
+    "int_field",
     "plan_crc32",
     "wire_item_of",
     "wire_message_of",
@@ -124,21 +136,25 @@ class WireItem:
         return hash(self.key())
 
 
+ITEM_FIELDS = (
+    "frame",
+    "command",
+    "current",
+    "autocontinue",
+    "param1",
+    "param2",
+    "param3",
+    "param4",
+    "x",
+    "y",
+    "z",
+)
+"""The MISSION_ITEM_INT fields a ``WireItem`` keeps (same names, same units)."""
+
+
 def wire_item_of(message: MissionItemInt) -> WireItem:
     """The stored form of a received MISSION_ITEM_INT."""
-    return WireItem(
-        frame=message.frame,
-        command=message.command,
-        current=message.current,
-        autocontinue=message.autocontinue,
-        param1=message.param1,
-        param2=message.param2,
-        param3=message.param3,
-        param4=message.param4,
-        x=message.x,
-        y=message.y,
-        z=message.z,
-    )
+    return WireItem(**{name: getattr(message, name) for name in ITEM_FIELDS})
 
 
 def wire_message_of(
@@ -149,18 +165,8 @@ def wire_message_of(
         target_system=target_system,
         target_component=target_component,
         seq=seq,
-        frame=item.frame,
-        command=item.command,
-        current=item.current,
-        autocontinue=item.autocontinue,
-        param1=item.param1,
-        param2=item.param2,
-        param3=item.param3,
-        param4=item.param4,
-        x=item.x,
-        y=item.y,
-        z=item.z,
         mission_type=mission_type,
+        **{name: getattr(item, name) for name in ITEM_FIELDS},
     )
 
 
@@ -339,3 +345,30 @@ class TextOut:
 
 
 Outgoing = CountOut | RequestOut | ItemOut | AckOut | TextOut
+
+
+def int_field(message: OtherMessage, name: str) -> int:
+    """An integer field of a message decoded by name (0 when absent)."""
+    value = message.get(name, 0)
+    return int(value) if isinstance(value, int | float) else 0
+
+
+def event_of(peer: Peer, m: Message) -> Incoming | None:
+    """The mission-protocol event a received message is, or None for anything else."""
+    if isinstance(m, MissionRequestList):
+        return RequestList(peer, m.mission_type)
+    if isinstance(m, MissionRequest):
+        return Request(peer, m.mission_type, m.seq, m.legacy)
+    if isinstance(m, MissionCount):
+        return Count(peer, m.mission_type, m.count)
+    if isinstance(m, MissionItemInt):
+        return Item(peer, m.mission_type, m.seq, wire_item_of(m), m.legacy)
+    if isinstance(m, MissionAck):
+        return Ack(peer, m.mission_type, m.result)
+    if isinstance(m, MissionClearAll):
+        return ClearAll(peer, m.mission_type)
+    if isinstance(m, OtherMessage) and m.name == "MISSION_WRITE_PARTIAL_LIST":
+        return WritePartial(
+            peer, int_field(m, "mission_type"), int_field(m, "start_index"), int_field(m, "end_index")
+        )
+    return None

@@ -33,6 +33,7 @@ from mavsdk.plugins.mission_raw import MissionRaw
 from mavsdk.plugins.mission_raw_server import MissionRawServer, MissionRawServerResult
 
 from ..mavlink.messages import MissionItemInt
+from .autopilot_items import ITEM_FIELDS
 
 __all__ = [
     "MavsdkAutopilot",
@@ -70,48 +71,21 @@ def set_timeout(mavsdk: Mavsdk, seconds: float) -> None:
     _cmavsdk_lib.mavsdk_set_timeout_s(mavsdk._handle, float(seconds))
 
 
+_RAW_FIELDS = ("seq", "mission_type", *ITEM_FIELDS)
+"""The fields MAVSDK's ``MissionItem`` shares with MISSION_ITEM_INT (same names, same units)."""
+
+
 def to_mavsdk(items: Sequence[MissionItemInt]) -> list[RawItem]:
     """Wire items as MAVSDK ``MissionRaw.MissionItem`` (same fields, same units)."""
-    return [
-        RawItem(
-            seq=i.seq,
-            frame=i.frame,
-            command=i.command,
-            current=i.current,
-            autocontinue=i.autocontinue,
-            param1=i.param1,
-            param2=i.param2,
-            param3=i.param3,
-            param4=i.param4,
-            x=i.x,
-            y=i.y,
-            z=i.z,
-            mission_type=i.mission_type,
-        )  # fmt: skip
-        for i in items
-    ]
+    return [RawItem(**{name: getattr(i, name) for name in _RAW_FIELDS}) for i in items]
 
 
 def from_mavsdk(items: Sequence[Any]) -> list[MissionItemInt]:
     """MAVSDK mission items (client or server plugin) as wire items."""
     return [
         MissionItemInt(
-            target_system=0,
-            target_component=0,
-            seq=i.seq,
-            frame=i.frame,
-            command=i.command,
-            current=i.current,
-            autocontinue=i.autocontinue,
-            param1=i.param1,
-            param2=i.param2,
-            param3=i.param3,
-            param4=i.param4,
-            x=i.x,
-            y=i.y,
-            z=i.z,
-            mission_type=i.mission_type,
-        )  # fmt: skip
+            target_system=0, target_component=0, **{name: getattr(i, name) for name in _RAW_FIELDS}
+        )
         for i in items
     ]
 

@@ -53,7 +53,11 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, loss: float
         # On a clean link within 2 s. With 10% loss each way ArduPilot's own 1 s re-request
         # paces every lost item, and a lost final ACK costs the client one upload attempt.
         budget = LOSSY_BUDGET_S if loss else DETECT_S
-        wait_for(rig.rewritten_after_ground_station, budget, "the rewrite")
+        wait_for(
+            lambda: daemon.stats.count(Outcome.UPLOADED) >= 1 and rig.rewritten_after_ground_station(),
+            budget,
+            "the rewrite",
+        )
         items = gcs.download()
         points = avoidance_points(items, flavour)
         assert len(points) > len(CROSSING.items)
@@ -67,10 +71,12 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, loss: float
             assert int(told.group(1)) == rewrite.inserted > 0
 
         # A different mission is rewritten too.
-        first_rewrites = rig.uploads_by_companion()
+        first_rewrites = daemon.stats.count(Outcome.UPLOADED)
         gcs.upload(OTHER_CROSSING, flavour)
         wait_for(
-            lambda: rig.uploads_by_companion() > first_rewrites and rig.rewritten_after_ground_station(),
+            lambda: (
+                daemon.stats.count(Outcome.UPLOADED) > first_rewrites and rig.rewritten_after_ground_station()
+            ),
             budget,
             "the second rewrite",
         )
@@ -80,8 +86,10 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, loss: float
 
         # Nothing happens when nothing changed: several more checks, no more uploads.
         checks, uploads = daemon.stats.checks, daemon.stats.count(Outcome.UPLOADED)
+        stored = len(rig.mock.completed)
         wait_for(lambda: daemon.stats.checks >= checks + 3, 5.0, "three more checks")
-        assert daemon.stats.count(Outcome.UPLOADED) == uploads == rig.uploads_by_companion()
+        assert daemon.stats.count(Outcome.UPLOADED) == uploads
+        assert len(rig.mock.completed) == stored  # nothing was uploaded meanwhile
         if not loss:
             assert uploads == 2 and len(rewrite_texts(gcs)) == 2
 

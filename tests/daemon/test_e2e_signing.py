@@ -68,30 +68,22 @@ def test_a_signed_daemon_works_with_a_signed_mock(flavour: str) -> None:
         assert daemon.signing is not None and daemon.signing.counters.good > 0
 
 
-def test_an_unsigned_upload_to_a_mock_that_requires_signing_is_rejected() -> None:
-    with e2e_rig("ardupilot", mission=CLEAR, signing=signed()) as rig:
-        states = rig.mock.signing
-        gcs = ground_station(rig.gcs_port, None, flavour="ardupilot")
+@pytest.mark.parametrize(
+    ("flavour", "key"), [("ardupilot", None), ("px4", WRONG)], ids=["unsigned", "wrong-key"]
+)
+def test_an_upload_without_the_vehicles_key_is_rejected(flavour: str, key: SigningKey | None) -> None:
+    with e2e_rig(flavour, mission=CLEAR, signing=signed()) as rig:
+        gcs = ground_station(rig.gcs_port, key, flavour=flavour)
         try:
             with pytest.raises(TransferTimeout):
                 gcs.upload(CROSSING)
         finally:
             gcs.connection.close()
+        refused = rig.mock.signing[0].counters
         assert held_items(rig.mock) == len(CLEAR.items)
         assert rig.mock.completed == []
-        assert states[0].counters.rejected > 0
-
-
-def test_a_wrong_key_is_rejected() -> None:
-    with e2e_rig("px4", mission=CLEAR, signing=signed()) as rig:
-        states = rig.mock.signing
-        gcs = ground_station(rig.gcs_port, WRONG, flavour="px4")
-        try:
-            with pytest.raises(TransferTimeout):
-                gcs.upload(CROSSING)
-        finally:
-            gcs.connection.close()
-        assert rig.mock.completed == []
-        assert states[0].counters.bad > 0 and states[0].counters.good == 0
-        # The ground station, for its part, refuses the autopilot's frames.
-        assert gcs.connection.stats.messages == 0
+        assert refused.rejected > 0 and refused.good == 0
+        if key is not None:
+            assert refused.bad > 0
+            # The ground station, for its part, refuses the autopilot's frames.
+            assert gcs.connection.stats.messages == 0

@@ -1,4 +1,8 @@
-"""The MAVLink 2 signing flags, shared by every command that talks MAVLink (edge layer).
+"""Options and process plumbing shared by the commands that talk MAVLink (edge layer).
+
+* ``altitude_arg``: the ``--altitude M|leg`` argument of ``rewrite`` and ``daemon``;
+* ``stop_signals``: SIGTERM/SIGINT handlers for ``daemon`` and ``mock-autopilot``;
+* the MAVLink 2 signing flags, below.
 
 ``mock-autopilot``, ``download``, ``upload``, ``rewrite`` and ``daemon`` all take::
 
@@ -16,11 +20,40 @@ can supply them (flags win); the other commands' defaults are the plain ones.
 from __future__ import annotations
 
 import argparse
+import signal
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from types import FrameType
 
 from ..mavlink.signing import LinkSigning, SigningConfig, load_signing_config
 
-__all__ = ["add_signing_options", "link_signing", "signing_config"]
+__all__ = ["add_signing_options", "altitude_arg", "link_signing", "signing_config", "stop_signals"]
+
+
+def altitude_arg(text: str) -> float | str:
+    """An ``--altitude`` value: metres above home, or ``leg`` (an argparse ``type``)."""
+    if text == "leg":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected metres or 'leg', got {text!r}") from None
+
+
+@contextmanager
+def stop_signals(on_signal: Callable[[str], None]) -> Iterator[None]:
+    """While inside, SIGTERM and SIGINT call ``on_signal(name)``; the old handlers come back after."""
+
+    def handle(signum: int, _frame: FrameType | None) -> None:
+        on_signal(signal.Signals(signum).name)
+
+    previous = {sig: signal.signal(sig, handle) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def add_signing_options(
