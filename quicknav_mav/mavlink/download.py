@@ -14,12 +14,13 @@ retries:
   float MISSION_ITEM) is kept and the next unrequested seq asked for; after the last we send
   MISSION_ACK(ACCEPTED). An item we have already is a duplicate and is ignored; one we did not
   ask for is ignored too (ArduPilot pushes seq 0 when home moves). A request whose item does
-  not come within ``item_timeout_s`` is sent again, up to ``retries`` times for that item (each
-  item has its own count). With a window (a vehicle that answers every request on its own) the
-  timer adapts (``protocol_base.RetryTimer``: the round trips measured so far, doubled per
-  retry, between ``min_item_timeout_s`` and ``item_timeout_s``); one request at a time keeps
-  the fixed timer, because PX4 ends a download when a repeated request arrives after the next
-  one, which a request repeated early on a link that holds packets back would do. A
+  not come is sent again on the adaptive item timer (``protocol_base.RetryTimer``: the round
+  trips measured so far, doubled per retry, between ``min_item_timeout_s`` and
+  ``item_timeout_s``), up to ``retries`` times for that item (each item has its own count).
+  One request at a time falls back to the fixed ``item_timeout_s`` at the first copy of an
+  item we already have: PX4 ends a download when a repeated request arrives after the next one,
+  which only a link that reorders can do, and such a link shows itself by delivering late or
+  double copies. A
   repeated MISSION_COUNT with the same n (the answer to a repeated REQUEST_LIST) is ignored; a
   different n means the list changed on the vehicle mid-read: ``RemoteProtocolError``.
 * Any state: MISSION_ACK with an error result (DENIED while the vehicle receives someone
@@ -98,14 +99,13 @@ class DownloadMachine(Machine):
         self.opaque_id = 0
         self.legacy_items = 0
         # A repeated request that arrives after the next one ends a PX4 download (it takes only
-        # the next seq or the last one again), and a packet held back by the link looks lost to
-        # a fast timer. So requests are repeated early only to a vehicle that answers each one on
-        # its own, which is also what a window needs: one request at a time keeps the devguide's
-        # fixed item timeout.
-        floor = (
-            self.config.min_item_timeout_s if self.config.download_window > 1 else self.config.item_timeout_s
-        )
-        self.timer = RetryTimer(floor, self.config.item_timeout_s)
+        # the next seq or the last one again). That needs a link that reorders packets, which
+        # also shows as a copy of an item we already have (the link delayed or duplicated
+        # something). So one request at a time is repeated on the adaptive timer only until
+        # the first such copy, then on the devguide's fixed item timeout; a window (a vehicle
+        # that answers each request on its own) keeps the adaptive timer throughout.
+        self.timer = RetryTimer(self.config.min_item_timeout_s, self.config.item_timeout_s)
+        self.link_reorders = False
         self._next_seq = 0  # the lowest seq never requested
         self._window = self.config.download_window
         # Outstanding requests: seq -> [first sent, retries so far, due]; in request order.
@@ -192,6 +192,8 @@ class DownloadMachine(Machine):
         assert self.count is not None
         entry = self._pending.pop(item.seq, None)
         if entry is None:
+            if not self.link_reorders and item.seq < self.count and self.received[item.seq] is not None:
+                self._saw_a_copy()
             return self._wait()  # a duplicate, or an item we did not ask for
         if entry[1] == 0:
             self.timer.sample(now - entry[0])  # Karn: only a request sent once is a clean sample
@@ -203,6 +205,12 @@ class DownloadMachine(Machine):
             return self._finish(send=(self._ack(MissionResult.ACCEPTED),), progress=(done, self.count))
         send = self._fill_window(now)
         return Step(send=send, deadline=self.deadline, progress=(done, self.count))
+
+    def _saw_a_copy(self) -> None:
+        """A copy of an item we have: this link delays or duplicates, so it may reorder."""
+        self.link_reorders = True
+        if self._window == 1:
+            self.timer.fix(self.config.item_timeout_s)
 
     def _on_ack(self, ack: MissionAck, now: float) -> Step:
         if ack.result == MissionResult.ACCEPTED:
@@ -278,6 +286,12 @@ class ClearMachine(Machine):
         self.state = State.WAIT_ACK
         self.deadline = now + self.config.timeout_s
         return Step(send=(self._clear(),), deadline=self.deadline)
+
+    def _saw_a_copy(self) -> None:
+        """A copy of an item we have: this link delays or duplicates, so it may reorder."""
+        self.link_reorders = True
+        if self._window == 1:
+            self.timer.fix(self.config.item_timeout_s)
 
     def _on_ack(self, ack: MissionAck, now: float) -> Step:
         if ack.result == MissionResult.ACCEPTED:

@@ -69,19 +69,18 @@ class TransferConfig:
             over with MISSION_ACK(ERROR) (``GCS_MAVLINK::handle_mission_item``: not receiving),
             which would end a good upload, so the client turns this off for ArduPilot.
         min_item_timeout_s: the floor of the adaptive item timer. The answer to the vehicle's
-            last request is repeated (upload), and with a ``download_window`` above 1 items are
-            re-requested (download), after ``srtt + 4 * rttvar`` of the round trips measured on
+            last request is repeated (upload), and items are re-requested (download), after ``srtt + 4 * rttvar`` of the round trips measured on
             this transfer (RFC 6298), doubled per retry, never sooner than this floor
             (scheduling jitter on a busy computer) and never later than ``item_timeout_s``.
-            Set it to ``item_timeout_s`` for the fixed devguide timer everywhere.
+            One request at a time goes back to the fixed ``item_timeout_s`` once the link
+            shows it delays or duplicates packets (see ``download.py``). Set it to
+            ``item_timeout_s`` for the fixed devguide timer everywhere.
         download_window: requests outstanding at once on download. 1 (one at a time) is what
             every autopilot accepts; PX4 ends a download with ERROR when a request arrives out
             of order (``MavlinkMissionManager::handle_mission_request_both``), which a lost or
             reordered request in a window would be. ArduPilot answers every request on its own
             (``MissionItemProtocol::handle_mission_request_int``: any seq below the count), so
-            a window of 5, as MAVProxy keeps, is safe there; such a vehicle also gets its
-            requests repeated on the adaptive timer (one request at a time keeps the fixed
-            ``item_timeout_s``: a repeat overtaken by the next request ends a PX4 download).
+            a window of 5, as MAVProxy keeps, is safe there.
         item_resends: on upload, how many times the item the vehicle asked for last is sent
             again on the adaptive item timer, before the vehicle asks again. PX4 ignores an
             item it does not expect (``handle_mission_item``: "Item sequence not expected") and
@@ -139,6 +138,11 @@ class RetryTimer:
             srtt = 0.875 * srtt + 0.125 * rtt_s
         self.srtt_s, self.rttvar_s = srtt, rttvar
         self._first = min(self.ceiling_s, max(self.floor_s, srtt + 4 * rttvar))
+
+    def fix(self, timeout_s: float) -> None:
+        """From now on wait ``timeout_s`` (at most the ceiling) whatever is measured."""
+        self.floor_s = min(timeout_s, self.ceiling_s)
+        self._first = max(self._first, self.floor_s)
 
     def timeout_s(self, retry: int = 0) -> float:
         """How long to wait for an answer before the ``retry``-th repeat (0: the first wait)."""

@@ -206,13 +206,29 @@ def test_a_lost_request_in_a_window_is_repeated_on_its_own() -> None:
     assert "item 1 of 3 never arrived (2 retries" in str(step.error)
 
 
-def test_one_request_at_a_time_keeps_the_fixed_item_timeout() -> None:
-    # A PX4 download ends when a repeated request overtakes the next one: never repeat early.
+def test_one_request_at_a_time_falls_back_to_the_fixed_timer_once_the_link_shows_copies() -> None:
+    # A PX4 download ends when a repeated request overtakes the next one, which needs a link
+    # that reorders; such a link gives itself away with late or double copies.
     machine = DownloadMachine(0, config=TransferConfig(min_item_timeout_s=0.01, item_timeout_s=0.25))
     machine.start(0.0)
-    machine.handle(count(3), 0.001)
+    machine.handle(count(4), 0.001)
     step = machine.handle(item(0), 0.002)
-    assert seqs(step) == [1] and step.deadline == pytest.approx(0.252)
+    assert seqs(step) == [1] and step.deadline == pytest.approx(0.012)  # a fast, clean link
+    assert not machine.link_reorders
+    machine.handle(item(0), 0.003)  # a copy of an item we have: a late or duplicated packet
+    assert machine.link_reorders
+    step = machine.handle(item(1), 0.004)
+    assert seqs(step) == [2] and step.deadline == pytest.approx(0.254)  # the devguide's timer now
+
+
+def test_a_window_keeps_the_adaptive_timer_whatever_the_link_does() -> None:
+    machine = DownloadMachine(0, config=window_config())
+    machine.start(0.0)
+    machine.handle(count(9), 0.001)
+    machine.handle(item(0), 0.002)
+    machine.handle(item(0), 0.003)
+    step = machine.handle(item(1), 0.004)
+    assert machine.link_reorders and step.deadline == pytest.approx(0.001 + 0.01)  # still adaptive
 
 
 def test_the_retry_timer_follows_rfc_6298_within_its_bounds() -> None:
