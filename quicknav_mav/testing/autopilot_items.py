@@ -15,7 +15,7 @@ import math
 import struct
 import zlib
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from enum import IntEnum
 
 from ..mavlink.messages import (
@@ -136,19 +136,7 @@ class WireItem:
         return hash(self.key())
 
 
-ITEM_FIELDS = (
-    "frame",
-    "command",
-    "current",
-    "autocontinue",
-    "param1",
-    "param2",
-    "param3",
-    "param4",
-    "x",
-    "y",
-    "z",
-)
+ITEM_FIELDS = tuple(f.name for f in fields(WireItem))
 """The MISSION_ITEM_INT fields a ``WireItem`` keeps (same names, same units)."""
 
 
