@@ -112,6 +112,11 @@ def main(argv: list[str] | None = None) -> int:
             heard = GroundTexts((settings.sysid, settings.compid))
             gcs = MissionClient(UdpLink.connect(*gcs_port.local_address), clock, tap=heard)
             if args.latency:
+                # Let the daemon read the vehicle and learn the MISSION_CURRENT baseline (1 Hz)
+                # first: an upload before that is noticed only by the poll (docs/daemon.md, Limits).
+                while daemon.stats.checks < 1 and time.monotonic() - start < DEADLINE_S:
+                    time.sleep(0.02)
+                time.sleep(1.2)
                 status = _measure(gcs, daemon, plan.mission, args.latency)
                 return status
             original = plan.mission
