@@ -1,51 +1,85 @@
 """Upload plus download of 1,000 mission items over loopback UDP: our client against MAVSDK.
 
-Run: ``python -m benchmarks --only transfer`` (``--quick`` for one repetition and no 20 % level;
-``--items N``, ``--loss 0,0.05,0.2``, ``--timeout S``, ``--flavour px4|ardupilot``).
+Run: ``python -m benchmarks --only transfer`` (``--quick``: 3 repeats, 0 % and 5 % loss, PX4;
+``--items N``, ``--loss 0,0.05,0.2``, ``--repeat N``, ``--lossy-repeat N``, ``--timeout S``,
+``--flavour px4,ardupilot``).
 
-One mock autopilot process (``quicknav-mav mock-autopilot``, PX4 flavour by default, MAVSDK's
-home ground; a process of its own so that it never competes with our client for the GIL, as
-MAVSDK's C++ threads do not either) serves two UDP ports: one for our ``MissionClient``, one for
-MAVSDK (``mavsdk`` 4.x, its C++ core through ctypes). The vehicle is cleared (MISSION_CLEAR_ALL)
-before every run. At a loss level the mock drops that fraction of the frames on every port in
-each direction (seeded ``--drop``), so both clients meet the same fault process. Both clients then use the same timeout for every
-step (``--timeout``, default 50 ms, the PX4 mock re-requests items at the same period) and
-MAVSDK's 5 retries, so the comparison is of the protocol machinery, not of timer settings.
-Without loss both run on their defaults (ours 1.5 s / 0.25 s, MAVSDK 0.5 s).
+One vehicle: a ``MockAutopilot`` in a spawned process of its own (so that it never competes
+with our client for the GIL, as MAVSDK's C++ threads do not either), with three UDP ports: one
+for our ``MissionClient``, one for MAVSDK (``mavsdk`` 4.x, its C++ core through ctypes), and a
+clean one for setting the vehicle up between runs. Before every run the vehicle is given the
+same old 1,000-item mission (untimed), so every run replaces a mission of the same size. At a
+loss level the vehicle drops that fraction of the frames on the two measured ports, in each
+direction (seeded ``FaultyLink``), so both clients meet the same fault process; both then use
+the same step timeout (``--timeout``, default 50 ms; the vehicle re-requests upload items at the
+same period) and, unless said otherwise, MAVSDK's fixed 5 retries. "Retries" are per item on
+download; on upload our client waits at least 3 of the firmware's own re-request periods for
+the vehicle (``link_peer.upload_config``), which at a 50 ms timeout is more than 5 timeouts,
+while MAVSDK gives up after 5 timeouts or 5 re-requests of one item. Without loss both run on
+their defaults.
 
-Measured, per client: wall time of upload + download of the same ``--items`` waypoints
-(``time.perf_counter``), median of the successful repetitions. Ours is timed as
-``upload(mission, verify=False)`` + ``download()``; its upload also reads the (empty) list on
-the vehicle first, which it keeps to restore on failure. "ours, verified" adds the read-back
-that our upload always does in the product; "ours, 10 retries" (lossy levels) is ours with twice
-MAVSDK's fixed retry count. Target: ours at least as fast as MAVSDK.
+What is timed (``time.perf_counter``), per run:
+
+* **MAVSDK**: ``upload_mission`` + ``download_mission``: two transfers.
+* **ours** (the same work): ``MissionClient.upload(mission, verify=False, original=old)``
+  (MISSION_COUNT, items on request, ACK: told what the vehicle holds, it reads nothing first,
+  and reads nothing back) + ``download()``, one attempt each (``attempts=1``,
+  ``download_attempts=1``), like MAVSDK. Target: at least as fast as MAVSDK.
+* **ours, verified upload**: ``MissionClient.upload(mission)`` as the product does it: read
+  the old list (kept for a restore), upload, read back and compare: three transfers.
+
+Each successful run's download is compared with what was sent (``compare_missions``); a run
+that returns a different list counts as a failure. Reported: successes, the median and range
+of the successful runs, the ratio of medians to MAVSDK's, and the vehicle process's CPU time
+per run (how much of each run is the mock's own work: it serves both clients alike).
+
+ArduPilot flavour: our client keeps 5 download requests outstanding (``download_window=5``,
+MAVProxy's window; ArduPilot answers every request on its own), which the benchmark passes in
+the config; PX4 gets one at a time, always.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import math
+import multiprocessing
+import os
 import platform
-import signal
-import socket
 import statistics
-import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from multiprocessing.connection import Connection
+from typing import Any
 
-from quicknav_mav.errors import QuicknavError
+from quicknav_mav.errors import LinkTimeout, QuicknavError
 from quicknav_mav.mavlink.client import MissionClient
 from quicknav_mav.mavlink.link import RealClock
 from quicknav_mav.mavlink.link_udp import UdpLink
 from quicknav_mav.mavlink.protocol import TransferConfig
-from quicknav_mav.mavlink.wire_items import Flavour, mission_to_wire
+from quicknav_mav.mavlink.verify import VerifyPolicy, compare_missions
+from quicknav_mav.mavlink.wire_items import Flavour, mission_from_wire, mission_to_wire
+from quicknav_mav.mission.model import Mission, MissionType
 from quicknav_mav.testing.reliability import make_mission
 
-PATIENT_RETRIES = 10
-"""MAVSDK's 5 retries per step are fixed; ours are a setting. This row shows what 10 buy."""
+DEFAULT_RETRIES = TransferConfig().retries  # the devguide's 5, MAVSDK's fixed count
+ARDUPILOT_WINDOW = 5
+
+
+def needed_retries(loss: float, items: int, *, success: float = 0.99) -> int:
+    """Retries per item for ``success`` probability of an upload plus download of ``items``.
+
+    Each try of an item is a request and its answer, both lost with probability ``loss``: it
+    fails with q = 1 - (1 - loss)^2. With r retries an item is lost for good with q^(r + 1),
+    so 2 * items of them all get through with (1 - q^(r + 1))^(2 * items).
+    """
+    q = 1 - (1 - loss) ** 2
+    if q <= 0:
+        return 0
+    per_item = 1 - success ** (1 / (2 * items))
+    return max(0, math.ceil(math.log(per_item) / math.log(q)) - 1)
 
 
 @dataclass
@@ -53,6 +87,7 @@ class Result:
     client: str
     loss: float
     times_s: list[float] = field(default_factory=list)
+    mock_cpu_s: list[float] = field(default_factory=list)
     failures: list[str] = field(default_factory=list)
 
     @property
@@ -60,164 +95,283 @@ class Result:
         return statistics.median(self.times_s) if self.times_s else None
 
 
-def _timed(action: Callable[[], None], result: Result) -> None:
+# -- the vehicle, in a process of its own -----------------------------------------------------
+
+
+def _vehicle(conn: Connection, flavour: str, capacity: int, loss: float, timeout_s: float) -> None:
+    """Child process: serve the mock autopilot on three ports until told to stop."""
+    from quicknav_mav.testing.autopilot import MockAutopilot
+    from quicknav_mav.testing.autopilot_items import Timeouts
+    from quicknav_mav.testing.autopilot_runner import AutopilotThread
+    from quicknav_mav.testing.faults import Faults, FaultyLink
+
+    logging.getLogger("quicknav_mav").setLevel(logging.ERROR)
+    clock = RealClock()
+    ports = [UdpLink.listen("127.0.0.1", 0) for _ in range(3)]
+    links: list[Any] = list(ports)
+    timeouts = None
+    if loss:
+        faults = Faults(drop=loss)
+        links[:2] = [
+            FaultyLink(p, clock, outbound=faults, inbound=faults, seed=1 + i) for i, p in enumerate(ports[:2])
+        ]
+        timeouts = Timeouts(item_retry_s=timeout_s, upload_timeout_s=20 * timeout_s)
+    mock = MockAutopilot(links, clock, flavour=flavour, capacity=capacity, timeouts=timeouts)
+    with AutopilotThread(mock):
+        conn.send([p.local_address[1] for p in ports])
+        while (command := conn.recv()) != "stop":
+            times = os.times()
+            conn.send(times.user + times.system if command == "cpu" else None)
+
+
+class Vehicle:
+    """The vehicle process: its ports (ours, MAVSDK's, setup) and its CPU time so far."""
+
+    def __init__(self, flavour: Flavour, capacity: int, loss: float, timeout_s: float) -> None:
+        context = multiprocessing.get_context("spawn")
+        self._conn, child = context.Pipe()
+        self._process = context.Process(
+            target=_vehicle, args=(child, flavour.value, capacity, loss, timeout_s), daemon=True
+        )
+        self._process.start()
+        if not self._conn.poll(30):
+            raise RuntimeError("the mock autopilot process did not start")
+        self.ours, self.mavsdk, self.setup = self._conn.recv()
+
+    def cpu_s(self) -> float:
+        self._conn.send("cpu")
+        return float(self._conn.recv())
+
+    def close(self) -> None:
+        self._conn.send("stop")
+        self._process.join(10)
+        if self._process.is_alive():  # pragma: no cover - a stuck child
+            self._process.kill()
+
+
+# -- one loss level ---------------------------------------------------------------------------
+
+
+def _client(link: UdpLink, config: TransferConfig, **options: Any) -> MissionClient:
+    return MissionClient(link, RealClock(), config=config, heartbeat_timeout_s=15.0, **options)
+
+
+def _drain(link: UdpLink) -> None:
+    """Drop what arrived between runs (heartbeats, a failed run's leftovers)."""
+    while True:
+        try:
+            link.recv(0.0)
+        except LinkTimeout:
+            return
+
+
+def _upload_only(client: MissionClient, mission: Mission, old: Mission) -> None:
+    """MISSION_COUNT, items on request, ACK: ``upload`` told what the vehicle holds, unverified."""
+    client.upload(mission, verify=False, original=old)
+
+
+def _load(client: MissionClient, old: Mission) -> None:
+    """Give the vehicle the old mission over the clean port (untimed; retried if busy)."""
+    for attempt in range(5):
+        try:
+            _upload_only(client, old, old)
+            return
+        except QuicknavError:
+            if attempt == 4:
+                raise
+            time.sleep(1.5)  # let a transfer a failed run left behind time out on the vehicle
+
+
+def run_level(flavour: Flavour, loss: float, *, items: int, repeat: int, timeout_s: float) -> list[Result]:
+    """Every client at one loss level, against one vehicle process, ``repeat`` rounds."""
+    from quicknav_mav.testing.mavsdk_peer import MavsdkGround, from_mavsdk, to_mavsdk
+
+    new, old = make_mission(items), make_mission(items, offset=7)
+    wire_new = mission_to_wire(new, flavour, target_system=1, target_component=1)
+    policy = VerifyPolicy.for_flavour(flavour)
+    base = TransferConfig(timeout_s=timeout_s, item_timeout_s=timeout_s) if loss else TransferConfig()
+    if flavour is Flavour.ARDUPILOT:
+        base = replace(base, download_window=ARDUPILOT_WINDOW)
+    patient = max(needed_retries(loss, items), DEFAULT_RETRIES)
+
+    def check(got: Mission) -> None:
+        differences = compare_missions(new, got, policy)
+        if differences:
+            raise RuntimeError(f"the list read back differs: {differences[0]}")
+
+    vehicle = Vehicle(flavour, items + 10, loss, timeout_s)
+    try:
+        setup_link = UdpLink.connect("127.0.0.1", vehicle.setup)
+        ours_link = UdpLink.connect("127.0.0.1", vehicle.ours)  # one socket: the vehicle answers it
+        setup = _client(setup_link, TransferConfig(), flavour=flavour)
+        once = {"attempts": 1, "download_attempts": 1}  # one upload and one download, as MAVSDK
+        same = _client(ours_link, base, flavour=flavour, **once)
+        more = _client(ours_link, replace(base, retries=patient), flavour=flavour, **once)
+        product = _client(
+            ours_link, replace(base, retries=patient if loss else DEFAULT_RETRIES), flavour=flavour
+        )
+        for client in (setup, same):
+            client.wait_heartbeat()
+        with MavsdkGround(
+            f"udpout://127.0.0.1:{vehicle.mavsdk}", timeout_s=timeout_s if loss else 0.5, discover_s=15.0
+        ) as gcs:
+            raw = to_mavsdk(wire_new)
+
+            def with_mavsdk() -> None:
+                gcs.mission.upload_mission(raw)
+                check(
+                    mission_from_wire(
+                        from_mavsdk(gcs.mission.download_mission()), flavour, MissionType.MISSION
+                    )
+                )
+
+            def same_work(client: MissionClient) -> Callable[[], None]:
+                def run() -> None:
+                    _upload_only(client, new, old)
+                    check(client.download())
+
+                return run
+
+            def verified() -> None:
+                report = product.upload(new)
+                assert report.verified and report.read_back is not None
+                check(report.read_back)
+
+            retries = f"{patient} retries" if loss else ""
+            runs: list[tuple[Callable[[], None], Result]] = [
+                (with_mavsdk, Result("MAVSDK" + (f", {DEFAULT_RETRIES} retries" if loss else ""), loss)),
+                (same_work(same), Result("ours" + (f", {DEFAULT_RETRIES} retries" if loss else ""), loss)),
+            ]
+            if loss and patient > DEFAULT_RETRIES:
+                runs.append((same_work(more), Result(f"ours, {retries}", loss)))
+            runs.append((verified, Result("ours, verified upload" + (f", {retries}" if loss else ""), loss)))
+            for round_ in range(repeat):
+                order = runs[round_ % len(runs) :] + runs[: round_ % len(runs)]  # no client always first
+                for action, result in order:
+                    _load(setup, old)
+                    _drain(ours_link)
+                    _timed(action, result, vehicle, settle_s=25 * timeout_s if loss else 0.5)
+        setup_link.close()
+        ours_link.close()
+    finally:
+        vehicle.close()
+    return [result for _, result in runs]
+
+
+def _timed(action: Callable[[], None], result: Result, vehicle: Vehicle, *, settle_s: float) -> None:
+    cpu = vehicle.cpu_s()
     start = time.perf_counter()
     try:
         action()
     except Exception as exc:  # noqa: BLE001 - MAVSDK raises its own error types; all are recorded
-        result.failures.append(f"{type(exc).__name__}: {str(exc)[:80]}")
+        elapsed = time.perf_counter() - start
+        result.failures.append(f"after {elapsed:.1f} s, {type(exc).__name__}: {str(exc)[:100]}")
+        time.sleep(settle_s)  # let the vehicle drop what the failed run left behind
         return
     result.times_s.append(time.perf_counter() - start)
+    result.mock_cpu_s.append(vehicle.cpu_s() - cpu)
 
 
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-        probe.bind(("127.0.0.1", 0))
-        return int(probe.getsockname()[1])
+# -- the report -------------------------------------------------------------------------------
 
 
-@contextmanager
-def _mock_process(
-    ports: Sequence[int], *, flavour: Flavour, items: int, loss: float, timeout_s: float
-) -> Iterator[None]:
-    """``quicknav-mav mock-autopilot`` in its own process, so it does not share our GIL."""
-    command = [sys.executable, "-m", "quicknav_mav", "-q", "mock-autopilot", "--flavour", flavour.value]
-    for port in ports:
-        command += ["--listen", f"udpin:127.0.0.1:{port}"]
-    command += ["--capacity", str(items + 10)]
-    if loss:
-        command += ["--drop", str(loss), "--seed", "1", "--item-retry", str(timeout_s)]
-        command += ["--upload-timeout", str(20 * timeout_s)]
-    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+def machine() -> str:
+    model = platform.processor() or platform.machine()
     try:
-        yield
-    finally:
-        proc.send_signal(signal.SIGTERM)
-        try:
-            proc.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.communicate()
-
-
-def run_level(loss: float, *, items: int, repeat: int, timeout_s: float, flavour: Flavour) -> list[Result]:
-    """Every client at one loss level, against one mock autopilot process."""
-    from quicknav_mav.testing.mavsdk_peer import MavsdkGround, to_mavsdk
-
-    clock = RealClock()
-    ours_port, mavsdk_port = _free_udp_port(), _free_udp_port()
-    mission = make_mission(items)
-    wire = mission_to_wire(mission, flavour, target_system=1, target_component=1)
-    config = TransferConfig(timeout_s=timeout_s, item_timeout_s=timeout_s) if loss else TransferConfig()
-    ours, verified, theirs = Result("ours", loss), Result("ours, verified", loss), Result("MAVSDK", loss)
-    patient = Result(f"ours, {PATIENT_RETRIES} retries", loss)
-    with _mock_process(
-        [ours_port, mavsdk_port], flavour=flavour, items=items, loss=loss, timeout_s=timeout_s
-    ):
-        link = UdpLink.connect("127.0.0.1", ours_port)
-        try:
-            mine = MissionClient(link, clock, config=config, heartbeat_timeout_s=15.0)
-            more = TransferConfig(
-                timeout_s=config.timeout_s, item_timeout_s=config.item_timeout_s, retries=PATIENT_RETRIES
+        with open("/proc/cpuinfo", encoding="utf-8") as info:
+            model = next(
+                (line.split(":", 1)[1].strip() for line in info if line.startswith("model name")), model
             )
-            patient_client = MissionClient(link, clock, flavour=flavour, config=more)
-            if mine.flavour is not flavour:
-                raise RuntimeError(f"the mock says it is {mine.flavour.value}, not {flavour.value}")
-            mavsdk_timeout = timeout_s if loss else 0.5
-            with MavsdkGround(
-                f"udpout://127.0.0.1:{mavsdk_port}", timeout_s=mavsdk_timeout, discover_s=15.0
-            ) as gcs:
-                raw = to_mavsdk(wire)
+    except OSError:
+        pass
+    return f"{platform.node()}: {os.cpu_count()} CPUs, {model}, {platform.system()}, Python {platform.python_version()}"
 
-                def with_mavsdk() -> None:
-                    gcs.mission.upload_mission(raw)
-                    gcs.mission.download_mission()
 
-                def with_ours(client: MissionClient, verify: bool) -> Callable[[], None]:
-                    def run() -> None:
-                        client.upload(mission, verify=verify)
-                        client.download()
-
-                    return run
-
-                runs = [
-                    (with_mavsdk, theirs),
-                    (with_ours(mine, False), ours),
-                    (with_ours(mine, True), verified),
-                ]
-                if loss:
-                    runs.append((with_ours(patient_client, False), patient))
-                for _ in range(repeat):
-                    for action, result in runs:
-                        mine.clear()  # every run starts from an empty vehicle
-                        _timed(action, result)
-        finally:
-            link.close()
-    return [ours, verified, patient, theirs] if loss else [ours, verified, theirs]
+def load() -> str:
+    try:
+        return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:  # pragma: no cover - not on every platform
+        return "load average unknown"
 
 
 def _fmt(seconds: float | None) -> str:
     return "failed" if seconds is None else f"{seconds:.3f}"
 
 
-def report(results: Sequence[Result], *, items: int, repeat: int, timeout_s: float, flavour: Flavour) -> str:
+def table(results: Sequence[Result]) -> list[str]:
     lines = [
-        f"upload + download of {items} items over loopback UDP, mock {flavour.value} autopilot, "
-        f"median of {repeat} run(s); lossy levels use a {timeout_s * 1000:.0f} ms timeout for both clients",
-        "",
-        "| loss each way | client | ok / runs | median s | ours / MAVSDK |",
-        "|---|---|---|---|---|",
+        "| loss each way | client | ok / runs | median s | range s | ours / MAVSDK | mock CPU s per run (share) |",
+        "|---|---|---|---|---|---|---|",
     ]
-    by_level: dict[float, dict[str, Result]] = {}
+    base = next((r.median_s for r in results if r.client.startswith("MAVSDK")), None)
     for r in results:
-        by_level.setdefault(r.loss, {})[r.client] = r
-    for loss, level in sorted(by_level.items()):
-        base = level["MAVSDK"].median_s
-        for name in ("ours", "ours, verified", f"ours, {PATIENT_RETRIES} retries", "MAVSDK"):
-            if name not in level:
-                continue
-            r = level[name]
-            ratio = (
-                "" if name == "MAVSDK" or base is None or r.median_s is None else f"{r.median_s / base:.2f}"
-            )
-            runs = len(r.times_s) + len(r.failures)
-            lines.append(
-                f"| {loss:.0%} | {name} | {len(r.times_s)} / {runs} | {_fmt(r.median_s)} | {ratio} |"
-            )
-    failures = [f"- {r.client} at {r.loss:.0%}: {f}" for r in results for f in r.failures]
-    if failures:
-        lines += ["", "Failures (each client's own error once its retries ran out):", *failures]
-    return "\n".join(lines)
+        runs = len(r.times_s) + len(r.failures)
+        ratio = (
+            ""
+            if r.client.startswith("MAVSDK") or base is None or r.median_s is None
+            else f"{r.median_s / base:.2f}"
+        )
+        spread = f"{min(r.times_s):.3f}-{max(r.times_s):.3f}" if r.times_s else ""
+        mock = ""
+        if r.mock_cpu_s and r.median_s:
+            cpu = statistics.median(r.mock_cpu_s)
+            mock = f"{cpu:.3f} ({cpu / r.median_s:.0%})"
+        lines.append(
+            f"| {r.loss:.0%} | {r.client} | {len(r.times_s)} / {runs} | {_fmt(r.median_s)} | {spread} | {ratio} | {mock} |"
+        )
+    return lines
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks --only transfer")
     parser.add_argument("--items", type=int, default=1000)
     parser.add_argument("--loss", default=None, help="comma-separated loss levels (default 0,0.05,0.2)")
-    parser.add_argument("--repeat", type=int, default=None, help="repetitions at 0 %% loss (default 3)")
+    parser.add_argument("--repeat", type=int, default=None, help="rounds at 0 %% loss (default 7)")
+    parser.add_argument("--lossy-repeat", type=int, default=None, help="rounds at a loss level (default 3)")
     parser.add_argument("--timeout", type=float, default=0.05, help="step timeout at lossy levels, s")
-    parser.add_argument("--flavour", choices=[f.value for f in Flavour], default="px4")
-    parser.add_argument("--quick", action="store_true", help="one repetition, no 20 %% level")
+    parser.add_argument("--flavour", default=None, help="px4, ardupilot or both (default px4,ardupilot)")
+    parser.add_argument("--quick", action="store_true", help="3 rounds, 0 and 5 %% loss, PX4 only")
     args, _ = parser.parse_known_args(argv)
     logging.getLogger("quicknav_mav").setLevel(logging.ERROR)  # retries are expected at loss
     levels = [float(x) for x in (args.loss or ("0,0.05" if args.quick else "0,0.05,0.2")).split(",")]
-    flavour = Flavour(args.flavour)
-    results: list[Result] = []
+    flavours = [Flavour(f) for f in (args.flavour or ("px4" if args.quick else "px4,ardupilot")).split(",")]
+    repeat = args.repeat or (3 if args.quick else 7)
+    lossy_repeat = args.lossy_repeat or (1 if args.quick else 3)
     print(f"command: python -m benchmarks --only transfer {' '.join(argv or [])}".rstrip())
-    print(f"machine: {platform.node()}, {platform.machine()}, Python {platform.python_version()}")
-    for loss in levels:
-        repeat = args.repeat or (1 if args.quick else 3)
-        if loss:
-            repeat = 1
-        try:
-            results += run_level(
-                loss, items=args.items, repeat=repeat, timeout_s=args.timeout, flavour=flavour
+    print(f"machine: {machine()}")
+    print(
+        f"upload + download of {args.items} items over loopback UDP; {repeat} rounds without loss, "
+        f"{lossy_repeat} per loss level; lossy levels: a {args.timeout * 1000:.0f} ms step timeout for "
+        "both clients and the vehicle's re-requests"
+    )
+    for flavour in flavours:
+        results: list[Result] = []
+        for loss in levels:
+            before = load()
+            try:
+                results += run_level(
+                    flavour,
+                    loss,
+                    items=args.items,
+                    repeat=lossy_repeat if loss else repeat,
+                    timeout_s=args.timeout,
+                )
+            except (QuicknavError, ImportError, TimeoutError, RuntimeError) as exc:
+                print(f"{flavour.value} at {loss:.0%} loss: could not run: {exc}")
+                return 1
+            print(f"{flavour.value}, {loss:.0%} loss: {before} before, {load()} after", flush=True)
+        print(
+            f"\n{flavour.value} mock autopilot"
+            + (
+                f" (ours with a download window of {ARDUPILOT_WINDOW})"
+                if flavour is Flavour.ARDUPILOT
+                else ""
             )
-        except (QuicknavError, ImportError, TimeoutError, RuntimeError) as exc:
-            print(f"loss {loss:.0%}: could not run: {exc}")
-            return 1
-    repeat = args.repeat or (1 if args.quick else 3)
-    print(report(results, items=args.items, repeat=repeat, timeout_s=args.timeout, flavour=flavour))
+        )
+        print("\n".join(table(results)))
+        failures = [f"- {r.client} at {r.loss:.0%}: {f}" for r in results for f in r.failures]
+        if failures:
+            print("\nFailures (each client's own error once its retries ran out):", *failures, sep="\n")
     return 0
 
 
