@@ -303,8 +303,9 @@ def table(results: Sequence[Result]) -> list[str]:
         "| loss each way | client | ok / runs | median s | range s | ours / MAVSDK | mock CPU s per run (share) |",
         "|---|---|---|---|---|---|---|",
     ]
-    base = next((r.median_s for r in results if r.client.startswith("MAVSDK")), None)
+    mavsdk = {r.loss: r.median_s for r in results if r.client.startswith("MAVSDK")}
     for r in results:
+        base = mavsdk.get(r.loss)
         runs = len(r.times_s) + len(r.failures)
         ratio = (
             ""

@@ -287,12 +287,6 @@ class ClearMachine(Machine):
         self.deadline = now + self.config.timeout_s
         return Step(send=(self._clear(),), deadline=self.deadline)
 
-    def _saw_a_copy(self) -> None:
-        """A copy of an item we have: this link delays or duplicates, so it may reorder."""
-        self.link_reorders = True
-        if self._window == 1:
-            self.timer.fix(self.config.item_timeout_s)
-
     def _on_ack(self, ack: MissionAck, now: float) -> Step:
         if ack.result == MissionResult.ACCEPTED:
             return self._finish(progress=(0, 0))
