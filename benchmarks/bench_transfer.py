@@ -1,6 +1,7 @@
 """Upload plus download of 1,000 mission items over loopback UDP: our client against MAVSDK.
 
-Run: ``python -m benchmarks --only transfer`` (``--quick``: 3 repeats, 0 % and 5 % loss, PX4;
+Run: ``python -m benchmarks --only transfer`` (about 20 min; ``--quick``: under a minute, 3 rounds
+without loss and 1 at 5 %, PX4 only;
 ``--items N``, ``--loss 0,0.05,0.2``, ``--repeat N``, ``--lossy-repeat N``, ``--timeout S``,
 ``--flavour px4,ardupilot``).
 
