@@ -6,7 +6,7 @@ import math
 import random
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as pymav
 
@@ -198,20 +198,28 @@ def test_unknown_message_id_is_skipped_whole() -> None:
     seed=st.integers(0, 2**32 - 1),
     chunk=st.integers(1, 64),
 )
+@example(seed=30734688, chunk=1)  # truncated seq 22 completed by the noise that follows
 def test_scanner_survives_random_corruption(seed: int, chunk: int) -> None:
     rng = random.Random(seed)
     frames = _frames(40)
     stream = bytearray()
-    intact: list[int] = []
-    for seq, frame in enumerate(frames):
+    starts: list[int] = []
+    for frame in frames:
         fate = rng.random()
         if fate < 0.15:
             stream += bytes(rng.randrange(256) for _ in range(rng.randrange(1, 40)))
+        starts.append(len(stream))
         if fate > 0.9:
             stream += frame[: rng.randrange(1, len(frame))]  # truncated
             continue
         stream += frame
-        intact.append(seq)
+    # A frame is intact when its bytes are all there. Now and then the noise after a truncated
+    # frame begins with exactly the bytes it lost: that frame is whole again, and must count.
+    intact = [
+        seq
+        for seq, (frame, at) in enumerate(zip(frames, starts, strict=True))
+        if stream[at : at + len(frame)] == frame
+    ]
     codec = MavCodec(255, 190)
     got: list[int] = []
     for start in range(0, len(stream), chunk):
