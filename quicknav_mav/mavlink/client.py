@@ -49,9 +49,10 @@ from ..errors import (
 from ..mission.model import Mission, MissionItem, MissionType
 from .codec import ParseStats
 from .connection import MavConnection, PacketTap
+from .frames import FramePeek
 from .link import Clock, Link
-from .link_peer import AutopilotLink, upload_config
-from .messages import Heartbeat, MissionAck, MissionItemInt, MissionResult
+from .link_peer import AutopilotLink, download_config, upload_config
+from .messages import Heartbeat, Message, MissionAck, MissionItemInt, MissionResult
 from .outcome import FINAL_RESULTS, UploadReport, is_transient, with_note
 from .protocol import TIMEOUT, ClearMachine, DownloadMachine, Machine, Step, TransferConfig, UploadMachine
 from .signing import LinkSigning
@@ -146,6 +147,12 @@ class MissionClient:
         self._flavour = flavour
         self._verify_policy = verify_policy
         self.retries = 0
+        self.last_download_opaque_id = 0
+        """The plan id in the MISSION_COUNT of the last successful download (PX4's CRC32 of the
+        plan, ``MISSION_CURRENT.mission_id``'s value; 0 when the autopilot sends none)."""
+        self.early_unconfirmed = 0
+        """Answers sent before decoding (``Machine.early_reply``) that ``handle`` then did not
+        send: always 0 unless a machine's prediction is wrong (the tests check it)."""
 
     # -- connection state ----------------------------------------------------------------
 
@@ -191,34 +198,65 @@ class MissionClient:
 
     # -- running a machine ---------------------------------------------------------------
 
-    def _apply(self, step: Step, phase: str) -> Step:
+    def _apply(self, step: Step, phase: str, sent: Message | None = None) -> Step:
+        """Send what ``step`` says (except ``sent``, already sent early) and report progress."""
         for message in step.send:
+            if message is sent:
+                sent = None
+                continue
             self.connection.send(message)
         if step.progress is not None and self.progress is not None:
             self.progress(phase, *step.progress)
         return step
 
     def _run(self, machine: Machine, start: Step, phase: str) -> None:
+        autopilot = self.autopilot
+        early: list[Message] = []
+
+        def react(peek: FramePeek) -> Message | None:
+            # The item or request the vehicle just sent is answered before it is decoded: the
+            # vehicle waits for nothing but us, and the decoding and bookkeeping below then
+            # overlap with its handling of the answer.
+            if not autopilot.peek_accepts(peek):
+                return None
+            reply = machine.early_reply(peek.kind, peek.seq, peek.mission_type)
+            if reply is not None:
+                early.append(reply)
+            return reply
+
         step = self._apply(start, phase)
         while not step.done:
+            # Encode the answer to the message we most likely get next while the vehicle works.
+            self.connection.prepare(machine.likely_reply())
             assert step.deadline is not None
             remaining = step.deadline - self.clock.monotonic()
             if remaining <= 0:
                 step = self._apply(machine.handle(TIMEOUT, self.clock.monotonic()), phase)
                 continue
             try:
-                batch = self.connection.recv(remaining)
+                batch = self.connection.recv(remaining, react)
             except LinkTimeout:
                 continue  # the deadline check above fires the timeout
+            sent = early.pop() if early else None
             for message in batch:
-                if self.autopilot.accept(message):
-                    step = self._apply(machine.handle(message, self.clock.monotonic()), phase)
+                if autopilot.accept(message):
+                    step = machine.handle(message, self.clock.monotonic())
+                    if sent is not None and not (step.send and step.send[0] is sent):
+                        self._unconfirmed(sent)
+                    step = self._apply(step, phase, sent)
+                    sent = None
                     if step.done:
                         break
+            if sent is not None:
+                self._unconfirmed(sent)
         self.retries += machine.total_retries
         if step.error is not None:
             hint = self.autopilot.signing_hint() if isinstance(step.error, TransferTimeout) else ""
             raise with_note(step.error, hint) if hint else step.error
+
+    def _unconfirmed(self, sent: Message) -> None:
+        self.early_unconfirmed += 1
+        log.warning("sent %s before decoding, but the transfer did not confirm it", type(sent).__name__)
 
     def _targets(self) -> dict[str, int]:
         return {"target_system": self.target_system, "target_component": self.target_component}
@@ -239,8 +277,9 @@ class MissionClient:
         """
         flavour = self.flavour
         self.autopilot.require_mavlink2(mission_type, "download")
+        config = download_config(self.config, flavour)
         for attempt in range(1, self.download_attempts + 1):
-            machine = DownloadMachine(int(mission_type), config=self.config, **self._targets())
+            machine = DownloadMachine(int(mission_type), config=config, **self._targets())
             try:
                 self._run(machine, machine.start(self.clock.monotonic()), phase)
             except RemoteProtocolError as exc:
@@ -249,6 +288,7 @@ class MissionClient:
                 log.info("%s attempt %d of %d: %s", phase, attempt, self.download_attempts, exc)
                 self.autopilot.settle(self.config.timeout_s)
                 continue
+            self.last_download_opaque_id = machine.opaque_id
             return mission_from_wire(machine.items, flavour, mission_type)
         raise AssertionError("unreachable")  # pragma: no cover
 
@@ -318,7 +358,8 @@ class MissionClient:
         except RemoteProtocolError as exc:
             raise self._recover(original, exc, flavour) from exc
         return UploadReport(
-            mission_type=mission_type, items=len(mission.items), attempts=attempts, verified=verify,
+            mission_type=mission_type, items=len(mission.items), attempts=attempts,
+            verified=read_back is not None,
             opaque_id=opaque_id, original=original, read_back=read_back, flavour=flavour,
         )  # fmt: skip
 
@@ -336,14 +377,28 @@ class MissionClient:
     ) -> tuple[int, int, Mission | None]:
         """Upload (and read back) until it works: (attempts used, opaque id, read-back).
 
-        Raises the last attempt's error; DENIED and results a retry cannot change at once.
+        The read-back is None with ``verify=False``, unless ArduPilot's final ACK was lost and
+        the read-back is what showed the upload complete. Raises the last attempt's error;
+        DENIED and results a retry cannot change at once.
         """
         acked_again = False
         for attempt in range(1, self.attempts + 1):
             try:
-                opaque_id = self._upload_once(wire, expected.mission_type)
+                machine = UploadMachine(
+                    wire,
+                    int(expected.mission_type),
+                    config=upload_config(self.config, flavour),
+                    **self._targets(),
+                )
+                try:
+                    self._upload_once(machine)
+                except TransferTimeout as exc:
+                    read_back = self._read_back_after_lost_ack(machine, exc, expected, flavour)
+                    if read_back is None:
+                        raise
+                    return attempt, 0, read_back
                 read_back = self._verify(expected, flavour) if verify else None
-                return attempt, opaque_id, read_back
+                return attempt, machine.opaque_id, read_back
             except MissionResultError as exc:
                 log.info("upload attempt %d of %d: %s", attempt, self.attempts, exc)
                 # ERROR before the first item was asked for is PX4's "busy" (its previous
@@ -372,12 +427,27 @@ class MissionClient:
     def _download_ack(self, mission_type: MissionType) -> MissionAck:
         return MissionAck(result=MissionResult.ACCEPTED, mission_type=int(mission_type), **self._targets())
 
-    def _upload_once(self, wire: tuple[MissionItemInt, ...], mission_type: MissionType) -> int:
-        machine = UploadMachine(
-            wire, int(mission_type), config=upload_config(self.config, self.flavour), **self._targets()
-        )
+    def _upload_once(self, machine: UploadMachine) -> None:
         self._run(machine, machine.start(self.clock.monotonic()), "upload")
-        return machine.opaque_id
+
+    def _read_back_after_lost_ack(
+        self, machine: UploadMachine, error: TransferTimeout, expected: Mission, flavour: Flavour
+    ) -> Mission | None:
+        """After ArduPilot's final ACK was lost: the read-back, if it shows the upload complete.
+
+        ArduPilot sends the final MISSION_ACK once and cannot be asked for it again (a repeated
+        item after the upload gets ERROR), but it wrote every item in place as it accepted it:
+        when every item was sent and the list reads back as uploaded, the upload is done, and
+        this read-back is the verification. None (try again) otherwise.
+        """
+        if flavour is not Flavour.ARDUPILOT or not machine.all_sent:
+            return None
+        log.info("%s; reading the list back to see whether the upload completed", error)
+        try:
+            return self._verify(expected, flavour)
+        except RemoteProtocolError as exc:
+            log.info("the upload did not complete: %s", exc)
+            return None
 
     def _policy(self, flavour: Flavour) -> VerifyPolicy:
         return self._verify_policy or VerifyPolicy.for_flavour(flavour)

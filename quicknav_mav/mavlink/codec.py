@@ -30,7 +30,6 @@ ArduPilot/PX4 numbering in ``wire_items`` (re-exported here).
 
 from __future__ import annotations
 
-import binascii
 import struct
 from dataclasses import dataclass
 from typing import Any
@@ -39,6 +38,7 @@ from pymavlink.dialects.v20 import ardupilotmega as dialect
 
 from ..errors import LocalProtocolError
 from .codec_messages import FAST_DECODERS, V1_BASE_LEN, fast_encode, from_pymavlink, to_pymavlink
+from .frames import V1_MARKER, V2_MARKER, FramePeek, crc16_mcrf4xx, find_marker, frame_length, peek_frame
 from .messages import Message
 from .wire_items import (
     Flavour,
@@ -53,6 +53,7 @@ from .wire_items import (
 
 __all__ = [
     "Flavour",
+    "FramePeek",
     "MavCodec",
     "crc16_mcrf4xx",
     "ParseStats",
@@ -67,25 +68,11 @@ __all__ = [
     "shortest_f32",
 ]
 
-_V1 = 0xFE
-_V2 = 0xFD
-_SIGNED = 0x01
-_SIGNATURE_LEN = 13
+_V1 = V1_MARKER
+_V2 = V2_MARKER
 _V2_HEADER = struct.Struct("<BBBBBBBHB")  # marker, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _V1_HEADER = struct.Struct("<BBBBBB")  # marker, len, seq, sys, comp, msgid
 _CRC = struct.Struct("<H")
-_REVERSED = bytes(int(f"{i:08b}"[::-1], 2) for i in range(256))  # each byte's bits reversed
-
-
-def crc16_mcrf4xx(data: bytes | bytearray, crc_extra: int) -> int:
-    """MAVLink's X.25 checksum (CRC-16/MCRF4XX) of ``data`` followed by the CRC_EXTRA byte.
-
-    CRC-16/MCRF4XX is CRC-CCITT (``binascii.crc_hqx``, polynomial 0x1021) with reflected input
-    and output and initial value 0xFFFF (its own reflection): reversing the bits of every input
-    byte, and then of the 16-bit result, turns one into the other, at C speed.
-    """
-    crc = binascii.crc_hqx(data.translate(_REVERSED) + _REVERSED[crc_extra : crc_extra + 1], 0xFFFF)
-    return (_REVERSED[crc & 0xFF] << 8) | _REVERSED[crc >> 8]
 
 
 @dataclass(slots=True)
@@ -105,50 +92,32 @@ class ParseStats:
     unknown: int = 0
 
 
-def frame_length(buf: bytes | bytearray, start: int) -> int | None:
-    """Total length of the frame whose marker is at ``buf[start]``, from its header.
-
-    Returns None when the header is not complete yet, -1 when it is impossible (bad flags).
-    """
-    if len(buf) - start < 3:
-        return None
-    if buf[start] == _V1:
-        return 6 + buf[start + 1] + 2
-    flags = buf[start + 2]
-    if flags & ~_SIGNED:
-        return -1
-    return 10 + buf[start + 1] + 2 + (_SIGNATURE_LEN if flags & _SIGNED else 0)
-
-
-def find_marker(buf: bytes | bytearray, start: int) -> int:
-    """Index of the next MAVLink 1 or 2 start marker at or after ``start``, or -1."""
-    return _find_marker(buf, start)
-
-
-def _find_marker(buf: bytes | bytearray, start: int) -> int:
-    v1 = buf.find(_V1, start)
-    v2 = buf.find(_V2, start)
-    if v1 < 0:
-        return v2
-    if v2 < 0:
-        return v1
-    return min(v1, v2)
-
-
 class MavCodec:
     """Encoder and frame scanner for one link: our messages in and out as MAVLink bytes.
 
     Args:
         source_system: our system id, stamped on every frame we send.
         source_component: our component id.
-        mavlink1: send MAVLink 1 frames (for peers that only speak version 1).
+        mavlink1: send MAVLink 1 frames (for peers that only speak version 1); settable later
+            through ``mavlink1``: the frames' sequence number runs on across a switch.
     """
 
     def __init__(self, source_system: int, source_component: int, *, mavlink1: bool = False) -> None:
         self._mav = dialect.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
         self._mavlink1 = mavlink1
         self._buf = bytearray()
+        # The next frame, encoded ahead (``prepare``): (message, frame seq, MAVLink 1?, bytes).
+        self._ready: tuple[Message, int, bool, bytes] | None = None
         self.stats = ParseStats()
+
+    @property
+    def mavlink1(self) -> bool:
+        """True while frames are sent as MAVLink 1 (reading always understands both versions)."""
+        return self._mavlink1
+
+    @mavlink1.setter
+    def mavlink1(self, value: bool) -> None:
+        self._mavlink1 = bool(value)
 
     @property
     def source_system(self) -> int:
@@ -172,13 +141,38 @@ class MavCodec:
             LocalProtocolError: a field does not fit its wire type, or the message is unknown.
         """
         mav = self._mav
-        try:
-            fast = None if mav.signing.sign_outgoing else fast_encode(message)
-            frame = self._pack(message) if fast is None else self._frame(*fast)
-        except (struct.error, dialect.MAVError, TypeError, ValueError, OverflowError, AttributeError) as exc:
-            raise LocalProtocolError(f"cannot encode {_describe(message)}: {exc}") from exc
+        ready = self._ready
+        if ready is not None and ready[0] is message and ready[1] == mav.seq and ready[2] == self._mavlink1:
+            frame = ready[3]
+        else:
+            frame = self._encode(message)
+        self._ready = None
         mav.seq = (mav.seq + 1) % 256
         return frame
+
+    def prepare(self, message: Message) -> None:
+        """Encode ``message`` now, as the next frame to send, so that sending it later is a lookup.
+
+        ``encode`` returns these bytes if it is given this very object (identity) as the next
+        message; anything else sent first (a HEARTBEAT) changes the frame sequence number, and
+        the prepared frame is dropped. Nothing is prepared while signing is on (a signature
+        holds the time it is made). A message that cannot be encoded is left for ``encode`` to
+        refuse.
+        """
+        if self._mav.signing.sign_outgoing:
+            return
+        try:
+            frame = self._encode(message)
+        except LocalProtocolError:
+            return
+        self._ready = (message, self._mav.seq, self._mavlink1, frame)
+
+    def _encode(self, message: Message) -> bytes:
+        try:
+            fast = None if self._mav.signing.sign_outgoing else fast_encode(message)
+            return self._pack(message) if fast is None else self._frame(*fast)
+        except (struct.error, dialect.MAVError, TypeError, ValueError, OverflowError, AttributeError) as exc:
+            raise LocalProtocolError(f"cannot encode {_describe(message)}: {exc}") from exc
 
     def _frame(self, msgid: int, crc_extra: int, payload: bytes, v1_length: int) -> bytes:
         """An unsigned frame around ``payload``, byte for byte what pymavlink would send."""
@@ -209,6 +203,17 @@ class MavCodec:
 
     # -- decoding ------------------------------------------------------------------------
 
+    def peek(self, data: bytes) -> FramePeek | None:
+        """Sender, target, seq and mission type of a datagram that is one good transfer frame.
+
+        None for anything else, and always while signing is on (pymavlink must check the
+        signature first). A peeked datagram decodes (``feed``) to exactly one message with
+        these fields; ``frames.peek_frame`` says which messages qualify.
+        """
+        if self._mav.signing.secret_key is not None or self._buf:
+            return None
+        return peek_frame(data)
+
     def feed(self, data: bytes) -> list[Message]:
         """Scan ``data`` (appended to what is left from earlier calls) for complete frames.
 
@@ -228,7 +233,7 @@ class MavCodec:
         out: list[tuple[Message, bytes]] = []
         pos = 0
         while True:
-            start = _find_marker(buf, pos)
+            start = find_marker(buf, pos)
             if start < 0:
                 self.stats.skipped_bytes += len(buf) - pos
                 pos = len(buf)
@@ -342,7 +347,7 @@ class MavCodec:
         limit = end if before is None else before
         probe = start + 1
         while True:
-            candidate = _find_marker(buf, probe)
+            candidate = find_marker(buf, probe)
             if candidate < 0 or candidate >= limit:
                 return None
             length = self._frame_length(buf, candidate)

@@ -46,7 +46,15 @@ from .messages import (
 )
 from .wire_items import float_to_wire_int, wire_int_to_float
 
-__all__ = ["FAST_DECODERS", "FastDecoder", "V1_BASE_LEN", "fast_encode", "from_pymavlink", "to_pymavlink"]
+__all__ = [
+    "FAST_DECODERS",
+    "FastDecoder",
+    "PEEK_LAYOUTS",
+    "V1_BASE_LEN",
+    "fast_encode",
+    "from_pymavlink",
+    "to_pymavlink",
+]
 
 # Extension layouts pymavlink's dialect does not know (wire order: base fields by size, then
 # extensions in XML order). Payloads shorter than these are zero-padded, as MAVLink 2 trims.
@@ -387,3 +395,13 @@ FAST_DECODERS: dict[int, FastDecoder] = {
     _ID_CLEAR: (_CRC_CLEAR, _TARGETS_TYPE.size, _targets_type(MissionClearAll)),
 }
 """Fast decoders by message id, for unsigned frames (signed ones go through pymavlink)."""
+
+PEEK_LAYOUTS: dict[int, tuple[type[Message], int, int, int, int]] = {
+    _ID_ITEM_INT: (MissionItemInt, _CRC_ITEM_INT, 28, 32, 37),
+    _ID_REQUEST_INT: (MissionRequest, _CRC_REQUEST_INT, 0, 2, 4),
+    _ID_REQUEST: (MissionRequest, _CRC_REQUEST, 0, 2, 4),
+}
+"""For ``frames.peek_frame``: message id -> (the class it decodes to, CRC_EXTRA, payload offsets
+of seq (uint16), target_system (target_component follows) and mission_type). The legacy float
+MISSION_ITEM is left out: its decode can refuse a value (``float_to_wire_int``), and a peeked
+frame must always decode."""

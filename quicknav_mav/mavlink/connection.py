@@ -6,29 +6,43 @@ Both ends use it: the transfer client and the daemon. ``recv`` returns a non-emp
 decoded messages or raises ``LinkTimeout`` when the deadline passes on the link's clock; bad
 bytes (and, with signing, refused frames) never reach the caller: they are counted in ``stats``.
 
-MAVLink 1 and 2 frames are always read. What is sent follows ``mavlink1``, which may change at
-any time (the client switches to MAVLink 1 when the autopilot speaks it); the sequence number
-runs on across a switch. With ``signing`` every MAVLink 2 frame sent is signed and incoming
-frames are checked with the link's shared ``LinkSigning`` (MAVLink 1 frames cannot be signed).
+MAVLink 1 and 2 frames are always read. What is sent follows ``mavlink1`` (the codec's), which
+may change at any time (the client switches to MAVLink 1 when the autopilot speaks it); the
+sequence number runs on across a switch. With ``signing`` every MAVLink 2 frame sent is signed
+and incoming frames are checked with the link's shared ``LinkSigning`` (MAVLink 1 frames cannot
+be signed).
+
+**Answering before decoding.** ``recv(timeout_s, react=...)`` hands a datagram that is one good
+transfer frame (an item or an item request, see ``frames.peek_frame``) to ``react`` as a
+``FramePeek`` before decoding it; a message ``react`` returns is sent at once, and the datagram
+is decoded afterwards. The transfer client answers the vehicle this way (the next request, the
+item asked for) while the vehicle has nothing to do but wait, and decodes and books the message
+while the vehicle handles the answer. A tap still records the received frame before the answer.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Protocol
 
 from ..errors import LinkTimeout
 from .codec import MavCodec, ParseStats
+from .frames import FramePeek
 from .link import Clock, Link
 from .messages import Message
 from .signing import LinkSigning, is_signed_frame
 
-__all__ = ["MavConnection", "PacketTap"]
+__all__ = ["MavConnection", "PacketTap", "Reaction"]
 
 
 class PacketTap(Protocol):
     """Something that records every frame sent and received (``tlog.TlogWriter``)."""
 
     def record(self, frame: bytes, *, outgoing: bool) -> None: ...
+
+
+Reaction = Callable[[FramePeek], Message | None]
+"""Given a peeked transfer frame, the message to send at once (or None), before it is decoded."""
 
 
 class MavConnection:
@@ -58,17 +72,22 @@ class MavConnection:
     ) -> None:
         self.link = link
         self.clock = clock
-        self.codec = MavCodec(source_system, source_component)
-        # A second encoder for MAVLink 1, so the version can change without touching the codec.
-        self._codec_v1 = MavCodec(source_system, source_component, mavlink1=True)
-        self.mavlink1 = mavlink1
+        self.codec = MavCodec(source_system, source_component, mavlink1=mavlink1)
         self.tap = tap
         self.signing = signing
         self.signed_received = 0
         """Signed frames received and accepted (without ``signing``: signed frames not checked)."""
         if signing is not None:
             signing.attach(self.codec)
-            signing.attach(self._codec_v1)
+
+    @property
+    def mavlink1(self) -> bool:
+        """True while we send MAVLink 1 frames."""
+        return self.codec.mavlink1
+
+    @mavlink1.setter
+    def mavlink1(self, value: bool) -> None:
+        self.codec.mavlink1 = value
 
     @property
     def stats(self) -> ParseStats:
@@ -82,34 +101,48 @@ class MavConnection:
             LocalProtocolError: the message cannot be encoded.
             LinkClosed, LinkError: the transport failed.
         """
-        if self.mavlink1:
-            encoder, other = self._codec_v1, self.codec
-        else:
-            encoder, other = self.codec, self._codec_v1
-        encoder.mavlink_instance.seq = other.mavlink_instance.seq  # one sequence across versions
-        frame = encoder.encode(message)
-        other.mavlink_instance.seq = encoder.mavlink_instance.seq
+        frame = self.codec.encode(message)
         self.link.send(frame)
         if self.tap is not None:
             self.tap.record(frame, outgoing=True)
 
-    def recv(self, timeout_s: float) -> list[Message]:
+    def prepare(self, message: Message | None) -> None:
+        """Encode ``message`` now as the next frame to send (``MavCodec.prepare``); None: nothing."""
+        if message is not None:
+            self.codec.prepare(message)
+
+    def recv(self, timeout_s: float, react: Reaction | None = None) -> list[Message]:
         """The next batch of messages, waiting at most ``timeout_s`` seconds.
+
+        Args:
+            timeout_s: how long to wait, seconds of the link's clock.
+            react: called with a ``FramePeek`` for a datagram that is one good transfer frame,
+                before it is decoded; the message it returns, if any, is sent at once.
 
         Raises:
             LinkTimeout: no complete message arrived in time.
             LinkClosed: the link is closed.
         """
         deadline = self.clock.monotonic() + max(timeout_s, 0.0)
+        codec = self.codec
         while True:
             remaining = deadline - self.clock.monotonic()
             chunk = self.link.recv(max(remaining, 0.0))
-            frames = self.codec.feed_frames(chunk)
+            tapped = False
+            if react is not None:
+                peek = codec.peek(chunk)
+                reply = None if peek is None else react(peek)
+                if reply is not None:
+                    if self.tap is not None:
+                        self.tap.record(chunk, outgoing=False)  # the request before its answer
+                        tapped = True
+                    self.send(reply)
+            frames = codec.feed_frames(chunk)
             if frames:
                 for _, frame in frames:
                     if is_signed_frame(frame):
                         self.signed_received += 1
-                    if self.tap is not None:
+                    if self.tap is not None and not tapped:
                         self.tap.record(frame, outgoing=False)
                 return [message for message, _ in frames]
             if self.clock.monotonic() >= deadline:

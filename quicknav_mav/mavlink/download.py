@@ -9,8 +9,8 @@ retries:
   send MISSION_ACK(ACCEPTED) and are done, otherwise we request seq 0. No answer within
   ``timeout_s``: the REQUEST_LIST is sent again, up to ``retries`` times.
 * RECEIVING: we request items with MISSION_REQUEST_INT, in seq order, ``download_window`` at a
-  time (1 by default: one request, its item, the next request; ArduPilot takes 5, see
-  ``TransferConfig``). An item we asked for and do not have yet (MISSION_ITEM_INT, or the legacy
+  time (1 unless told: one request, its item, the next request; the client gives ArduPilot 5,
+  see ``TransferConfig`` and ``link_peer.download_config``). An item we asked for and do not have yet (MISSION_ITEM_INT, or the legacy
   float MISSION_ITEM) is kept and the next unrequested seq asked for; after the last we send
   MISSION_ACK(ACCEPTED). An item we have already is a duplicate and is ignored; one we did not
   ask for is ignored too (ArduPilot pushes seq 0 when home moves). A request whose item does
@@ -37,6 +37,7 @@ from __future__ import annotations
 
 from ..errors import LocalProtocolError, RemoteProtocolError, TransferTimeout
 from .messages import (
+    Message,
     MissionAck,
     MissionClearAll,
     MissionCount,
@@ -107,10 +108,11 @@ class DownloadMachine(Machine):
         self.timer = RetryTimer(self.config.min_item_timeout_s, self.config.item_timeout_s)
         self.link_reorders = False
         self._next_seq = 0  # the lowest seq never requested
-        self._window = self.config.download_window
+        self._window = self.config.download_window or 1
         # Outstanding requests: seq -> [first sent, retries so far, due]; in request order.
         self._pending: dict[int, list[float]] = {}
         self._started_at = 0.0
+        self._early: MissionRequest | None = None  # announced by ``early_reply``, not booked yet
 
     @property
     def items(self) -> tuple[MissionItemInt, ...]:
@@ -125,12 +127,39 @@ class DownloadMachine(Machine):
         return MissionRequestList(mission_type=self.mission_type, **self._targets())
 
     def _request(self, seq: int) -> MissionRequest:
+        early = self._early
+        if early is not None and early.seq == seq:
+            self._early = None
+            return early  # already sent by the driver (``early_reply``)
         return MissionRequest(
             target_system=self.target_system,
             target_component=self.target_component,
             seq=seq,
             mission_type=self.mission_type,
         )
+
+    def early_reply(self, kind: type[Message], seq: int, mission_type: int) -> Message | None:
+        """The request that item ``seq`` arriving will send (``_on_item``), if any.
+
+        An item we asked for and do not have frees one place in the window, which the next
+        unrequested seq takes; the last item is answered with the final ACK instead, and an
+        item we did not ask for (or have already) with nothing.
+        """
+        if kind is not MissionItemInt or mission_type != self.mission_type or seq not in self._pending:
+            return None
+        return self.likely_reply()
+
+    def likely_reply(self) -> MissionRequest | None:
+        """The request that the next item we asked for will send (items come in request order)."""
+        count = self.count
+        pending = self._pending
+        if self.state is not State.RECEIVING or count is None or not pending or self.done_count + 1 >= count:
+            return None
+        following = self._next_seq
+        if following >= count or len(pending) - 1 >= self._window:
+            return None
+        self._early = self._request(following)
+        return self._early
 
     def _ack(self, result: int) -> MissionAck:
         return MissionAck(result=result, mission_type=self.mission_type, **self._targets())

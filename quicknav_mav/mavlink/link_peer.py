@@ -15,7 +15,10 @@ what its HEARTBEAT says:
   ``mission_type`` field is a MAVLink 2 extension): over MAVLink 1 they are refused before
   anything is sent, with the reason ArduPilot gives ("Need mavlink2 for item transfer");
 * **how patient an upload must be** (``upload_config``): the firmware's own re-request period
-  and quirks decide the upload's retries and what counts as noise.
+  and quirks decide the upload's retries and what counts as noise;
+* **how many download requests may be outstanding** (``download_config``): 5 for ArduPilot,
+  which answers each request on its own, 1 for PX4, which ends a download on a request out of
+  order.
 """
 
 from __future__ import annotations
@@ -27,11 +30,19 @@ from dataclasses import replace
 from ..errors import LinkTimeout, MissionResultError, UploadRejected
 from ..mission.model import MissionType
 from .connection import MavConnection
+from .frames import FramePeek
 from .messages import Heartbeat, MavAutopilot, Message, MissionResult, is_for
 from .protocol import TransferConfig
 from .wire_items import Flavour
 
-__all__ = ["UPLOAD_PATIENCE_REREQUESTS", "VEHICLE_REREQUEST_S", "AutopilotLink", "upload_config"]
+__all__ = [
+    "DOWNLOAD_WINDOW",
+    "UPLOAD_PATIENCE_REREQUESTS",
+    "VEHICLE_REREQUEST_S",
+    "AutopilotLink",
+    "download_config",
+    "upload_config",
+]
 
 log = logging.getLogger(__name__)
 
@@ -43,6 +54,23 @@ VEHICLE_REREQUEST_S = {Flavour.ARDUPILOT: 1.0, Flavour.PX4: 0.25}
 (ArduPilot ``MissionItemProtocol``: 1 s plus stream slowdown; PX4 ``MavlinkMissionManager``)."""
 UPLOAD_PATIENCE_REREQUESTS = 3
 """How many of the vehicle's re-requests an upload waits for before the vehicle counts as silent."""
+
+
+DOWNLOAD_WINDOW = {Flavour.ARDUPILOT: 5, Flavour.PX4: 1}
+"""Download requests outstanding at once when ``TransferConfig.download_window`` is None.
+
+ArduPilot answers every MISSION_REQUEST_INT on its own, whatever its seq
+(``MissionItemProtocol::handle_mission_request_int``), so several can be in flight; 5 is what
+MAVProxy keeps. PX4 takes only the next seq or the last one again and ends the download with
+ERROR on anything else (``MavlinkMissionManager::handle_mission_request_both``), which a lost
+or reordered request in a window would be: one at a time."""
+
+
+def download_config(config: TransferConfig, flavour: Flavour) -> TransferConfig:
+    """The download's settings for ``flavour``: the request window, unless the caller chose one."""
+    if config.download_window is not None:
+        return config
+    return replace(config, download_window=DOWNLOAD_WINDOW[flavour])
 
 
 def upload_config(config: TransferConfig, flavour: Flavour) -> TransferConfig:
@@ -147,6 +175,15 @@ class AutopilotLink:
             return True
         self.ignored += 1
         return False
+
+    def peek_accepts(self, peek: FramePeek) -> bool:
+        """``accept``'s answer for the message a peeked frame will decode to."""
+        return (
+            peek.src_system == self.target_system
+            and peek.src_component == self.target_component
+            and peek.target_system in (0, self.source_system)
+            and peek.target_component in (0, self.source_component)
+        )
 
     def settle(self, seconds: float) -> None:
         """Let the vehicle finish or time out a dead transfer: read and drop traffic for a while."""

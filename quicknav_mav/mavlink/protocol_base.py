@@ -75,9 +75,11 @@ class TransferConfig:
             One request at a time goes back to the fixed ``item_timeout_s`` once the link
             shows it delays or duplicates packets (see ``download.py``). Set it to
             ``item_timeout_s`` for the fixed devguide timer everywhere.
-        download_window: requests outstanding at once on download. 1 (one at a time) is what
-            every autopilot accepts; PX4 ends a download with ERROR when a request arrives out
-            of order (``MavlinkMissionManager::handle_mission_request_both``), which a lost or
+        download_window: requests outstanding at once on download; None (the default) lets
+            the client choose by flavour (``link_peer.download_config``: 5 for ArduPilot, 1 for
+            PX4), and a machine given None uses 1. 1 (one at a time) is what every autopilot
+            accepts; PX4 ends a download with ERROR when a request arrives out of order
+            (``MavlinkMissionManager::handle_mission_request_both``), which a lost or
             reordered request in a window would be. ArduPilot answers every request on its own
             (``MissionItemProtocol::handle_mission_request_int``: any seq below the count), so
             a window of 5, as MAVProxy keeps, is safe there.
@@ -97,7 +99,7 @@ class TransferConfig:
     ask_ack_again: bool = True
     ignore_denied_once_started: bool = False
     min_item_timeout_s: float = 0.02
-    download_window: int = 1
+    download_window: int | None = None
     item_resends: int = 2
 
     def __post_init__(self) -> None:
@@ -105,7 +107,7 @@ class TransferConfig:
             raise ValueError("timeouts must be positive")
         if self.retries < 0 or self.item_resends < 0:
             raise ValueError("retries must be zero or more")
-        if self.download_window < 1:
+        if self.download_window is not None and self.download_window < 1:
             raise ValueError("the download window must be at least 1")
 
 
@@ -280,6 +282,25 @@ class Machine:
             return self._wait()
         step: Step = getattr(self, method)(event, now)
         return step
+
+    def early_reply(self, kind: type[Message], seq: int, mission_type: int) -> Message | None:
+        """What ``handle`` will send first if the next message is a ``kind`` with this seq.
+
+        A driver that sees an item or a request arrive (``frames.FramePeek``) may send this
+        before decoding the message; it must then pass the message to ``handle`` all the same,
+        and not send the object ``handle`` returns first again (it is the same object). None
+        when the answer is not certain or there is none. Changes nothing.
+        """
+        return None
+
+    def likely_reply(self) -> Message | None:
+        """The ``early_reply`` to the message this machine most likely gets next, or None.
+
+        The item or request it is waiting for is the likely next message; a driver may encode
+        the answer ahead, while the vehicle is busy, and send those bytes when ``early_reply``
+        returns this same object. Changes nothing the transfer depends on.
+        """
+        return None
 
     def on_timeout(self, now: float) -> Step:  # pragma: no cover - every machine overrides
         raise NotImplementedError

@@ -45,7 +45,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from ..errors import LocalProtocolError, RemoteProtocolError, TransferTimeout
-from .messages import MissionAck, MissionCount, MissionItemInt, MissionRequest, MissionResult
+from .messages import Message, MissionAck, MissionCount, MissionItemInt, MissionRequest, MissionResult
 from .protocol_base import (
     Machine,
     RetryTimer,
@@ -57,6 +57,8 @@ from .protocol_base import (
 )
 
 __all__ = ["UploadMachine"]
+
+_SERVING = frozenset({State.WAIT_FIRST_REQUEST, State.SENDING, State.WAIT_ACK})
 
 
 class UploadMachine(Machine):
@@ -122,6 +124,11 @@ class UploadMachine(Machine):
     def total(self) -> int:
         return len(self.items)
 
+    @property
+    def all_sent(self) -> bool:
+        """Every item has been asked for and sent at least once (the final ACK is what is left)."""
+        return bool(self.items) and self.next_seq == len(self.items)
+
     def _count(self) -> MissionCount:
         return MissionCount(
             target_system=self.target_system,
@@ -138,6 +145,22 @@ class UploadMachine(Machine):
         self.deadline = self.timeout_at = now + self.config.timeout_s
         self._answered_at, self._clean = now, True  # COUNT -> request 0 is a round trip too
         return Step(send=(self._count(),), deadline=self.deadline, progress=(0, self.total))
+
+    def early_reply(self, kind: type[Message], seq: int, mission_type: int) -> Message | None:
+        """The item a request for ``seq`` will be answered with (``_on_request``), if any."""
+        if kind is not MissionRequest or mission_type != self.mission_type or seq >= self.total:
+            return None
+        if self.state not in _SERVING:
+            return None
+        if seq == self.next_seq or (seq < self.next_seq and self.rerequests < self.rerequest_limit):
+            return self.items[seq]
+        return None
+
+    def likely_reply(self) -> Message | None:
+        """The next item: what the vehicle's next request will most likely ask for."""
+        if self.state in _SERVING and self.next_seq < len(self.items):
+            return self.items[self.next_seq]
+        return None
 
     def _answer(self, seq: int, now: float, *, first: bool) -> Step:
         """Send item ``seq`` (asked for), move the timeout, and arm its repeats."""

@@ -32,7 +32,6 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 
 from ..mavlink.codec import ParseStats, mission_from_wire, mission_to_wire
 from ..mavlink.link import Clock, Link
@@ -159,6 +158,10 @@ class MockAutopilot:
         self.router: Router | None = Router(system_id, component_id, len(self.ports)) if routing else None
         """How traffic between the ports is forwarded (None when routing is off)."""
         self._peers: set[Peer] = set()
+        # PX4 also takes mission messages addressed to the mission planner component.
+        self._components = (
+            (component_id, MAV_COMP_ID_MISSIONPLANNER) if self.flavour is Flavour.PX4 else (component_id,)
+        )
         self._next_heartbeat = clock.monotonic()
         self._logged = 0
         for preload in (mission, fence, rally):
@@ -285,19 +288,16 @@ class MockAutopilot:
 
     def _dispatch(self, link: int, message: Message) -> None:
         peer = Peer(link, message.src_system, message.src_component)
-        self.ports.heard(peer, message.mavlink_version)
+        if self.ports.heard(peer, message.mavlink_version) and isinstance(self.engine, ArduPilotEngine):
+            self.engine.mavlink1_peers = set(self.ports.mavlink1_peers)
         if peer not in self._peers:
             self._peers.add(peer)
             log.info("new peer %s", peer)
             self.ports.send(peer, self._heartbeat())
-        if isinstance(self.engine, ArduPilotEngine):
-            self.engine.mavlink1_peers = set(self.ports.mavlink1_peers)
-        components = (
-            (self.component_id, MAV_COMP_ID_MISSIONPLANNER)
-            if self.flavour is Flavour.PX4
-            else (self.component_id,)
-        )
-        if not any(is_for(message, self.system_id, component) for component in components):
+        for component in self._components:
+            if is_for(message, self.system_id, component):
+                break
+        else:
             return
         if isinstance(message, CommandLong):
             self._command(peer, message)
@@ -373,8 +373,7 @@ class MockAutopilot:
                 seq=event.seq, mission_type=event.mission_type, legacy=event.legacy, **target
             )
         if isinstance(event, ItemOut):
-            message = wire_message_of(event.item, event.seq, event.mission_type, **target)
-            return replace(message, legacy=event.legacy)
+            return wire_message_of(event.item, event.seq, event.mission_type, legacy=event.legacy, **target)
         return MissionAck(
             result=event.result, mission_type=event.mission_type, opaque_id=event.opaque_id, **target
         )

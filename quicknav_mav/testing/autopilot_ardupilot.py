@@ -206,9 +206,12 @@ class ArduPilotEngine(Engine):
         return [ItemOut(event.peer, mission_type, seq, self.item_at(mission_type, seq), event.legacy)]
 
     def _readback(self, mission_type: int, item: WireItem) -> WireItem:
+        # Items usually read back as stored: copy only when a field changes.
         if mission_type == MISSION:
+            if item.current == 0 and item.autocontinue == 1:
+                return item
             return replace(item, current=0, autocontinue=1)
-        if mission_type == FENCE:
+        if mission_type == FENCE and item.z != 0.0:
             return replace(item, z=0.0)  # AC_PolyFenceItem keeps no altitude
         return item
 

@@ -17,6 +17,7 @@ import zlib
 from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from enum import IntEnum
+from operator import attrgetter
 
 from ..mavlink.messages import (
     Message,
@@ -145,16 +146,26 @@ def wire_item_of(message: MissionItemInt) -> WireItem:
     return WireItem(**{name: getattr(message, name) for name in ITEM_FIELDS})
 
 
+_item_values = attrgetter(*ITEM_FIELDS)
+
+
 def wire_message_of(
-    item: WireItem, seq: int, mission_type: int, *, target_system: int = 0, target_component: int = 0
+    item: WireItem,
+    seq: int,
+    mission_type: int,
+    *,
+    target_system: int = 0,
+    target_component: int = 0,
+    legacy: bool = False,
 ) -> MissionItemInt:
-    """``item`` as the MISSION_ITEM_INT at ``seq``."""
+    """``item`` as the MISSION_ITEM_INT at ``seq`` (sent as the float MISSION_ITEM if ``legacy``)."""
     return MissionItemInt(
         target_system=target_system,
         target_component=target_component,
         seq=seq,
         mission_type=mission_type,
-        **{name: getattr(item, name) for name in ITEM_FIELDS},
+        legacy=legacy,
+        **dict(zip(ITEM_FIELDS, _item_values(item), strict=True)),
     )
 
 

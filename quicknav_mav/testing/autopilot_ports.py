@@ -5,12 +5,13 @@ standard library; no clock, no sockets of its own.
 
 One ``Ports`` object owns, for every link of a ``MockAutopilot``:
 
-* a MAVLink 2 codec (it also reads MAVLink 1) and a MAVLink 1 encoder. A port answers in the
-  version its peer speaks, as ArduPilot's channels do, unless the whole port is MAVLink 1 only
-  (``mavlink1``: ArduPilot's ``SERIALn_PROTOCOL`` = 1, which never switches to MAVLink 2);
+* one codec (it reads MAVLink 1 and 2). A port answers in the version its peer speaks, as
+  ArduPilot's channels do (the codec's ``mavlink1`` is set for that one frame; the frame
+  sequence number is the port's, across versions, like a channel's), unless the whole port is
+  MAVLink 1 only (``mavlink1``: ArduPilot's ``SERIALn_PROTOCOL`` = 1, which never switches to
+  MAVLink 2);
 * its signing state (``LinkSigning``), with ``link_id`` = the configured id + the port index, as
-  ArduPilot uses the channel number; both codecs of a port share it, so its outgoing timestamps
-  form one stream. With ``require_signing`` unsigned frames are dropped before anything else
+  ArduPilot uses the channel number. With ``require_signing`` unsigned frames are dropped before anything else
   sees them (RADIO_STATUS and RADIO excepted), as in ArduPilot's parser;
 * the raw frame of everything received, so that routing can forward it unchanged (signature
   included), as ``MAVLink_routing`` does with ``_mavlink_resend_uart``.
@@ -90,17 +91,15 @@ class Ports:
         self.mavlink1 = mavlink1
         self._unix_time_s = unix_time_s
         self._codecs = [MavCodec(system_id, component_id, mavlink1=mavlink1) for _ in self.links]
-        self._codecs_v1 = [MavCodec(system_id, component_id, mavlink1=True) for _ in self.links]
         self.signing: list[LinkSigning] = []
         """Each port's signing state (empty without signing): its counters say what was refused."""
         if signing is not None:
             if signing.link_id + len(self.links) - 1 > 255:
                 raise ValueError(f"link_id {signing.link_id} + {len(self.links)} ports passes 255")
             now = unix_time_s()
-            for index, (codec, codec_v1) in enumerate(zip(self._codecs, self._codecs_v1, strict=True)):
+            for index, codec in enumerate(self._codecs):
                 state = LinkSigning(signing.for_link(signing.link_id + index), unix_time_s=now)
                 state.attach(codec)
-                state.attach(codec_v1)
                 self.signing.append(state)
         self._v1_peers: set[Peer] = set()
         self.send_errors = 0
@@ -123,20 +122,31 @@ class Ports:
         """Decode bytes received on port ``index``: (message, raw frame) in arrival order."""
         return self._codecs[index].feed_frames(data)
 
-    def heard(self, peer: Peer, mavlink_version: int) -> None:
-        """Remember which MAVLink version ``peer`` speaks (answers follow it)."""
-        if self.mavlink1 or mavlink_version == 1:
+    def heard(self, peer: Peer, mavlink_version: int) -> bool:
+        """Remember which MAVLink version ``peer`` speaks (answers follow it); True if it changed."""
+        v1 = self.mavlink1 or mavlink_version == 1
+        if v1 == (peer in self._v1_peers):
+            return False
+        if v1:
             self._v1_peers.add(peer)
         else:
             self._v1_peers.discard(peer)
+        return True
 
     def send(self, peer: Peer, message: Message) -> None:
         """Send ``message`` to ``peer`` on its port, in the MAVLink version it speaks."""
         if isinstance(message, MissionItemInt) and message.legacy:
             message = legacy_item(message)
-        v1 = peer in self._v1_peers
-        codec = self._codecs_v1[peer.link] if v1 else self._codecs[peer.link]
-        self.write(peer.link, codec.encode(message))
+        codec = self._codecs[peer.link]
+        if peer not in self._v1_peers:
+            self.write(peer.link, codec.encode(message))
+            return
+        codec.mavlink1 = True
+        try:
+            frame = codec.encode(message)
+        finally:
+            codec.mavlink1 = self.mavlink1
+        self.write(peer.link, frame)
 
     def send_on(self, index: int, message: Message) -> None:
         """Send ``message`` on port ``index`` (the port's own version: a stream, a broadcast)."""

@@ -115,7 +115,10 @@ class Px4Engine(Engine):
 
     def item_at(self, mission_type: int, seq: int) -> WireItem:
         item = self.storage.lists[mission_type].items[seq]
-        return replace(item, current=int(seq == self.current_seq)) if mission_type == MISSION else item
+        if mission_type != MISSION:
+            return item
+        current = int(seq == self.current_seq)
+        return item if item.current == current else replace(item, current=current)
 
     def load(self, mission_type: int, items: Sequence[WireItem]) -> None:
         self.storage.replace(mission_type, items, plan_crc32(items) if items else 0)

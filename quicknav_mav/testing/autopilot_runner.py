@@ -6,9 +6,12 @@ Layer: testing. Imports ``autopilot``, the mavlink ``link`` module and the stand
   (``set_receiver``, which ``MemoryLink`` and ``FaultyLink`` over one provide) and the
   autopilot's timers become callbacks on the ``FakeClock``. A client in the same thread, whose
   ``recv`` advances the fake clock, then talks to it deterministically and without sleeping.
-* ``AutopilotThread(autopilot)``: real time. One reader thread per link feeds a queue; one
-  service thread owns the autopilot (all its state changes happen there) and runs its timers.
-  ``with AutopilotThread(ap):`` starts it and stops and joins every thread on exit.
+* ``AutopilotThread(autopilot)``: real time. One reader thread per link hands what it receives
+  to the autopilot itself, and one timer thread runs its timers; a lock lets one of them at a
+  time touch the autopilot. ``with AutopilotThread(ap):`` starts it and stops and joins every
+  thread on exit. (The readers used to queue each datagram for a single service thread: that
+  handoff, a thread wake-up and a GIL switch per message, cost the mock more than its mission
+  logic, and every client, ours and MAVSDK alike, waited for it.)
 """
 
 from __future__ import annotations
@@ -16,7 +19,6 @@ from __future__ import annotations
 import itertools
 import logging
 import math
-import queue
 import threading
 from collections.abc import Callable
 from types import TracebackType
@@ -108,7 +110,9 @@ class AutopilotThread:
         self.autopilot = autopilot
         self._poll_s = poll_s
         self._close_links = close_links
-        self._inbox: queue.SimpleQueue[tuple[int, bytes]] = queue.SimpleQueue()
+        self._lock = threading.Lock()  # one thread at a time inside the autopilot
+        self._wake = threading.Event()  # a reader moved the autopilot's next wake-up
+        self._planned = -math.inf  # when the timer thread means to look again (clock seconds)
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
         self.error: BaseException | None = None
@@ -128,6 +132,7 @@ class AutopilotThread:
     def stop(self) -> None:
         """Stop every thread, wait for them, and close the links (if asked)."""
         self._stop.set()
+        self._wake.set()
         for thread in self._threads:
             thread.join(timeout=5.0)
         if self._close_links:
@@ -148,6 +153,7 @@ class AutopilotThread:
 
     def _read(self, index: int, link: object) -> None:
         recv = link.recv  # type: ignore[attr-defined]
+        ap = self.autopilot
         while not self._stop.is_set():
             try:
                 data = recv(self._poll_s)
@@ -158,28 +164,32 @@ class AutopilotThread:
             except LinkError as exc:
                 log.warning("link %d: %s", index, exc)
                 continue
-            self._inbox.put((index, data))
+            try:
+                with self._lock:
+                    ap.feed(index, data)
+                    sooner = ap.next_wakeup() < self._planned
+            except BaseException as exc:  # noqa: BLE001 - reported through .error, never swallowed
+                self._failed(exc)
+                return
+            if sooner:
+                self._wake.set()  # e.g. an upload began: its re-request timer starts now
 
     def _serve(self) -> None:
         ap = self.autopilot
         try:
             while not self._stop.is_set():
-                wait = min(max(ap.next_wakeup() - ap.clock.monotonic(), 0.0), self._poll_s)
-                try:
-                    index, data = self._inbox.get(timeout=wait)
-                except queue.Empty:
-                    pass
-                else:
-                    ap.feed(index, data)
-                    while True:  # drain what is queued before running the timers
-                        try:
-                            index, data = self._inbox.get_nowait()
-                        except queue.Empty:
-                            break
-                        ap.feed(index, data)
-                if ap.clock.monotonic() >= ap.next_wakeup():
-                    ap.tick()
+                with self._lock:
+                    now = ap.clock.monotonic()
+                    if now >= ap.next_wakeup():
+                        ap.tick()
+                    wait = min(max(ap.next_wakeup() - now, 0.0), self._poll_s)
+                    self._planned = now + wait
+                if self._wake.wait(wait):
+                    self._wake.clear()
         except BaseException as exc:  # noqa: BLE001 - reported through .error, never swallowed
-            self.error = exc
-            log.exception("mock autopilot stopped on an unexpected error")
-            self._stop.set()
+            self._failed(exc)
+
+    def _failed(self, exc: BaseException) -> None:
+        self.error = exc
+        log.error("mock autopilot stopped on an unexpected error", exc_info=exc)
+        self._stop.set()

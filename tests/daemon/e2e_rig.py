@@ -193,8 +193,14 @@ class Gcs:
                 self.mission_raw.upload_mission(items)
                 return
             except MissionRawError as exc:
-                if exc.result.name != "TIMEOUT" or attempt == self.attempts:
+                # TIMEOUT: a frame was lost. DENIED after a TIMEOUT: the lost frame was the final
+                # ACK, the vehicle holds the mission, and the daemon is now transferring it
+                # (ArduPilot denies a second party meanwhile); an operator tries again later.
+                retry = exc.result.name == "TIMEOUT" or (exc.result.name == "DENIED" and attempt > 1)
+                if not retry or attempt == self.attempts:
                     raise
+                if exc.result.name == "DENIED":
+                    time.sleep(1.0)
 
     def download(self) -> list[Any]:
         return list(self.mission_raw.download_mission())

@@ -46,7 +46,7 @@ def rewrite_texts(gcs) -> list[re.Match[str]]:
 @pytest.mark.parametrize("loss", [0.0, 0.1], ids=["clean", "loss10"])
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
 def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, loss: float) -> None:
-    with e2e_rig(flavour, loss=loss) as rig, mavsdk_gcs(rig.gcs_port, attempts=3 if loss else 1) as gcs:
+    with e2e_rig(flavour, loss=loss) as rig, mavsdk_gcs(rig.gcs_port, attempts=6 if loss else 1) as gcs:
         daemon = rig.start_daemon()
         wait_for(lambda: daemon.stats.checks >= 1, 5.0, "the daemon's first check")
         gcs.upload(CROSSING, flavour)

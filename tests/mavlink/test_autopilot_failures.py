@@ -223,8 +223,18 @@ def test_a_stalled_upload_times_out_and_the_original_is_back(
 
 @pytest.mark.parametrize("flavour", FLAVOURS)
 def test_silence_before_the_final_ack_is_never_success(memory_rig: LinkRig, flavour: str) -> None:
-    """The vehicle stores every upload but never ACKs: the client must not report success."""
+    """The vehicle stores every upload but never ACKs: no success on the ACK's word.
+
+    PX4 must fail. ArduPilot writes every item in place as it accepts it and sends the final
+    ACK only once, so there the client reads the list back: success only when the vehicle is
+    shown, item by item, to hold the new mission.
+    """
     mock, client = start(memory_rig, flavour, "silent-before-ack")
+    if flavour == "ardupilot":
+        report = client.upload(NEW)
+        assert report.verified and report.read_back is not None
+        assert holds(mock, NEW)
+        return
     with pytest.raises(ProtocolError) as caught:
         client.upload(NEW)
     assert isinstance(caught.value, TransferTimeout | MissionStateUnknown)
