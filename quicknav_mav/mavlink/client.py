@@ -150,6 +150,8 @@ class MissionClient:
         self.last_download_opaque_id = 0
         """The plan id in the MISSION_COUNT of the last successful download (PX4's CRC32 of the
         plan, ``MISSION_CURRENT.mission_id``'s value; 0 when the autopilot sends none)."""
+        self.early_answers = 0
+        """Answers sent before decoding the message they answer (see ``_run``)."""
         self.early_unconfirmed = 0
         """Answers sent before decoding (``Machine.early_reply``) that ``handle`` then did not
         send: always 0 unless a machine's prediction is wrong (the tests check it)."""
@@ -222,6 +224,7 @@ class MissionClient:
             reply = machine.early_reply(peek.kind, peek.seq, peek.mission_type)
             if reply is not None:
                 early.append(reply)
+                self.early_answers += 1
             return reply
 
         step = self._apply(start, phase)
