@@ -24,7 +24,7 @@ from ..mavlink.link import RealClock
 from ..mavlink.link_url import open_link, parse_link_url
 from ..mavlink.signing import SigningConfig, load_signing_config
 from ..mission.obstacles import ObstacleSet
-from .mavlink_options import add_signing_options, altitude_arg, stop_signals
+from .mavlink_options import add_fence_options, add_signing_options, altitude_arg, stop_signals
 
 __all__ = ["build_daemon", "register", "run"]
 
@@ -32,7 +32,8 @@ log = logging.getLogger(__name__)
 
 # argparse dest -> settings key, for the flags that may also come from the config file.
 _FLAG_KEYS = (
-    "connect", "obstacles", "obstacles_from_fence", "planner", "altitude", "clearance", "poll_interval",
+    "connect", "obstacles", "obstacles_from_fence", "planner", "altitude", "clearance", "fence_policy",
+    "fence_rule", "poll_interval",
     "allow_armed", "once", "dry_run", "sysid", "compid", "target_system", "flavour", "signing_key",
     "signing_passphrase_file", "require_signing", "signing_state", "link_id",
 )  # fmt: skip
@@ -71,6 +72,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     p.add_argument(
         "--clearance", type=float, metavar="M", help="extra margin around every obstacle, metres (default 0)"
     )
+    add_fence_options(p)
     p.add_argument(
         "--poll-interval", type=float, metavar="S", help="fallback download period, seconds (default 5)"
     )

@@ -1,6 +1,7 @@
 """Options and process plumbing shared by the commands that talk MAVLink (edge layer).
 
 * ``altitude_arg``: the ``--altitude M|leg`` argument of ``rewrite`` and ``daemon``;
+* ``add_fence_options``: ``--fence-policy`` and ``--fence-rule`` of ``rewrite`` and ``daemon``;
 * ``stop_signals``: SIGTERM/SIGINT handlers for ``daemon`` and ``mock-autopilot``;
 * the MAVLink 2 signing flags, below.
 
@@ -26,9 +27,17 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from types import FrameType
 
+from ..daemon.config import FENCE_POLICIES, FENCE_RULES
 from ..mavlink.signing import LinkSigning, SigningConfig, load_signing_config
 
-__all__ = ["add_signing_options", "altitude_arg", "link_signing", "signing_config", "stop_signals"]
+__all__ = [
+    "add_fence_options",
+    "add_signing_options",
+    "altitude_arg",
+    "link_signing",
+    "signing_config",
+    "stop_signals",
+]
 
 
 def altitude_arg(text: str) -> float | str:
@@ -39,6 +48,29 @@ def altitude_arg(text: str) -> float | str:
         return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected metres or 'leg', got {text!r}") from None
+
+
+def add_fence_options(parser: argparse.ArgumentParser) -> None:
+    """``--fence-policy`` and ``--fence-rule``, as ``convert`` has them; default None (unset),
+    so that a config file can give them and "given" can mean "the check is required"."""
+    group = parser.add_argument_group(
+        "geofence (the vehicle's FENCE list is read, and every rewrite is checked against it)"
+    )
+    group.add_argument(
+        "--fence-policy",
+        choices=FENCE_POLICIES,
+        default=None,
+        help="error (default): refuse a detour that leaves the fence, warn about the mission's own legs "
+        "that do; warn: only warn; strict: refuse both. Given (or --fence-rule given), a vehicle whose "
+        "fence cannot be read is not rewritten; by default it is, without the check",
+    )
+    group.add_argument(
+        "--fence-rule",
+        choices=FENCE_RULES,
+        default=None,
+        help="all: inside every inclusion zone (ArduPilot); any: inside one (PX4, ArduPilot FENCE_OPTIONS "
+        "union); auto (default): all on ArduPilot, any on PX4",
+    )
 
 
 @contextmanager

@@ -10,6 +10,13 @@ Examples::
     quicknav-mav download --connect udpin:0.0.0.0:14550 -o mission.plan
     quicknav-mav upload --connect tcp:127.0.0.1:5760 mission.waypoints
     quicknav-mav rewrite --connect udpout:127.0.0.1:14550 --obstacles site.yaml --report r.json
+    quicknav-mav rewrite --connect udpin:0.0.0.0:14550 --obstacles site.yaml --fence-policy strict
+
+``rewrite`` reads the vehicle's FENCE list too and checks the rewrite against it
+(``daemon.fence``): a rewrite the fence policy refuses is not uploaded (status 2, one line); a
+vehicle without a fence is rewritten as before; one whose fence cannot be read is rewritten
+without the check (said once), unless ``--fence-policy``, ``--fence-rule`` or
+``--obstacles-from-fence`` was given (then status 3, nothing uploaded).
     quicknav-mav upload --connect udpin:0.0.0.0:14550 --signing-key fleet.key --link-id 2 m.plan
 """
 
@@ -24,18 +31,26 @@ from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from typing import Any
 
-from ..errors import ConfigError, ProtocolError
+from ..daemon.config import DEFAULT_FENCE_POLICY
+from ..daemon.fence import VehicleFence, fence_rule_for
+from ..errors import ConfigError, FenceBreachError, MissionResultError, ProtocolError
 from ..formats import fence_obstacles, read_flight_plan, read_obstacles, write_flight_plan, write_text_atomic
 from ..mavlink.client import MissionClient, UploadReport
 from ..mavlink.codec import Flavour
 from ..mavlink.link import RealClock
 from ..mavlink.link_url import open_link, parse_link_url
-from ..mavlink.messages import MavAutopilot
+from ..mavlink.messages import MavAutopilot, MissionResult
 from ..mavlink.protocol import TransferConfig
 from ..mavlink.tlog import TlogWriter
 from ..mission.model import FlightPlan, Mission, MissionType, PlanSettings
 from ..mission.obstacles import ObstacleSet
-from .mavlink_options import add_signing_options, altitude_arg, link_signing, signing_config
+from .mavlink_options import (
+    add_fence_options,
+    add_signing_options,
+    altitude_arg,
+    link_signing,
+    signing_config,
+)
 
 log = logging.getLogger(__name__)
 
@@ -87,6 +102,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     rewrite.add_argument(
         "--clearance", type=float, default=0.0, metavar="M", help="extra clearance around zones, m"
     )
+    add_fence_options(rewrite)
     rewrite.add_argument("--report", metavar="FILE", help="write a JSON report of what was done")
     rewrite.add_argument("--dry-run", action="store_true", help="download and rewrite, but do not upload")
     rewrite.set_defaults(handler=run_rewrite)
@@ -265,15 +281,43 @@ def run_rewrite(args: argparse.Namespace) -> int:
     file_obstacles = (
         _obstacles(args, None) if args.obstacles else None
     )  # bad files fail before the link opens
+    required = args.fence_policy is not None or args.fence_rule is not None or args.obstacles_from_fence
+    policy = args.fence_policy or DEFAULT_FENCE_POLICY
     with _client(args) as client:
         original = client.download(MissionType.MISSION)
-        fence = client.download(MissionType.FENCE) if args.obstacles_from_fence else None
-        obstacles = _obstacles(args, fence) if fence is not None else file_obstacles
-        assert obstacles is not None
-        result = rewrite_mission(
-            original, obstacles, planner=args.planner, altitude=altitude, clearance_m=args.clearance
+        # One try: a fence download that fails here is not retried (the daemon retries).
+        fence = VehicleFence(client, required=required, give_up_after=1).read()
+        if fence is None and required:
+            raise MissionResultError(
+                "the vehicle's fence cannot be read and the fence check was asked for (--fence-policy, "
+                "--fence-rule or --obstacles-from-fence); nothing uploaded",
+                result=MissionResult.UNSUPPORTED,
+            )
+        obstacles = (
+            _obstacles(args, fence) if fence is not None and args.obstacles_from_fence else file_obstacles
         )
+        if obstacles is None:
+            obstacles = ObstacleSet()  # --obstacles-from-fence on a vehicle without a fence
+        rule = fence_rule_for(args.fence_rule, client.flavour)
+        checked = fence if fence is not None and fence.items else None
+        try:
+            result = rewrite_mission(
+                original, obstacles, planner=args.planner, altitude=altitude, clearance_m=args.clearance,
+                fence=checked, fence_policy=policy, fence_rule=rule,
+            )  # fmt: skip
+        except FenceBreachError as exc:
+            _write_report(args, {"connect": args.connect, "flavour": client.flavour.value, "upload": None,
+                                 "fence_breach": {"item": exc.item, "message": exc.message}})  # fmt: skip
+            exc.message = f"nothing uploaded, the vehicle keeps its mission: {exc.message}"
+            raise
         report: dict[str, Any] = _rewrite_report(args, client.flavour, result)
+        report["fence"] = {
+            "items": None if fence is None else len(fence.items), "policy": policy, "rule": rule,
+            "checked": checked is not None,
+        }  # fmt: skip
+        for warning in result.warnings:
+            if "fence" in warning.code:  # the geofence's verdicts are shown, as convert shows them
+                log.warning("%s", warning.message)
         if not result.changed or args.dry_run:
             report["upload"] = None
             _write_report(args, report)

@@ -14,6 +14,8 @@ obstacles_from_fence    false       the vehicle's fence exclusion zones are obst
 planner                 quicknav    ``quicknav`` or ``shortest``
 altitude                10          avoidance waypoint altitude above home, m (or ``leg``)
 clearance               0           extra growth of every safe zone, m
+fence_policy            (error)     ``error``, ``warn`` or ``strict``: what a geofence breach does
+fence_rule              (auto)      ``all`` (ArduPilot), ``any`` (PX4) or ``auto`` (by the autopilot)
 poll_interval           5           period of the fallback download-and-compare, s
 idle                    0.5         quiet time on the mission protocol before reading, s
 allow_armed             false       also rewrite while the vehicle is armed
@@ -35,6 +37,12 @@ signing_state           (none)      file keeping the signing timestamp across re
 link_id                 0           MAVLink 2 signing link id of our link
 ======================  ==========  =====================================================
 
+The vehicle's FENCE list is read at every check and every rewrite is checked against it, with
+the offline converter's policies and rules (``rewrite.FENCE_POLICIES``, ``FENCE_RULES``). Left
+unset, ``fence_policy`` is ``error`` and a vehicle whose fence cannot be read is rewritten
+without the check; set (to any value, or ``fence_rule`` set), the check is required and such a
+vehicle's missions are left as they are.
+
 Relative paths in a config file are relative to the file's directory. An unknown key, a value
 of the wrong type or out of range is a ``ConfigError`` naming the file and the key.
 """
@@ -50,10 +58,23 @@ from typing import Any
 
 from ..errors import ConfigError
 
-__all__ = ["DaemonSettings", "load_settings", "read_config_file"]
+__all__ = [
+    "FENCE_POLICIES",
+    "FENCE_RULES",
+    "DaemonSettings",
+    "fence_required",
+    "load_settings",
+    "read_config_file",
+]
 
 PLANNERS = ("quicknav", "shortest")
 FLAVOURS = ("ardupilot", "px4")
+FENCE_POLICIES = ("error", "warn", "strict")
+"""``rewrite.FENCE_POLICIES`` (a test keeps them equal), here so that the CLI's ``--help`` does
+not load the planner stack."""
+FENCE_RULES = ("auto", "all", "any")
+"""``rewrite.FENCE_RULES``; ``auto`` is ``all`` on ArduPilot and ``any`` on PX4."""
+DEFAULT_FENCE_POLICY = "error"
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -66,6 +87,10 @@ class DaemonSettings:
     planner: str = "quicknav"
     altitude: float | str = 10.0
     clearance: float = 0.0
+    fence_policy: str | None = None
+    """None: ``error``, and the check is skipped when the vehicle's fence cannot be read."""
+    fence_rule: str | None = None
+    """None: ``auto``."""
     poll_interval: float = 5.0
     idle: float = 0.5
     allow_armed: bool = False
@@ -228,6 +253,9 @@ def _checked(key: str, value: Any, source: str | None) -> Any:  # noqa: PLR0911,
         if value not in PLANNERS:
             raise _error(f"{name}: choose one of {', '.join(PLANNERS)}", key, source)
         return value
+    for choice_key, choices in (("fence_policy", FENCE_POLICIES), ("fence_rule", FENCE_RULES)):
+        if key == choice_key and value not in choices:
+            raise _error(f"{name}: choose one of {', '.join(choices)}", key, source)
     if key == "flavour":
         if value not in FLAVOURS:
             raise _error(f"{name}: choose one of {', '.join(FLAVOURS)}", key, source)
@@ -239,6 +267,14 @@ def _checked(key: str, value: Any, source: str | None) -> Any:  # noqa: PLR0911,
             raise _error(f"{key} must be a non-empty string", key, source)
         return value
     return value
+
+
+def fence_required(settings: DaemonSettings) -> bool:
+    """True when the fence check was asked for (a fence setting given, or fence obstacles):
+    then a vehicle whose fence cannot be read is not rewritten."""
+    return (
+        settings.fence_policy is not None or settings.fence_rule is not None or settings.obstacles_from_fence
+    )
 
 
 def with_changes(settings: DaemonSettings, **changes: Any) -> DaemonSettings:

@@ -9,6 +9,9 @@ and (with ``--once``) the exit status. The safety rules live here:
 * nothing is uploaded when the rewrite changes nothing, or in a dry run;
 * nothing is uploaded while the vehicle is armed (unless allowed): the check is retried later;
 * a rewrite that is impossible leaves the mission as it is and sends a WARNING naming the item;
+* every rewrite is checked against the vehicle's FENCE list (``daemon.fence``); one the fence
+  policy refuses is never uploaded: the mission stays as the operator uploaded it, the log has a
+  ``fence_breach`` event naming the item and the zone, and the ground station a WARNING;
 * an upload is only reported once the read-back matches (``MissionClient.upload(verify=True)``,
   which restores the original on failure); the list this check downloaded is the original
   (``upload(original=...)``), so the vehicle is not read twice;
@@ -24,6 +27,7 @@ from dataclasses import dataclass, replace
 from enum import Enum
 
 from ..errors import (
+    FenceBreachError,
     LinkClosed,
     LinkError,
     LinkTimeout,
@@ -40,10 +44,21 @@ from ..mavlink.messages import MissionResult, StatusText
 from ..mission.model import Mission, MissionType
 from ..mission.obstacles import ObstacleSet
 from ..rewrite import RewriteResult, rewrite_mission
-from .config import DaemonSettings
+from .config import DEFAULT_FENCE_POLICY, DaemonSettings, fence_required
+from .fence import FenceBreach, VehicleFence, breach_of, fence_rule_for
 from .hashing import plan_hash
 from .lifecycle import GuardLink, StopRequest
-from .notify import SEVERITY_WARNING, armed_text, blocked_text, failure_text, rewritten_text, summary
+from .notify import (
+    SEVERITY_WARNING,
+    armed_text,
+    blocked_text,
+    failure_text,
+    fence_breach_text,
+    fence_unreadable_text,
+    fence_warning_text,
+    rewritten_text,
+    summary,
+)
 from .watcher import Check, MissionWatcher, Reason
 
 __all__ = ["CheckRunner", "Outcome"]
@@ -70,6 +85,10 @@ class Outcome(Enum):
     """A dry run: what would be uploaded was reported."""
     IMPOSSIBLE = "impossible"
     """The rewrite is impossible; the list was left as it is and the ground station warned."""
+    FENCE_BREACH = "fence_breach"
+    """The rewrite would leave the geofence (``fence_policy``); the list was left as it is."""
+    NO_FENCE = "no_fence"
+    """The fence check was asked for and the vehicle's fence cannot be read; left as it is."""
     REJECTED = "rejected"
     """The autopilot refused the rewritten list for good (NO_SPACE, INVALID...); left as it was."""
     RETRY = "retry"
@@ -92,6 +111,8 @@ class CheckReport:
     items_after: int = 0
     inserted: int = 0
     added_m: float = 0.0
+    breach: FenceBreach | None = None
+    """What the fence policy refused (``Outcome.FENCE_BREACH``)."""
 
 
 class CheckRunner:
@@ -129,6 +150,8 @@ class CheckRunner:
         self.armed = armed
         self._armed_told: str | None = None
         self._failures: dict[str, int] = {}
+        self.fence = VehicleFence(client, required=fence_required(settings))
+        """The vehicle's fence on this connection (read at every check)."""
 
     def run(self, check: Check) -> CheckReport:
         """Download, compare and, for a new list, rewrite and upload it.
@@ -159,7 +182,12 @@ class CheckRunner:
 
     def _download(self) -> tuple[Mission, Mission | None]:
         mission = self.client.download(MissionType.MISSION)
-        fence = self.client.download(MissionType.FENCE) if self.settings.obstacles_from_fence else None
+        # The plan id of what was read is the MISSION_CURRENT baseline: an upload that lands
+        # before the next MISSION_CURRENT is then a change, not the baseline (PX4; 0 elsewhere).
+        self.watcher.downloaded(MissionType.MISSION, self.client.last_download_opaque_id)
+        fence = self.fence.read()
+        if fence is not None:
+            self.watcher.downloaded(MissionType.FENCE, self.fence.opaque_id)
         return mission, fence
 
     def _obstacles(self, fence: Mission | None) -> ObstacleSet:
@@ -170,16 +198,35 @@ class CheckRunner:
         )
         return self.obstacles.merged_with(from_fence) if self.obstacles.obstacles else from_fence
 
+    def _rewrite(self, mission: Mission, fence: Mission | None, policy: str) -> RewriteResult:
+        return rewrite_mission(
+            mission,
+            self._obstacles(fence if self.settings.obstacles_from_fence else None),
+            planner=self.settings.planner,
+            altitude=self.settings.altitude,
+            clearance_m=self.settings.clearance,
+            fence=fence if fence is not None and fence.items else None,
+            fence_policy=policy,
+            fence_rule=fence_rule_for(self.settings.fence_rule, self.client.flavour),
+        )
+
     def _rewrite_and_upload(self, mission: Mission, fence: Mission | None, content: str) -> CheckReport:
         before = len(mission.items)
-        try:
-            result = rewrite_mission(
-                mission,
-                self._obstacles(fence),
-                planner=self.settings.planner,
-                altitude=self.settings.altitude,
-                clearance_m=self.settings.clearance,
+        if fence is None and self.fence.required:
+            self.watcher.handled(content)  # warn once per mission; a reconnect tries again
+            self.send_text(fence_unreadable_text())
+            log.warning(
+                "mission left unchanged: the fence check was asked for and the vehicle's fence "
+                "cannot be read (%s)",
+                self.fence.unavailable,
+                extra={"event": "fence_unavailable_unchanged", "reason": self.fence.unavailable},
             )
+            return CheckReport(Outcome.NO_FENCE, items_before=before)
+        policy = self.settings.fence_policy or DEFAULT_FENCE_POLICY
+        try:
+            result = self._rewrite(mission, fence, policy)
+        except FenceBreachError as exc:
+            return self._refused_by_fence(mission, fence, content, exc)
         except (UserInputError, PlanningError) as exc:
             self.watcher.handled(content)  # warn once, not at every poll
             self.send_text(failure_text(exc))
@@ -191,9 +238,9 @@ class CheckRunner:
             return CheckReport(Outcome.IMPOSSIBLE, items_before=before)
         for warning in result.warnings:
             log.warning("%s", warning.message, extra={"event": "rewrite_warning", "code": warning.code})
-        blocked = blocked_text(result)
-        if blocked is not None:
-            self.send_text(blocked)
+        for text in (blocked_text(result), fence_warning_text(result)):
+            if text is not None:
+                self.send_text(text)
         points, added = summary(result)
         report = CheckReport(
             Outcome.CLEAR,
@@ -227,6 +274,24 @@ class CheckRunner:
                 log.warning("vehicle armed: new mission not rewritten", extra={"event": "armed"})
             return _with(report, Outcome.ARMED)
         return self._upload(mission, fence, result, report)
+
+    def _refused_by_fence(
+        self, mission: Mission, fence: Mission | None, content: str, error: FenceBreachError
+    ) -> CheckReport:
+        """The fence policy refused the rewrite: leave the list, log the breach, warn the GCS."""
+        self.watcher.handled(content)  # warn once, not at every poll
+        try:  # the same rewrite under "warn" names the zones and the point (only for the log)
+            warned: RewriteResult | None = self._rewrite(mission, fence, "warn")
+        except QuicknavError:
+            warned = None
+        breach = breach_of(error, warned)
+        self.send_text(fence_breach_text(breach))
+        log.warning(
+            "mission left unchanged: %s",
+            error.message,
+            extra={**breach.log_fields(), "policy": self.settings.fence_policy or DEFAULT_FENCE_POLICY},
+        )
+        return CheckReport(Outcome.FENCE_BREACH, items_before=len(mission.items), breach=breach)
 
     def _upload(
         self, mission: Mission, fence: Mission | None, result: RewriteResult, report: CheckReport

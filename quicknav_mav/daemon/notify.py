@@ -12,6 +12,7 @@ from __future__ import annotations
 from ..errors import NoPathError, QuicknavError, WaypointInObstacleError
 from ..mavlink.messages import StatusText
 from ..rewrite import LegStatus, RewriteResult
+from .fence import FENCE_WARNING_CODES, FenceBreach
 
 __all__ = [
     "SEVERITY_INFO",
@@ -20,6 +21,9 @@ __all__ = [
     "armed_text",
     "blocked_text",
     "failure_text",
+    "fence_breach_text",
+    "fence_unreadable_text",
+    "fence_warning_text",
     "rewritten_text",
     "summary",
 ]
@@ -74,3 +78,26 @@ def blocked_text(result: RewriteResult) -> StatusText | None:
 def armed_text() -> StatusText:
     """Sent once when a new mission arrives while the vehicle is armed."""
     return _text(SEVERITY_WARNING, "QuickNav: armed; mission not rewritten")
+
+
+def fence_breach_text(breach: FenceBreach) -> StatusText:
+    """A WARNING when the fence policy refuses the rewrite; the mission is left as it is."""
+    item = f"item {breach.item}" if breach.item is not None else "a leg"
+    if breach.code == "leg-leaves-fence":
+        return _text(SEVERITY_WARNING, f"QuickNav: leg to {item} leaves fence; unchanged")
+    return _text(SEVERITY_WARNING, f"QuickNav: {item} detour leaves fence; unchanged")
+
+
+def fence_warning_text(result: RewriteResult) -> StatusText | None:
+    """A WARNING for the first leg that leaves the fence in a mission that is uploaded anyway
+    (``--fence-policy warn``, or the operator's own leg under ``error``)."""
+    for warning in result.warnings:
+        if warning.code in FENCE_WARNING_CODES:
+            item = f"item {warning.seq}" if warning.seq is not None else "a leg"
+            return _text(SEVERITY_WARNING, f"QuickNav: leg to {item} leaves fence")
+    return None
+
+
+def fence_unreadable_text() -> StatusText:
+    """Sent once per mission when the fence check was asked for and the fence cannot be read."""
+    return _text(SEVERITY_WARNING, "QuickNav: cannot read fence; unchanged")

@@ -16,7 +16,8 @@ nothing else: no threads, no signal handlers (the CLI installs those and calls
    link and go back to 1. A stop request ends the loop after the transfer under way.
 
 With ``once`` the first check that reaches an outcome ends the run; its outcome gives the exit
-status (0 done, 2 rewrite impossible or refused, 3 link failure).
+status (0 done, 2 rewrite impossible or refused by the fence policy, 3 link failure or a fence
+that the check needs and the vehicle does not give).
 """
 
 from __future__ import annotations
@@ -57,6 +58,8 @@ _EXIT = {
     Outcome.DRY_RUN: 0,
     Outcome.ABORTED: 0,
     Outcome.IMPOSSIBLE: EXIT_USER,
+    Outcome.FENCE_BREACH: EXIT_USER,
+    Outcome.NO_FENCE: EXIT_LINK,
     Outcome.ARMED: EXIT_USER,
     Outcome.REJECTED: EXIT_LINK,
 }
@@ -132,7 +135,7 @@ class Daemon:
             idle_s=settings.idle,
             autopilot=(settings.target_system or 1, AUTOPILOT_COMPONENT),
             own=(settings.sysid, settings.compid),
-            watch_fence=settings.obstacles_from_fence,
+            watch_fence=True,  # every rewrite is checked against the fence
         )
         self.transfer_backoff = Backoff(initial_s=1.0, max_s=settings.backoff_max)
         self.link_backoff = Backoff(initial_s=0.5, max_s=settings.backoff_max)

@@ -23,6 +23,11 @@ autopilot for ``idle_s``, and no other sender's upload open (one silent for ``st
 as abandoned, as ArduPilot gives up after 8 s). ArduPilot answers DENIED to a download while it
 receives an upload, and its uploads are written in place, so reading mid-upload is useless.
 
+Each download's plan id (``MISSION_COUNT.opaque_id``, PX4's CRC32; 0 on ArduPilot) becomes the
+``mission_id`` (``fence_id``) baseline (``downloaded``): without it the baseline would be the
+first MISSION_CURRENT after the start-up read, and a ground station upload landing between the
+two would be taken for the baseline and missed until the next poll.
+
 Our own uploads never cause a loop: the id in our upload's ACK and the hash of our read-back are
 remembered as ours, and the MISSION_CURRENT baseline is re-learnt after our upload.
 """
@@ -111,7 +116,7 @@ class MissionWatcher:
         stale_s: an open upload by someone else silent this long counts as abandoned.
         autopilot: (sysid, compid) of the autopilot.
         own: our (sysid, compid); our traffic is never an alarm.
-        watch_fence: fence changes count too (when fence exclusion zones are obstacles).
+        watch_fence: fence changes count too (the daemon checks every rewrite against the fence).
     """
 
     def __init__(
@@ -276,6 +281,17 @@ class MissionWatcher:
     def handled(self, content_hash: str) -> None:
         """The service has dealt with this list (left it, warned about it): do not redo it."""
         self._known_hash = content_hash
+
+    def downloaded(self, mission_type: MissionType, opaque_id: int) -> None:
+        """A download read the list whose plan id is ``opaque_id`` (0: the autopilot sends none).
+
+        That id is what MISSION_CURRENT reports for the list just handled, so it is the
+        baseline: a later MISSION_CURRENT with another id is a new upload, even if it is the
+        first MISSION_CURRENT since the link was opened.
+        """
+        if opaque_id == 0 or int(mission_type) not in self._types:
+            return
+        self._ids["fence" if mission_type == MissionType.FENCE else "mission"] = opaque_id
 
     def uploaded(self, content_hash: str, opaque_id: int) -> None:
         """We uploaded a list: its read-back hash and its plan id are ours."""
