@@ -16,6 +16,13 @@ planner: quicknav        # quicknav (the paper's algorithm) or shortest
 altitude: 10             # avoidance waypoints, metres above home (or "leg")
 clearance: 2             # metres added around every obstacle (>= the waypoint radius)
 
+# Geofence: the vehicle's FENCE list is read at every check, and a rewrite that would leave it is
+# never uploaded. Unset: policy error, rule all on ArduPilot and any on PX4, and a vehicle that
+# cannot send its fence (a MAVLink 1 link) is rewritten without the check. Set either key (quote
+# it: YAML reads a bare off/no as false) to make the check required.
+# fence_policy: error    # error | warn | strict (as quicknav-mav convert --fence-policy)
+# fence_rule: auto       # auto | all (ArduPilot) | any (PX4; ArduPilot with FENCE_OPTIONS union)
+
 poll_interval: 5         # fallback download-and-compare, seconds (ArduPilot needs it)
 idle: 0.5                # quiet time on the mission protocol before reading, seconds
 allow_armed: false       # never touch the mission of an armed vehicle

@@ -254,7 +254,9 @@ def _checked(key: str, value: Any, source: str | None) -> Any:  # noqa: PLR0911,
             raise _error(f"{name}: choose one of {', '.join(PLANNERS)}", key, source)
         return value
     for choice_key, choices in (("fence_policy", FENCE_POLICIES), ("fence_rule", FENCE_RULES)):
-        if key == choice_key and value not in choices:
+        if key == choice_key and (isinstance(value, bool) or value not in choices):
+            if isinstance(value, bool):  # YAML 1.1 reads an unquoted off/no/on/yes as a boolean
+                name = f"{key} {str(value).lower()} (YAML reads off, no, on and yes as booleans)"
             raise _error(f"{name}: choose one of {', '.join(choices)}", key, source)
     if key == "flavour":
         if value not in FLAVOURS:

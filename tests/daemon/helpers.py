@@ -16,7 +16,7 @@ from quicknav_mav.daemon.lifecycle import StopRequest
 from quicknav_mav.daemon.service import Daemon
 from quicknav_mav.mavlink.link import FakeClock, Link
 from quicknav_mav.mavlink.link_memory import memory_link_pair
-from quicknav_mav.mission.model import Frame, Mission, MissionItem
+from quicknav_mav.mission.model import Frame, Mission, MissionItem, MissionType
 from quicknav_mav.mission.obstacles import ObstacleSet, ObstacleSpec, PointShape
 from quicknav_mav.testing.autopilot import MockAutopilot
 from quicknav_mav.testing.autopilot_runner import drive_on_fake_clock
@@ -113,3 +113,49 @@ def fake_rig(
 
 def inserted_points(before: Mission, after: Mission) -> int:
     return len(after.items) - len(before.items)
+
+
+# -- geofences (FENCE lists as a ground station uploads them), in the same north/east metres ---
+
+
+def _fence_items(command: int, corners: list[tuple[float, float]]) -> list[MissionItem]:
+    return [
+        MissionItem(
+            command=command,
+            frame=Frame.GLOBAL,
+            param1=float(len(corners)),
+            x=round(at(n, e)[0], 7),
+            y=round(at(n, e)[1], 7),
+            mission_type=MissionType.FENCE,
+        )
+        for n, e in corners
+    ]
+
+
+def rect(north0: float, east0: float, north1: float, east1: float) -> list[tuple[float, float]]:
+    return [(north0, east0), (north0, east1), (north1, east1), (north1, east0)]
+
+
+def fence(*zones: tuple[int, list[tuple[float, float]]]) -> Mission:
+    items = tuple(item for command, corners in zones for item in _fence_items(command, corners))
+    return Mission(items=items, mission_type=MissionType.FENCE)
+
+
+INCLUSION_POLYGON, EXCLUSION_POLYGON = 5001, 5002
+CORRIDOR = fence((INCLUSION_POLYGON, rect(-20, -5, 220, 5)))
+"""An inclusion corridor 10 m wide along CROSSING: any detour round the tower (±12 m) leaves it."""
+SIDE_WALLS = fence(
+    (INCLUSION_POLYGON, rect(-1000, -1000, 1000, 1000)),
+    (EXCLUSION_POLYGON, rect(60, 6, 140, 2000)),
+    (EXCLUSION_POLYGON, rect(60, -2000, 140, -6)),
+)
+"""Exclusion zones on both sides of the tower, wider than the inclusion zone: any detour round
+the tower enters one."""
+ROOMY = fence((INCLUSION_POLYGON, rect(-50, -60, 250, 60)))
+"""An inclusion zone with room for the detour."""
+ROOMY_AND_CORRIDOR = fence(
+    (INCLUSION_POLYGON, rect(-50, -60, 250, 60)), (INCLUSION_POLYGON, rect(-20, -5, 220, 5))
+)
+"""Two inclusion zones: the detour is inside one (PX4's rule: allowed), not both (ArduPilot's)."""
+SHORT = fence((INCLUSION_POLYGON, rect(-50, -60, 150, 60)))
+"""Room for the detour, but CROSSING's own end (200 m north) is outside."""

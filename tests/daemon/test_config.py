@@ -7,7 +7,14 @@ from pathlib import Path
 import pytest
 
 from quicknav_mav.daemon.backoff import Backoff
-from quicknav_mav.daemon.config import DaemonSettings, load_settings, read_config_file
+from quicknav_mav.daemon.config import (
+    FENCE_POLICIES,
+    FENCE_RULES,
+    DaemonSettings,
+    fence_required,
+    load_settings,
+    read_config_file,
+)
 from quicknav_mav.errors import ConfigError
 
 REPO = Path(__file__).resolve().parents[2]
@@ -144,3 +151,28 @@ def test_the_example_systemd_unit_runs_the_daemon_with_restart_and_hardening() -
     assert lines["Restart"] == "on-failure" and lines["KillSignal"] == "SIGTERM"
     assert lines["NoNewPrivileges"] == "yes" and lines["ProtectSystem"] == "strict"
     assert lines["StateDirectory"] == "quicknav-mav"
+
+
+def test_fence_settings_take_converts_choices_and_unset_means_not_asked_for(tmp_path: Path) -> None:
+    from quicknav_mav import rewrite
+
+    assert set(FENCE_POLICIES) == set(rewrite.FENCE_POLICIES) and set(FENCE_RULES) == set(rewrite.FENCE_RULES)
+    base = {"connect": "udpin:0.0.0.0:14550", "obstacles": ["o.yaml"]}
+    unset = load_settings(base)
+    assert (unset.fence_policy, unset.fence_rule, fence_required(unset)) == (None, None, False)
+    path = write(
+        tmp_path, "connect: udpin:0.0.0.0:14550\nobstacles: o.yaml\nfence_policy: strict\nfence-rule: any\n"
+    )
+    given = load_settings({}, config_path=path)
+    assert (given.fence_policy, given.fence_rule, fence_required(given)) == ("strict", "any", True)
+    assert fence_required(load_settings({**base, "fence_rule": "auto"}))
+    assert fence_required(load_settings({**base, "obstacles_from_fence": True}))
+    with pytest.raises(
+        ConfigError, match=r"fence_policy 'none': choose one of error, warn, strict"
+    ) as caught:
+        load_settings({}, config_path=write(tmp_path, "connect: x\nobstacles: o.yaml\nfence_policy: none\n"))
+    assert caught.value.field == "fence_policy" and caught.value.path == str(tmp_path / "daemon.yaml")
+    with pytest.raises(
+        ConfigError, match=r"fence_policy false \(YAML reads off, no, on and yes as booleans\)"
+    ):
+        load_settings({}, config_path=write(tmp_path, "connect: x\nobstacles: o.yaml\nfence_policy: off\n"))

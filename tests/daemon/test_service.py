@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from quicknav_mav.daemon.cycle import Outcome
+from quicknav_mav.daemon.watcher import Reason
 
 from .helpers import CLEAR, CROSSING, INSIDE, OTHER_CROSSING, fake_rig
 
@@ -103,3 +104,25 @@ def test_allow_armed_rewrites_while_armed() -> None:
         daemon = rig.daemon(once=True, allow_armed=True)
         assert daemon.run() == 0
         assert len(rig.mock.completed) == 1
+
+
+@pytest.mark.parametrize("flavour", ["px4", "ardupilot"])
+def test_an_upload_between_the_start_up_read_and_the_first_mission_current(flavour: str) -> None:
+    # The daemon reads the vehicle at once (t=0); the autopilot's first MISSION_CURRENT it hears
+    # comes at t=1. An upload at t=0.5 must not become the baseline: on PX4 the plan id of the
+    # start-up download is the baseline, so MISSION_CURRENT's new id is noticed at t=1, long
+    # before the poll (100 s). ArduPilot sends no plan id; only the poll would find it.
+    with fake_rig(flavour, mission=CLEAR) as rig:
+        daemon = rig.daemon(poll_interval=100.0)
+        start = rig.clock.monotonic()
+        rig.at_time(0.5, lambda: rig.mock.load(CROSSING))
+        rig.at_time(5.0, rig.stop.request)
+        daemon.run()
+        first = daemon.stats.outcomes[0]
+        assert first.outcome is Outcome.CLEAR and first.at < start + 0.5  # read before the upload
+        if flavour == "px4":
+            assert len(rig.mock.completed) == 1 and len(rig.mock.mission().items) > len(CROSSING.items)
+            (uploaded,) = [r for r in daemon.stats.outcomes if r.outcome is Outcome.UPLOADED]
+            assert uploaded.reasons == {Reason.MISSION_ID} and uploaded.at <= start + 1.5
+        else:
+            assert rig.mock.completed == []

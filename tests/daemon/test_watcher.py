@@ -16,6 +16,7 @@ from quicknav_mav.mavlink.messages import (
     MissionRequestList,
     MissionResult,
 )
+from quicknav_mav.mission.model import MissionType
 
 AP = dict(src_system=1, src_component=1)
 GCS = dict(src_system=255, src_component=190)
@@ -231,3 +232,32 @@ def test_steady_traffic_never_alarms(script, first_state) -> None:
         w.observe(message, t)
         assert w.due(t) is None
     assert w.alarms == 0
+
+
+def test_the_downloaded_plan_id_is_the_baseline_before_any_mission_current() -> None:
+    w = watcher()
+    w.downloaded(MissionType.MISSION, 0xA1)  # the start-up read's MISSION_COUNT.opaque_id
+    w.observe(current(mission_id=0xB2), T0 + 1)  # a ground station uploaded before this report
+    check = w.due(T0 + 1)
+    assert check is not None and check.reasons == {Reason.MISSION_ID}
+    w.downloaded(MissionType.MISSION, 0xB2)
+    w.observe(current(mission_id=0xB2), T0 + 2)
+    assert w.due(T0 + 2) is None  # the list read is the one reported: nothing new
+
+
+def test_without_the_downloaded_id_the_first_report_is_only_a_baseline() -> None:
+    w = watcher()
+    w.downloaded(MissionType.MISSION, 0)  # ArduPilot: no plan id
+    w.observe(current(mission_id=0xB2), T0 + 1)
+    assert w.due(T0 + 1) is None
+
+
+def test_a_downloaded_fence_id_is_the_fence_baseline_when_fences_are_watched() -> None:
+    w = watcher(watch_fence=True)
+    w.downloaded(MissionType.FENCE, 0xF1)
+    w.observe(current(fence_id=0xF2), T0 + 1)
+    assert w.due(T0 + 1) is not None
+    quiet = watcher()  # fences not watched: a fence id is ignored
+    quiet.downloaded(MissionType.FENCE, 0xF1)
+    quiet.observe(current(fence_id=0xF2), T0 + 1)
+    assert quiet.due(T0 + 1) is None
