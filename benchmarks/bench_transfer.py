@@ -1,9 +1,11 @@
 """Upload plus download of 1,000 mission items over loopback UDP: our client against MAVSDK.
 
-Run: ``python -m benchmarks --only transfer`` (about 20 min; ``--quick``: under a minute, 3 rounds
-without loss and 1 at 5 %, PX4 only;
-``--items N``, ``--loss 0,0.05,0.2``, ``--repeat N``, ``--lossy-repeat N``, ``--timeout S``,
-``--flavour px4,ardupilot``).
+Run: ``python -m benchmarks --only transfer``: PX4 and ArduPilot, 7 rounds without loss and 1 at
+5 % loss, about 2-3 minutes on a 2-core machine. ``--full``: the complete sweep, 0, 5 and 20 %
+loss, 7 rounds without loss and 3 per loss level, about 20 minutes. ``--quick``: PX4 only, 3
+rounds without loss and 1 at 5 %, under a minute. Any of them can be narrowed or widened with
+``--items N``, ``--loss 0,0.05,0.2``, ``--repeat N``, ``--lossy-repeat N``, ``--timeout S`` and
+``--flavour px4,ardupilot``.
 
 One vehicle: a ``MockAutopilot`` in a spawned process of its own (so that it never competes
 with our client for the GIL, as MAVSDK's C++ threads do not either), with three UDP ports: one
@@ -34,9 +36,9 @@ that returns a different list counts as a failure. Reported: successes, the medi
 of the successful runs, the ratio of medians to MAVSDK's, and the vehicle process's CPU time
 per run (how much of each run is the mock's own work: it serves both clients alike).
 
-ArduPilot flavour: our client keeps 5 download requests outstanding (``download_window=5``,
-MAVProxy's window; ArduPilot answers every request on its own), which the benchmark passes in
-the config; PX4 gets one at a time, always.
+Our client runs on its defaults except for the timeouts and retries above: in particular the
+download window is the client's own choice per flavour (``link_peer.download_config``: 5 requests
+outstanding for ArduPilot, which answers each on its own, as MAVProxy keeps; 1 for PX4).
 """
 
 from __future__ import annotations
@@ -58,6 +60,7 @@ from typing import Any
 from quicknav_mav.errors import LinkTimeout, QuicknavError
 from quicknav_mav.mavlink.client import MissionClient
 from quicknav_mav.mavlink.link import RealClock
+from quicknav_mav.mavlink.link_peer import DOWNLOAD_WINDOW
 from quicknav_mav.mavlink.link_udp import UdpLink
 from quicknav_mav.mavlink.protocol import TransferConfig
 from quicknav_mav.mavlink.verify import VerifyPolicy, compare_missions
@@ -66,7 +69,6 @@ from quicknav_mav.mission.model import Mission, MissionType
 from quicknav_mav.testing.reliability import make_mission
 
 DEFAULT_RETRIES = TransferConfig().retries  # the devguide's 5, MAVSDK's fixed count
-ARDUPILOT_WINDOW = 5
 
 
 def needed_retries(loss: float, items: int, *, success: float = 0.99) -> int:
@@ -191,8 +193,7 @@ def run_level(flavour: Flavour, loss: float, *, items: int, repeat: int, timeout
     wire_new = mission_to_wire(new, flavour, target_system=1, target_component=1)
     policy = VerifyPolicy.for_flavour(flavour)
     base = TransferConfig(timeout_s=timeout_s, item_timeout_s=timeout_s) if loss else TransferConfig()
-    if flavour is Flavour.ARDUPILOT:
-        base = replace(base, download_window=ARDUPILOT_WINDOW)
+    assert base.download_window is None  # the client picks the flavour's window itself
     patient = max(needed_retries(loss, items), DEFAULT_RETRIES)
 
     def check(got: Mission) -> None:
@@ -333,12 +334,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=0.05, help="step timeout at lossy levels, s")
     parser.add_argument("--flavour", default=None, help="px4, ardupilot or both (default px4,ardupilot)")
     parser.add_argument("--quick", action="store_true", help="3 rounds, 0 and 5 %% loss, PX4 only")
+    parser.add_argument("--full", action="store_true", help="0, 5 and 20 %% loss, 3 rounds per loss level")
     args, _ = parser.parse_known_args(argv)
     logging.getLogger("quicknav_mav").setLevel(logging.ERROR)  # retries are expected at loss
-    levels = [float(x) for x in (args.loss or ("0,0.05" if args.quick else "0,0.05,0.2")).split(",")]
+    levels = [float(x) for x in (args.loss or ("0,0.05,0.2" if args.full else "0,0.05")).split(",")]
     flavours = [Flavour(f) for f in (args.flavour or ("px4" if args.quick else "px4,ardupilot")).split(",")]
     repeat = args.repeat or (3 if args.quick else 7)
-    lossy_repeat = args.lossy_repeat or (1 if args.quick else 3)
+    lossy_repeat = args.lossy_repeat or (3 if args.full else 1)
     print(f"command: python -m benchmarks --only transfer {' '.join(argv or [])}".rstrip())
     print(f"machine: {machine()}")
     print(
@@ -362,14 +364,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f"{flavour.value} at {loss:.0%} loss: could not run: {exc}")
                 return 1
             print(f"{flavour.value}, {loss:.0%} loss: {before} before, {load()} after", flush=True)
-        print(
-            f"\n{flavour.value} mock autopilot"
-            + (
-                f" (ours with a download window of {ARDUPILOT_WINDOW})"
-                if flavour is Flavour.ARDUPILOT
-                else ""
-            )
-        )
+        window = DOWNLOAD_WINDOW[flavour]
+        print(f"\n{flavour.value} mock autopilot (ours on its defaults: a download window of {window})")
         print("\n".join(table(results)))
         failures = [f"- {r.client} at {r.loss:.0%}: {f}" for r in results for f in r.failures]
         if failures:

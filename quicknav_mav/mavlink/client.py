@@ -335,19 +335,20 @@ class MissionClient:
             )
         flavour = self.flavour
         self.autopilot.require_mavlink2(mission_type, "upload")
-        mission_to_wire(
+        wire = mission_to_wire(
             mission, flavour, target_system=self.target_system, target_component=self.target_component
         )  # refuse bad items before any transfer
         if original is None:
             original = self.download(mission_type, phase="download")
         home = self._home_for(mission, original, flavour)
-        wire = mission_to_wire(
-            mission,
-            flavour,
-            home=home,
-            target_system=self.target_system,
-            target_component=self.target_component,
-        )
+        if home is not None:  # ArduPilot's seq 0: the vehicle's own home (without it, the same list)
+            wire = mission_to_wire(
+                mission,
+                flavour,
+                home=home,
+                target_system=self.target_system,
+                target_component=self.target_component,
+            )
         expected = mission if home is None else Mission(
             items=mission.items, home=home, mission_type=mission_type, blocks=mission.blocks
         )  # fmt: skip
