@@ -162,13 +162,15 @@ class FenceBreach:
     code: str = ""
 
     def log_fields(self) -> dict[str, object]:
-        """The JSON log event's fields."""
+        """The JSON log event's fields (scalars: lists are comma-joined, as ``reasons`` is)."""
+        lat, lon = self.point if self.point is not None else (None, None)
         return {
             "event": "fence_breach",
             "item": self.item,
-            "fence_zones": list(self.zone_ids),
-            "obstacles": list(self.obstacle_ids),
-            "point": None if self.point is None else [round(v, 7) for v in self.point],
+            "fence_zones": ",".join(self.zone_ids),
+            "obstacles": ",".join(self.obstacle_ids),
+            "lat": None if lat is None else round(lat, 7),
+            "lon": None if lon is None else round(lon, 7),
             "code": self.code,
         }
 

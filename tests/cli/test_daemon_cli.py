@@ -182,3 +182,57 @@ def _reconnect_config(port: int) -> Path:
     path = Path(tempfile.mkdtemp()) / "d.yaml"
     path.write_text("reconnect_after: 0.5\n")
     return path
+
+
+# ---- the vehicle's geofence ---------------------------------------------------------------------
+
+
+@contextmanager
+def fenced_autopilot(flavour: str, fence: object) -> Iterator[tuple[MockAutopilot, int]]:
+    from tests.daemon.helpers import CROSSING
+
+    port = UdpLink.listen("127.0.0.1", 0)
+    mock = MockAutopilot([port], RealClock(), flavour=flavour, mission=CROSSING, fence=fence)  # type: ignore[arg-type]
+    with AutopilotThread(mock):
+        yield mock, port.local_address[1]
+
+
+def tower_file(tmp_path: Path) -> Path:
+    from tests.daemon.helpers import at
+
+    lat, lon = at(100, 0)
+    path = tmp_path / "tower.yaml"
+    path.write_text(
+        f"safe_margin_m: 2\nobstacles:\n  - id: tower\n    lat: {lat}\n    lon: {lon}\n    half_size_m: 10\n"
+    )
+    return path
+
+
+@pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+def test_once_refuses_a_rewrite_out_of_the_fence_over_udp(flavour: str, tmp_path: Path) -> None:
+    from tests.daemon.helpers import CORRIDOR, CROSSING
+
+    with fenced_autopilot(flavour, CORRIDOR) as (mock, port):
+        result = daemon("-v", "--log-json", "daemon", "--connect", f"udpout:127.0.0.1:{port}",
+                        "--obstacles", str(tower_file(tmp_path)), "--once", *FAST)  # fmt: skip
+        assert result.returncode == 2, result.stderr
+        assert mock.completed == []
+        assert [i.wire_fields() for i in mock.mission().items] == [i.wire_fields() for i in CROSSING.items]
+    (breach,) = [e for e in json_lines(result.stderr) if e.get("event") == "fence_breach"]
+    assert breach["item"] == 2 and breach["fence_zones"] == "inclusion-poly-1"
+    assert breach["obstacles"] == "tower" and isinstance(breach["lat"], float) and breach["policy"] == "error"
+    assert "outside inclusion polygon inclusion-poly-1" in breach["msg"]
+    texts = [e["msg"] for e in json_lines(result.stderr) if e.get("event") == "statustext"]
+    assert texts == ["STATUSTEXT QuickNav: item 2 detour leaves fence; unchanged"]
+
+
+def test_fence_policy_warn_uploads_over_udp(tmp_path: Path) -> None:
+    from tests.daemon.helpers import CORRIDOR, CROSSING
+
+    with fenced_autopilot("px4", CORRIDOR) as (mock, port):
+        result = daemon("--log-json", "daemon", "--connect", f"udpout:127.0.0.1:{port}", "--obstacles",
+                        str(tower_file(tmp_path)), "--once", "--fence-policy", "warn", *FAST)  # fmt: skip
+        assert result.returncode == 0, result.stderr
+        assert len(mock.mission().items) > len(CROSSING.items)
+    codes = {e.get("code") for e in json_lines(result.stderr) if e.get("event") == "rewrite_warning"}
+    assert "detour-leaves-fence" in codes

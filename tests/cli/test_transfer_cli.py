@@ -8,8 +8,9 @@ import signal
 import socket
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -169,6 +170,119 @@ def test_download_fence_to_waypoints(tmp_path: Path) -> None:
         url = f"udpout:127.0.0.1:{link.local_address[1]}"
         assert main(["download", "--connect", url, "--type", "fence", "-o", str(out), *FAST]) == 0
     assert fields(read_flight_plan(out).fence) == fields(fence)
+
+
+# ---- the vehicle's geofence: rewrite --connect checks the rewrite against it -------------------
+
+
+def inclusion(south: float, north: float, west: float, east: float) -> Mission:
+    """An inclusion polygon, in degrees relative to HOME."""
+    corners = [(south, west), (south, east), (north, east), (north, west)]
+    items = tuple(
+        MissionItem(command=5001, frame=Frame.GLOBAL, param1=4.0, x=HOME[0] + dn, y=HOME[1] + de,
+                    mission_type=MissionType.FENCE)
+        for dn, de in corners
+    )  # fmt: skip
+    return Mission(items=items, mission_type=MissionType.FENCE)
+
+
+CORRIDOR = inclusion(-0.00002, 0.00002, -0.0002, 0.0017)
+"""About 4 m wide along leg_mission's eastward legs: the detour round the mast (5 m) leaves it."""
+ROOMY = inclusion(-0.001, 0.001, -0.001, 0.003)
+
+
+@pytest.fixture(params=["ardupilot", "px4"])
+def fenced(request) -> Iterator[tuple[str, MockAutopilot, Callable[..., list[str]]]]:
+    """A vehicle holding leg_mission and, as the test asks, a fence; and the rewrite command line."""
+    made: list[AutopilotThread] = []
+
+    def start(fence: Mission | None, **kwargs: Any) -> tuple[str, MockAutopilot]:
+        link = UdpLink.listen("127.0.0.1", 0)
+        autopilot = MockAutopilot([link], RealClock(), flavour=request.param, mission=leg_mission(),
+                                  fence=fence, **kwargs)  # fmt: skip
+        runner = AutopilotThread(autopilot)
+        runner.__enter__()
+        made.append(runner)
+        return f"udpout:127.0.0.1:{link.local_address[1]}", autopilot
+
+    try:
+        yield start  # type: ignore[misc]
+    finally:
+        for runner in made:
+            runner.__exit__(None, None, None)
+
+
+def rewrite_argv(url: str, tmp_path: Path, *extra: str) -> list[str]:
+    obstacles = tmp_path / "site.yaml"
+    obstacles.write_text(OBSTACLES)
+    return ["rewrite", "--connect", url, "--obstacles", str(obstacles), *FAST, *extra]
+
+
+def test_rewrite_refuses_a_detour_out_of_the_vehicles_fence(fenced, tmp_path: Path, capsys) -> None:
+    url, autopilot = fenced(CORRIDOR)
+    report = tmp_path / "r.json"
+    assert main(rewrite_argv(url, tmp_path, "--report", str(report))) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert "nothing uploaded, the vehicle keeps its mission: leg " in err[0]
+    assert "leaves the geofence" in err[0] and "inclusion polygon inclusion-poly-1" in err[0]
+    assert fields(autopilot.mission()) == fields(leg_mission()) and autopilot.completed == []
+    assert json.loads(report.read_text())["fence_breach"]["item"] is not None
+
+
+def test_rewrite_uploads_a_detour_inside_the_fence(fenced, tmp_path: Path, capsys) -> None:
+    url, autopilot = fenced(ROOMY)
+    report = tmp_path / "r.json"
+    assert main(rewrite_argv(url, tmp_path, "--report", str(report))) == 0
+    assert len(autopilot.mission().items) > 3
+    data = json.loads(report.read_text())
+    flavour = autopilot.flavour.value
+    assert data["fence"] == {"items": 4, "policy": "error", "rule": "any" if flavour == "px4" else "all",
+                             "checked": True}  # fmt: skip
+
+
+def test_rewrite_without_a_fence_on_the_vehicle_works_as_before(fenced, tmp_path: Path, capsys) -> None:
+    url, autopilot = fenced(None)
+    assert main(rewrite_argv(url, tmp_path)) == 0
+    assert len(autopilot.mission().items) > 3
+    assert "verified" in capsys.readouterr().out
+
+
+def test_rewrite_fence_policy_warn_uploads_and_warns(fenced, tmp_path: Path, capsys) -> None:
+    url, autopilot = fenced(CORRIDOR)
+    assert main(rewrite_argv(url, tmp_path, "--fence-policy", "warn")) == 0
+    assert len(autopilot.mission().items) > 3
+    assert "the detour around obstacle(s) mast leaves the geofence" in capsys.readouterr().err
+
+
+def test_rewrite_fence_policy_strict_refuses_the_missions_own_leg_outside(
+    fenced, tmp_path: Path, capsys
+) -> None:
+    short = inclusion(-0.001, 0.001, -0.001, 0.001)  # leg_mission's last waypoint is outside
+    url, autopilot = fenced(short)
+    assert main(rewrite_argv(url, tmp_path)) == 0  # error: the operator's own leg is a warning
+    assert len(autopilot.completed) == 1
+    assert "straight leg left it too" in capsys.readouterr().err
+    url, autopilot = fenced(short)
+    assert main(rewrite_argv(url, tmp_path, "--fence-policy", "strict")) == 2
+    assert autopilot.completed == [] and "leaves the geofence" in capsys.readouterr().err
+
+
+def test_rewrite_over_mavlink1_goes_on_without_the_fence_unless_asked_for(tmp_path: Path, capsys) -> None:
+    # ArduPilot refuses FENCE transfers on a MAVLink 1 link.
+    link = UdpLink.listen("127.0.0.1", 0)
+    autopilot = MockAutopilot([link], RealClock(), flavour="ardupilot", mission=leg_mission(), fence=CORRIDOR,
+                              mavlink1=True)  # fmt: skip
+    with AutopilotThread(autopilot):
+        url = f"udpout:127.0.0.1:{link.local_address[1]}"
+        assert main(rewrite_argv(url, tmp_path, "--fence-policy", "error")) == 3
+        err = capsys.readouterr().err.strip().splitlines()
+        assert autopilot.completed == []
+        assert err[-1].endswith("the fence check was asked for (--fence-policy, --fence-rule or "
+                                "--obstacles-from-fence); nothing uploaded")  # fmt: skip
+        assert main(rewrite_argv(url, tmp_path)) == 0
+        assert "rewriting without the fence check" in capsys.readouterr().err
+        assert len(autopilot.completed) == 1
 
 
 # ---- MAVLink 2 signing: the CLI client against the mock-autopilot process ----------------------

@@ -57,7 +57,7 @@ def test_a_detour_out_of_the_fence_is_never_uploaded(
     (text,) = [t for t in daemon.stats.texts if t.severity == 4]
     assert text.text == "QuickNav: item 2 detour leaves fence; unchanged"
     (record,) = events(caplog, "fence_breach")
-    assert record.item == 2 and record.fence_zones == list(report.breach.zone_ids)  # type: ignore[attr-defined]
+    assert record.item == 2 and record.fence_zones == ",".join(report.breach.zone_ids)  # type: ignore[attr-defined]
     assert broken in record.getMessage() and "leg 1 -> 2" in record.getMessage()
     assert record.policy == "error"  # type: ignore[attr-defined]
 
