@@ -19,8 +19,12 @@ if not LOG.exists():  # a checkout without the shared corpus next to it
 
 @pytest.fixture(scope="module")
 def corpus_records():
-    if not LOG.exists():
-        pytest.skip(f"the corpus log {LOG.name} is not in this checkout")
+    # The issue asks for this recording to be read end to end: without it the test fails (a
+    # missing corpus must not pass unnoticed as a skip).
+    assert LOG.exists(), (
+        f"the corpus log {LOG.name} is missing: put the shared corpus next to the checkout "
+        f"(../shared/corpus/tlog/) or copy the file to tests/data/corpus/tlog/"
+    )
     return read_records(LOG)
 
 
