@@ -20,8 +20,12 @@ CORPUS = Path(os.environ.get("QUICKNAV_CORPUS", Path(__file__).resolve().parents
 FLIGHT = CORPUS / "tlog" / "dronekit__examples-flight_replay-flight.tlog"
 
 
-@pytest.mark.skipif(not FLIGHT.exists(), reason="the shared corpus is not next to this checkout")
 def test_corpus_flight_log_reads_every_record_and_counts_the_bad_ones() -> None:
+    # The issue asks for the corpus log to be read: a missing corpus fails, never passes as a skip.
+    assert FLIGHT.exists(), (
+        f"the corpus log {FLIGHT} is missing: put the shared corpus next to the checkout "
+        "(../shared/corpus/) or point QUICKNAV_CORPUS at it"
+    )
     stats = TlogStats()
     first = None
     names: set[str] = set()
