@@ -46,7 +46,7 @@ from ..mission.obstacles import ObstacleSet
 from ..rewrite import RewriteResult, rewrite_mission
 from .config import DEFAULT_FENCE_POLICY, DaemonSettings, fence_required
 from .fence import FenceBreach, VehicleFence, breach_of, fence_rule_for
-from .hashing import plan_hash
+from .hashing import mission_hash, plan_hash
 from .lifecycle import GuardLink, StopRequest
 from .notify import (
     SEVERITY_WARNING,
@@ -151,7 +151,9 @@ class CheckRunner:
         self._armed_told: str | None = None
         self._failures: dict[str, int] = {}
         self.fence = VehicleFence(client, required=fence_required(settings))
-        """The vehicle's fence on this connection (read at every check)."""
+        """The vehicle's fence on this connection (read with every new list and every alarm)."""
+        self._last_read: tuple[str, Mission | None] | None = None
+        self._fence_refused = False
 
     def run(self, check: Check) -> CheckReport:
         """Download, compare and, for a new list, rewrite and upload it.
@@ -160,7 +162,7 @@ class CheckRunner:
             LinkError: the link failed (the service re-opens it); never for a forced stop.
         """
         try:
-            mission, fence = self._download()
+            mission, fence = self._download(check)
         except (MissionResultError, RemoteProtocolError) as exc:
             self.watcher.retry()
             log.warning("cannot read the mission: %s", exc, extra={"event": "download_failed"})
@@ -178,16 +180,29 @@ class CheckRunner:
             len(mission.items),
             extra={"event": "new_mission", "items": len(mission.items), "reasons": _reasons(check)},
         )
-        return self._rewrite_and_upload(mission, fence, content)
+        report = self._rewrite_and_upload(mission, fence, content)
+        # Until the operator's list passes the fence check, every poll reads the fence again:
+        # on ArduPilot a wider fence is seen only that way.
+        self._fence_refused = report.outcome in (Outcome.FENCE_BREACH, Outcome.NO_FENCE)
+        return report
 
-    def _download(self) -> tuple[Mission, Mission | None]:
+    def _download(self, check: Check) -> tuple[Mission, Mission | None]:
         mission = self.client.download(MissionType.MISSION)
         # The plan id of what was read is the MISSION_CURRENT baseline: an upload that lands
         # before the next MISSION_CURRENT is then a change, not the baseline (PX4; 0 elsewhere).
         self.watcher.downloaded(MissionType.MISSION, self.client.last_download_opaque_id)
+        flown = mission_hash(mission)
+        last = self._last_read
+        if last is not None and last[0] == flown and not check.alarm and not self._fence_refused:
+            # A timed poll that finds the list it read last time: the fence read with it still
+            # stands, and a second download per poll would double the time the vehicle is busy
+            # (PX4 ignores a ground station's MISSION_COUNT meanwhile). A fence change raises an
+            # alarm on PX4 (fence_id) and behind a router; after a fence refusal it is read anyway.
+            return mission, last[1]
         fence = self.fence.read()
         if fence is not None:
             self.watcher.downloaded(MissionType.FENCE, self.fence.opaque_id)
+        self._last_read = (flown, fence)
         return mission, fence
 
     def _obstacles(self, fence: Mission | None) -> ObstacleSet:
@@ -336,6 +351,7 @@ class CheckRunner:
             return _with(report, Outcome.RETRY)
         read_back = uploaded.read_back if uploaded.read_back is not None else result.mission
         self.watcher.uploaded(plan_hash(read_back, fence), uploaded.opaque_id)
+        self._last_read = (mission_hash(read_back), fence)  # the fence it was checked against
         self.send_text(rewritten_text(result))
         log.info(
             "uploaded the rewritten mission: %d avoidance points, +%.0f m",

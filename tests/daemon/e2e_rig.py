@@ -149,7 +149,8 @@ class Gcs:
         port: the mock's ground-station port.
         attempts: upload attempts. On a lossy link ArduPilot's final MISSION_ACK is lost now and
             then, and ArduPilot cannot be asked for it again: MAVSDK then reports TIMEOUT, and a
-            user presses Upload again. Only TIMEOUT is retried.
+            user presses Upload again. TIMEOUT, PROTOCOL_ERROR (PX4 busy with a download whose
+            final ACK was lost) and DENIED after a first attempt are retried.
     """
 
     def __init__(self, port: int, *, timeout_s: float = 5.0, attempts: int = 1) -> None:
@@ -196,10 +197,17 @@ class Gcs:
                 # TIMEOUT: a frame was lost. DENIED after a TIMEOUT: the lost frame was the final
                 # ACK, the vehicle holds the mission, and the daemon is now transferring it
                 # (ArduPilot denies a second party meanwhile); an operator tries again later.
-                retry = exc.result.name == "TIMEOUT" or (exc.result.name == "DENIED" and attempt > 1)
+                # PROTOCOL_ERROR: PX4 answered ERROR ("WPM: IGN MISSION_COUNT: Busy") because the
+                # final ACK of this ground station's own download just before was lost, and it
+                # waits for it up to 5 s; an operator presses Upload again a moment later. Which
+                # frame the seeded loss drops depends on every frame sent before, so any change
+                # in traffic may move the loss onto that ACK: the retry keeps the test about the
+                # daemon, not about where the loss falls.
+                name = exc.result.name
+                retry = name in ("TIMEOUT", "PROTOCOL_ERROR") or (name == "DENIED" and attempt > 1)
                 if not retry or attempt == self.attempts:
                     raise
-                if exc.result.name == "DENIED":
+                if name in ("DENIED", "PROTOCOL_ERROR"):
                     time.sleep(1.0)
 
     def download(self) -> list[Any]:

@@ -181,3 +181,25 @@ def test_a_new_fence_is_a_new_check() -> None:
         assert len(rig.mock.completed) == 1
     uploaded = [r for r in daemon.stats.outcomes if r.outcome is Outcome.UPLOADED]
     assert uploaded and uploaded[0].at < start + 5.0
+
+
+def test_a_poll_that_finds_the_same_list_does_not_read_the_fence_again(monkeypatch) -> None:
+    from quicknav_mav.mavlink.client import MissionClient
+
+    reads: list[MissionType] = []
+    download = MissionClient.download
+
+    def counting(self, mission_type=MissionType.MISSION, **kwargs):  # type: ignore[no-untyped-def]
+        reads.append(mission_type)
+        return download(self, mission_type, **kwargs)
+
+    monkeypatch.setattr(MissionClient, "download", counting)
+    with fake_rig("ardupilot", mission=CROSSING, fence=ROOMY) as rig:
+        daemon = rig.daemon()
+        rig.at_time(8.0, rig.stop.request)
+        daemon.run()
+        assert len(rig.mock.completed) == 1
+    # The start-up check reads both; the upload's read-back is checked against the same fence;
+    # the later polls read the mission only.
+    assert daemon.stats.checks >= 6
+    assert reads.count(MissionType.FENCE) == 1
