@@ -5,14 +5,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pytest
-
 from quicknav_mav.cli import main
+from tests.formats.corpus import flight_log
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURES = ROOT / "sitl_fixtures"
 OBSTACLES = ROOT / "missions" / "example-obstacles.yaml"
-CORPUS_LOG = ROOT.parent / "shared" / "corpus" / "tlog" / "dronekit__examples-flight_replay-flight.tlog"
+CORPUS_LOG = flight_log()
 
 
 def test_fixture_transfers_are_listed_and_rewritten(capsys) -> None:
@@ -37,8 +36,6 @@ def test_text_report_names_direction_type_count_and_state(capsys) -> None:
 
 
 def test_corpus_flight_has_no_transfers(capsys) -> None:
-    if not CORPUS_LOG.exists():
-        pytest.skip("the shared corpus is not next to this checkout")
     assert main(["replay", str(CORPUS_LOG), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["transfers"] == [] and doc["records"] == 75_477 and doc["bad_records"] == 1_315

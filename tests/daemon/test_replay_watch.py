@@ -2,30 +2,20 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 from quicknav_mav.daemon.offline import watch_link
 from quicknav_mav.daemon.watcher import Reason
 from quicknav_mav.mavlink.link import FakeClock, RealClock
 from quicknav_mav.mavlink.replay import ReplayLink, read_records
-
-CORPUS = Path(__file__).resolve().parents[2].parent / "shared" / "corpus" / "tlog"
-LOG = CORPUS / "dronekit__examples-flight_replay-flight.tlog"
-if not LOG.exists():  # a checkout without the shared corpus next to it
-    LOG = Path(__file__).resolve().parents[1] / "data" / "corpus" / "tlog" / LOG.name
+from tests.formats.corpus import flight_log
 
 
 @pytest.fixture(scope="module")
 def corpus_records():
-    # The issue asks for this recording to be read end to end: without it the test fails (a
-    # missing corpus must not pass unnoticed as a skip).
-    assert LOG.exists(), (
-        f"the corpus log {LOG.name} is missing: put the shared corpus next to the checkout "
-        f"(../shared/corpus/tlog/) or copy the file to tests/data/corpus/tlog/"
-    )
-    return read_records(LOG)
+    # The issue asks for this recording to be read end to end: ``flight_log`` fails, never
+    # skips, when it is missing.
+    return read_records(flight_log())
 
 
 def test_corpus_flight_is_read_end_to_end_without_a_false_alarm(corpus_records) -> None:

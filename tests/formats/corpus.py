@@ -76,3 +76,15 @@ def corpus_files(*folders: str) -> list[str]:
 
 def valid_files(*folders: str) -> list[str]:
     return [name for name in corpus_files(*folders) if name not in MALFORMED]
+
+
+FLIGHT_LOG = "tlog/dronekit__examples-flight_replay-flight.tlog"
+"""The corpus's 23-minute ArduPilot telemetry log (76,792 records, no mission transfer)."""
+
+
+def flight_log() -> Path:
+    """The corpus flight log: in the corpus in use, else in the repository's copy."""
+    for base in (CORPUS, COPY):
+        if (base / FLIGHT_LOG).is_file():
+            return base / FLIGHT_LOG
+    raise AssertionError(f"the corpus log {FLIGHT_LOG} is in neither {CORPUS} nor {COPY}")

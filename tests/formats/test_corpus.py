@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import filecmp
+import hashlib
 import json
 from pathlib import Path
 
@@ -32,11 +33,21 @@ def test_corpus_is_complete() -> None:
     assert all((CORPUS / name).is_file() for name in MALFORMED)
 
 
-@pytest.mark.skipif(not SHARED.is_dir(), reason="no ../shared/corpus next to this checkout to compare with")
-def test_corpus_copy_matches_shared() -> None:
-    for name in corpus_files("waypoints", "plan", "fence"):
-        assert filecmp.cmp(SHARED / name, COPY / name, shallow=False), name
-    assert filecmp.cmp(SHARED / "PROVENANCE.md", COPY / "PROVENANCE.md", shallow=False)
+def test_corpus_copy_is_the_upstream_data_unedited() -> None:
+    # The copy against its recorded checksums always; against the shared corpus too when it is
+    # next to the checkout, so that a drift either way fails.
+    sums = dict(
+        reversed(line.split(None, 1)) for line in (COPY / "SHA256SUMS").read_text().splitlines() if line
+    )
+    on_disk = sorted(
+        str(p.relative_to(COPY)) for p in COPY.rglob("*") if p.is_file() and p.name != "SHA256SUMS"
+    )
+    assert sorted(sums) == on_disk
+    for name, digest in sums.items():
+        assert hashlib.sha256((COPY / name).read_bytes()).hexdigest() == digest, name
+    if SHARED.is_dir():
+        for name in sums:
+            assert filecmp.cmp(SHARED / name, COPY / name, shallow=False), name
 
 
 @pytest.mark.parametrize("name", WPL_FILES)

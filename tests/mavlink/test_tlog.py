@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import struct
 from pathlib import Path
 
@@ -15,17 +14,12 @@ from quicknav_mav.mavlink.link import FakeClock
 from quicknav_mav.mavlink.link_memory import memory_link_pair
 from quicknav_mav.mavlink.messages import Heartbeat, MissionCount, MissionItemReached, OtherMessage
 from quicknav_mav.mavlink.tlog import TlogStats, TlogWriter, iter_tlog, iter_tlog_records
+from tests.formats.corpus import flight_log
 
-CORPUS = Path(os.environ.get("QUICKNAV_CORPUS", Path(__file__).resolve().parents[3] / "shared" / "corpus"))
-FLIGHT = CORPUS / "tlog" / "dronekit__examples-flight_replay-flight.tlog"
+FLIGHT = flight_log()
 
 
 def test_corpus_flight_log_reads_every_record_and_counts_the_bad_ones() -> None:
-    # The issue asks for the corpus log to be read: a missing corpus fails, never passes as a skip.
-    assert FLIGHT.exists(), (
-        f"the corpus log {FLIGHT} is missing: put the shared corpus next to the checkout "
-        "(../shared/corpus/) or point QUICKNAV_CORPUS at it"
-    )
     stats = TlogStats()
     first = None
     names: set[str] = set()
