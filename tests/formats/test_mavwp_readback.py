@@ -8,13 +8,12 @@ from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
+from pymavlink import mavwp
 
 from quicknav_mav.formats.waypoints import dump_waypoints, parse_waypoints, placeholder_home
 from quicknav_mav.mission.model import Mission, MissionItem
 from tests.formats.corpus import CORPUS, valid_files
 from tests.mission.strategies import missions
-
-mavwp = pytest.importorskip("pymavlink.mavwp", reason="pymavlink is a test dependency")
 
 
 def _same(ours: float | None, theirs: float) -> bool:
