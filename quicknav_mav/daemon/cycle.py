@@ -165,7 +165,16 @@ class CheckRunner:
             mission, fence = self._download(check)
         except (MissionResultError, RemoteProtocolError) as exc:
             self.watcher.retry()
-            log.warning("cannot read the mission: %s", exc, extra={"event": "download_failed"})
+            # DENIED to a read is the autopilot busy with someone else's transfer (a ground
+            # station uploading): expected, and the retry reads what it uploaded.
+            busy = isinstance(exc, MissionResultError) and exc.result == MissionResult.DENIED
+            log.log(
+                logging.INFO if busy else logging.WARNING,
+                "cannot read the mission%s: %s",
+                " yet (another transfer is in progress; trying again)" if busy else "",
+                exc,
+                extra={"event": "download_failed"},
+            )
             return CheckReport(Outcome.RETRY)
         except LinkClosed:
             if self.stop.forced:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 from quicknav_mav.daemon.cycle import Outcome
 from quicknav_mav.mavlink.codec import MavCodec
 from quicknav_mav.mavlink.link import Link
@@ -36,7 +38,8 @@ class SendHook:
         self.inner.close()
 
 
-def test_denied_while_another_sender_uploads_backs_off_exponentially() -> None:
+def test_denied_while_another_sender_uploads_backs_off_exponentially(caplog) -> None:
+    caplog.set_level(logging.INFO, logger="quicknav_mav.daemon")
     with fake_rig("ardupilot", mission=CLEAR) as rig:
         daemon = rig.daemon()
         gcs = MavCodec(255, 190)
@@ -53,6 +56,10 @@ def test_denied_while_another_sender_uploads_backs_off_exponentially() -> None:
         assert all(later > earlier for earlier, later in zip(gaps, gaps[1:], strict=False))
         # ArduPilot drops the stalled upload after 8 s; the daemon then reads the list again.
         assert daemon.stats.outcomes[-1].outcome in (Outcome.UNCHANGED, Outcome.CLEAR)
+        # A busy autopilot is expected while a ground station uploads: told, not warned about.
+        busy = [r for r in caplog.records if getattr(r, "event", None) == "download_failed"]
+        assert len(busy) == len(retries)
+        assert all(r.levelno == logging.INFO and "another transfer" in r.getMessage() for r in busy)
 
 
 def _stop_when_uploading(rig, times: int):
