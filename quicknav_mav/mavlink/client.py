@@ -57,7 +57,7 @@ from .outcome import FINAL_RESULTS, UploadReport, is_transient, with_note
 from .protocol import TIMEOUT, ClearMachine, DownloadMachine, Machine, Step, TransferConfig, UploadMachine
 from .signing import LinkSigning
 from .verify import VerifyPolicy, compare_missions
-from .wire_items import Flavour, mission_from_wire, mission_to_wire
+from .wire_items import Flavour, item_to_wire, mission_from_wire, mission_to_wire
 
 __all__ = ["MissionClient", "ProgressCallback", "UploadReport"]
 
@@ -341,14 +341,17 @@ class MissionClient:
         if original is None:
             original = self.download(mission_type, phase="download")
         home = self._home_for(mission, original, flavour)
-        if home is not None:  # ArduPilot's seq 0: the vehicle's own home (without it, the same list)
-            wire = mission_to_wire(
-                mission,
-                flavour,
-                home=home,
+        if home is not None and mission.home is None:
+            # ArduPilot's seq 0: the vehicle's own home instead of the placeholder encoded above
+            # (``mission_to_wire(..., home=home)``, which would encode every item again).
+            seq0 = item_to_wire(
+                home.with_changes(mission_type=MissionType.MISSION),
+                0,
                 target_system=self.target_system,
                 target_component=self.target_component,
+                current=1,
             )
+            wire = (seq0, *wire[1:])
         expected = mission if home is None else Mission(
             items=mission.items, home=home, mission_type=mission_type, blocks=mission.blocks
         )  # fmt: skip

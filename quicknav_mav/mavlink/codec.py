@@ -108,6 +108,7 @@ class MavCodec:
         self._buf = bytearray()
         # The next frame, encoded ahead (``prepare``): (message, frame seq, MAVLink 1?, bytes).
         self._ready: tuple[Message, int, bool, bytes] | None = None
+        self._peeked: bytes | None = None  # the datagram ``peek`` last checked the CRC of
         self.stats = ParseStats()
 
     @property
@@ -212,7 +213,9 @@ class MavCodec:
         """
         if self._mav.signing.secret_key is not None or self._buf:
             return None
-        return peek_frame(data)
+        peek = peek_frame(data)
+        self._peeked = None if peek is None else data  # ``feed`` need not check its CRC again
+        return peek
 
     def feed(self, data: bytes) -> list[Message]:
         """Scan ``data`` (appended to what is left from earlier calls) for complete frames.
@@ -304,7 +307,9 @@ class MavCodec:
         fast = FAST_DECODERS.get(msgid)
         if fast is None or self._mav.signing.secret_key is not None:
             return None
-        return self._decode_fast(data, 0, size, fast)
+        checked = data is self._peeked  # these very bytes passed ``peek``'s CRC check
+        self._peeked = None
+        return self._decode_fast(data, 0, size, fast, checked=checked)
 
     def _abandon(self, skipped: int) -> None:
         self.stats.bad_frames += 1
@@ -384,12 +389,14 @@ class MavCodec:
 
     @staticmethod
     def _decode_fast(
-        buf: bytes | bytearray, start: int, length: int, fast: tuple[int, int, Any]
+        buf: bytes | bytearray, start: int, length: int, fast: tuple[int, int, Any], *, checked: bool = False
     ) -> Message | None:
-        """An unsigned frame with a fast decoder: the CRC checked, the payload unpacked."""
+        """An unsigned frame with a fast decoder: the CRC checked (unless ``checked``), unpacked."""
         crc_extra, size, build = fast
         end = start + length
-        if crc16_mcrf4xx(buf[start + 1 : end - 2], crc_extra) != buf[end - 2] | (buf[end - 1] << 8):
+        if not checked and crc16_mcrf4xx(buf[start + 1 : end - 2], crc_extra) != buf[end - 2] | (
+            buf[end - 1] << 8
+        ):
             return None
         if buf[start] == _V2:
             version, header, src_system, src_component = 2, 10, buf[start + 5], buf[start + 6]

@@ -43,6 +43,7 @@ from .messages import (
     MissionRequestList,
     OtherMessage,
     StatusText,
+    positional_builder,
 )
 from .wire_items import float_to_wire_int, wire_int_to_float
 
@@ -321,13 +322,23 @@ _CRC_LIST = _crc_extra(_ID_LIST)
 _CRC_CLEAR = _crc_extra(_ID_CLEAR)
 
 
+# Decoded messages are built positionally (``messages.positional_builder``): one per frame
+# received, and a frozen dataclass's keyword ``__init__`` costs twice as much.
+_BUILD_ITEM_INT = positional_builder(
+    MissionItemInt,
+    ("param1", "param2", "param3", "param4", "x", "y", "z", "seq", "command", "target_system",
+     "target_component", "frame", "current", "autocontinue", "mission_type",  # _ITEM_INT's order
+     "legacy", "src_system", "src_component", "mavlink_version"),
+)  # fmt: skip
+_BUILD_REQUEST = positional_builder(
+    MissionRequest,
+    ("seq", "target_system", "target_component", "mission_type",  # _REQUEST's order
+     "legacy", "src_system", "src_component", "mavlink_version"),
+)  # fmt: skip
+
+
 def _item_int(p: bytes, src_system: int, src_component: int, version: int) -> Message:
-    p1, p2, p3, p4, x, y, z, seq, command, ts, tc, frame, current, auto, mt = _ITEM_INT.unpack_from(p)
-    return MissionItemInt(
-        target_system=ts, target_component=tc, seq=seq, frame=frame, command=command, current=current,
-        autocontinue=auto, param1=p1, param2=p2, param3=p3, param4=p4, x=x, y=y, z=z, mission_type=mt,
-        src_system=src_system, src_component=src_component, mavlink_version=version,
-    )  # fmt: skip
+    return _BUILD_ITEM_INT(*_ITEM_INT.unpack_from(p), False, src_system, src_component, version)
 
 
 def _item_float(p: bytes, src_system: int, src_component: int, version: int) -> Message:
@@ -342,11 +353,7 @@ def _item_float(p: bytes, src_system: int, src_component: int, version: int) -> 
 
 def _request(legacy: bool) -> Callable[[bytes, int, int, int], Message]:
     def build(p: bytes, src_system: int, src_component: int, version: int) -> Message:
-        seq, ts, tc, mission_type = _REQUEST.unpack_from(p)
-        return MissionRequest(
-            target_system=ts, target_component=tc, seq=seq, mission_type=mission_type, legacy=legacy,
-            src_system=src_system, src_component=src_component, mavlink_version=version,
-        )  # fmt: skip
+        return _BUILD_REQUEST(*_REQUEST.unpack_from(p), legacy, src_system, src_component, version)
 
     return build
 

@@ -45,6 +45,7 @@ from .messages import (
     MissionRequest,
     MissionRequestList,
     MissionResult,
+    positional_builder,
 )
 from .protocol_base import (
     Machine,
@@ -57,6 +58,14 @@ from .protocol_base import (
 )
 
 __all__ = ["ClearMachine", "DownloadMachine"]
+
+# One request per item: built positionally (``messages.positional_builder``), with the defaults
+# of ``MissionRequest`` for the rest (not legacy; the codec stamps our own ids).
+_new_request = positional_builder(
+    MissionRequest,
+    ("target_system", "target_component", "seq", "mission_type", "legacy", "src_system",
+     "src_component", "mavlink_version"),
+)  # fmt: skip
 
 
 class DownloadMachine(Machine):
@@ -131,12 +140,7 @@ class DownloadMachine(Machine):
         if early is not None and early.seq == seq:
             self._early = None
             return early  # already sent by the driver (``early_reply``)
-        return MissionRequest(
-            target_system=self.target_system,
-            target_component=self.target_component,
-            seq=seq,
-            mission_type=self.mission_type,
-        )
+        return _new_request(self.target_system, self.target_component, seq, self.mission_type, False, 0, 0, 2)
 
     def early_reply(self, kind: type[Message], seq: int, mission_type: int) -> Message | None:
         """The request that item ``seq`` arriving will send (``_on_item``), if any.

@@ -15,8 +15,10 @@ can be encoded by name, so the mock autopilot can send any message without this 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, fields
 from enum import IntEnum
+from typing import Any, TypeVar
 
 from ..mission.model import MissionType
 
@@ -40,7 +42,10 @@ __all__ = [
     "OtherMessage",
     "StatusText",
     "is_for",
+    "positional_builder",
 ]
+
+_M = TypeVar("_M", bound="Message")
 
 INT32_UNSET = 2**31 - 1
 """INT32_MAX: MISSION_ITEM_INT's "unset" value for x/y (the float fields use NaN)."""
@@ -262,3 +267,29 @@ def is_for(message: Message, system: int, component: int) -> bool:
     target_system = getattr(message, "target_system", 0)
     target_component = getattr(message, "target_component", 0)
     return target_system in (0, system) and target_component in (0, component)
+
+
+def positional_builder(cls: type[_M], names: Sequence[str]) -> Callable[..., _M]:
+    """A constructor of ``cls`` taking every field positionally, in the order of ``names``.
+
+    For the codec's decoders, which build one message per received frame: a frozen dataclass's
+    ``__init__`` parses keywords and sets each field through ``object.__setattr__``, about
+    3 us for a MISSION_ITEM_INT; this one sets the slots directly (about 1.3 us). The object is
+    the same in every way (equality, hash, repr), and it does no validation, exactly like
+    ``__init__``. ``names`` must list every field once.
+
+    Raises:
+        ValueError: ``names`` is not a permutation of the class's fields.
+    """
+    known = [f.name for f in fields(cls)]
+    if sorted(names) != sorted(known):
+        raise ValueError(f"{cls.__name__}: fields {sorted(known)}, not {sorted(names)}")
+    namespace: dict[str, Any] = {"_new": object.__new__, "_cls": cls}
+    lines = [f"def build({', '.join(names)}):", "    obj = _new(_cls)"]
+    for index, name in enumerate(names):
+        namespace[f"_set{index}"] = getattr(cls, name).__set__  # the slot's member descriptor
+        lines.append(f"    _set{index}(obj, {name})")
+    lines.append("    return obj")
+    exec("\n".join(lines), namespace)  # noqa: S102 - generated from field names only, as dataclasses does
+    builder: Callable[..., _M] = namespace["build"]
+    return builder

@@ -39,7 +39,7 @@ from ..mission.model import (
     MissionType,
     is_global_frame,
 )
-from .messages import INT32_UNSET, MavAutopilot, MissionItemInt
+from .messages import INT32_UNSET, MavAutopilot, MissionItemInt, positional_builder
 
 __all__ = [
     "Flavour",
@@ -204,23 +204,38 @@ def item_to_wire(
     Raises:
         InvalidMissionError: a value the wire cannot carry (naming ``seq`` and the field).
     """
-    return MissionItemInt(
-        target_system=target_system,
-        target_component=target_component,
-        seq=seq,
-        frame=item.frame,
-        command=item.command,
-        current=current,
-        autocontinue=item.autocontinue,
-        param1=_float_out("param1", item.param1, seq),
-        param2=_float_out("param2", item.param2, seq),
-        param3=_float_out("param3", item.param3, seq),
-        param4=_float_out("param4", item.param4, seq),
-        x=_int_out("x", item.x, item.frame, seq),
-        y=_int_out("y", item.y, item.frame, seq),
-        z=_float_out("z", item.z, seq),
-        mission_type=item.mission_type,
+    frame = item.frame
+    return _new_wire_item(
+        target_system,
+        target_component,
+        seq,
+        frame,
+        item.command,
+        current,
+        item.autocontinue,
+        _float_out("param1", item.param1, seq),
+        _float_out("param2", item.param2, seq),
+        _float_out("param3", item.param3, seq),
+        _float_out("param4", item.param4, seq),
+        _int_out("x", item.x, frame, seq),
+        _int_out("y", item.y, frame, seq),
+        _float_out("z", item.z, seq),
+        item.mission_type,
+        False,  # legacy: we send MISSION_ITEM_INT
+        0,  # src_system, src_component: the codec stamps its own
+        0,
+        2,  # mavlink_version (the codec's choice decides what is sent)
     )
+
+
+# Positional (``messages.positional_builder``): one per item of every upload, twice as fast as
+# the keyword ``__init__``.
+_new_wire_item = positional_builder(
+    MissionItemInt,
+    ("target_system", "target_component", "seq", "frame", "command", "current", "autocontinue",
+     "param1", "param2", "param3", "param4", "x", "y", "z", "mission_type", "legacy", "src_system",
+     "src_component", "mavlink_version"),
+)  # fmt: skip
 
 
 def item_from_wire(wire: MissionItemInt) -> MissionItem:
