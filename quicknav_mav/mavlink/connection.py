@@ -30,9 +30,12 @@ from .codec import MavCodec, ParseStats
 from .frames import FramePeek
 from .link import Clock, Link
 from .messages import Message
-from .signing import LinkSigning, is_signed_frame
+from .signing import LinkSigning
 
 __all__ = ["MavConnection", "PacketTap", "Reaction"]
+
+_V2 = 0xFD  # MAVLink 2 start marker
+_SIGNED = 0x01  # incompat_flags: signed
 
 
 class PacketTap(Protocol):
@@ -123,11 +126,12 @@ class MavConnection:
             LinkTimeout: no complete message arrived in time.
             LinkClosed: the link is closed.
         """
-        deadline = self.clock.monotonic() + max(timeout_s, 0.0)
+        clock = self.clock
+        wait = max(timeout_s, 0.0)
+        deadline = clock.monotonic() + wait
         codec = self.codec
         while True:
-            remaining = deadline - self.clock.monotonic()
-            chunk = self.link.recv(max(remaining, 0.0))
+            chunk = self.link.recv(wait)
             tapped = False
             if react is not None:
                 peek = codec.peek(chunk)
@@ -139,14 +143,17 @@ class MavConnection:
                     self.send(reply)
             frames = codec.feed_frames(chunk)
             if frames:
+                tap = None if tapped else self.tap
                 for _, frame in frames:
-                    if is_signed_frame(frame):
+                    if frame[0] == _V2 and frame[2] & _SIGNED:  # ``signing.is_signed_frame``, inline
                         self.signed_received += 1
-                    if self.tap is not None and not tapped:
-                        self.tap.record(frame, outgoing=False)
+                    if tap is not None:
+                        tap.record(frame, outgoing=False)
                 return [message for message, _ in frames]
-            if self.clock.monotonic() >= deadline:
+            now = clock.monotonic()
+            if now >= deadline:
                 raise LinkTimeout(f"no complete MAVLink message in {timeout_s:g} s")
+            wait = deadline - now
 
     def close(self) -> None:
         self.link.close()
