@@ -101,8 +101,12 @@ class Result:
 # -- the vehicle, in a process of its own -----------------------------------------------------
 
 
-def _vehicle(conn: Connection, flavour: str, capacity: int, loss: float, timeout_s: float) -> None:
+def _vehicle(
+    conn: Connection, flavour: str, capacity: int, loss: float, timeout_s: float, cpus: set[int] | None = None
+) -> None:
     """Child process: serve the mock autopilot on three ports until told to stop."""
+    if cpus:
+        os.sched_setaffinity(0, cpus)
     from quicknav_mav.testing.autopilot import MockAutopilot
     from quicknav_mav.testing.autopilot_items import Timeouts
     from quicknav_mav.testing.autopilot_runner import AutopilotThread
@@ -127,6 +131,10 @@ def _vehicle(conn: Connection, flavour: str, capacity: int, loss: float, timeout
             conn.send(times.user + times.system if command == "cpu" else None)
 
 
+VEHICLE_CPUS: set[int] | None = None
+"""With ``--pin``: the CPU the vehicle runs on (the clients run on the others)."""
+
+
 class Vehicle:
     """The vehicle process: its ports (ours, MAVSDK's, setup) and its CPU time so far."""
 
@@ -134,7 +142,7 @@ class Vehicle:
         context = multiprocessing.get_context("spawn")
         self._conn, child = context.Pipe()
         self._process = context.Process(
-            target=_vehicle, args=(child, flavour.value, capacity, loss, timeout_s), daemon=True
+            target=_vehicle, args=(child, flavour.value, capacity, loss, timeout_s, VEHICLE_CPUS), daemon=True
         )
         self._process.start()
         if not self._conn.poll(30):
@@ -335,7 +343,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--flavour", default=None, help="px4, ardupilot or both (default px4,ardupilot)")
     parser.add_argument("--quick", action="store_true", help="3 rounds, 0 and 5 %% loss, PX4 only")
     parser.add_argument("--full", action="store_true", help="0, 5 and 20 %% loss, 3 rounds per loss level")
+    parser.add_argument(
+        "--pin",
+        action="store_true",
+        help="run the vehicle on the last CPU and both clients on the others, as on separate boards",
+    )
     args, _ = parser.parse_known_args(argv)
+    if args.pin:
+        global VEHICLE_CPUS
+        cpus = sorted(os.sched_getaffinity(0))
+        if len(cpus) >= 2:
+            VEHICLE_CPUS = {cpus[-1]}
+            os.sched_setaffinity(0, set(cpus[:-1]))
     logging.getLogger("quicknav_mav").setLevel(logging.ERROR)  # retries are expected at loss
     levels = [float(x) for x in (args.loss or ("0,0.05,0.2" if args.full else "0,0.05")).split(",")]
     flavours = [Flavour(f) for f in (args.flavour or ("px4" if args.quick else "px4,ardupilot")).split(",")]
