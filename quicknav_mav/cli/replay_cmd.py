@@ -13,7 +13,7 @@ import json
 import sys
 from typing import Any
 
-from ..errors import PlanningError, UserInputError
+from ..errors import PlanningError, TlogError, UserInputError
 from ..formats import read_obstacles
 from ..mavlink.messages import MissionResult
 from ..mavlink.replay import Transfer, find_transfers, read_records
@@ -81,6 +81,13 @@ def report(args: argparse.Namespace) -> dict[str, Any]:
     """
     stats = TlogStats()
     records = read_records(args.log, stats=stats)
+    if not records and stats.bad_records:
+        # Not one good record: another kind of file, not a damaged log (an empty one is fine).
+        raise TlogError(
+            f"not a telemetry log: none of its {stats.bad_records} record(s) holds a MAVLink frame; "
+            "expected a .tlog (8-byte big-endian microsecond timestamp, then the packet)",
+            path=args.log,
+        )
     obstacles: ObstacleSet | None = None
     for path in args.obstacles or ():
         loaded = read_obstacles(path)

@@ -60,3 +60,20 @@ def test_an_impossible_rewrite_is_reported_per_mission(tmp_path: Path, capsys) -
     doc = json.loads(capsys.readouterr().out)
     rewrite = doc["transfers"][0]["rewrite"]
     assert "error" in rewrite and rewrite["item"] == 3
+
+
+def test_a_file_that_is_not_a_log_is_one_line_with_status_2(tmp_path: Path, capsys) -> None:
+    mission = ROOT / "missions" / "example.plan"  # a real file, of another kind
+    assert main(["replay", str(mission)]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and "example.plan" in err[0] and "not a telemetry log" in err[0]
+    assert captured.out == ""
+
+
+def test_an_empty_log_has_no_transfers(tmp_path: Path, capsys) -> None:
+    empty = tmp_path / "empty.tlog"
+    empty.write_bytes(b"")
+    assert main(["replay", str(empty), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["transfers"] == [] and doc["records"] == 0
