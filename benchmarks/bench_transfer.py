@@ -131,18 +131,16 @@ def _vehicle(
             conn.send(times.user + times.system if command == "cpu" else None)
 
 
-VEHICLE_CPUS: set[int] | None = None
-"""With ``--pin``: the CPU the vehicle runs on (the clients run on the others)."""
-
-
 class Vehicle:
     """The vehicle process: its ports (ours, MAVSDK's, setup) and its CPU time so far."""
 
-    def __init__(self, flavour: Flavour, capacity: int, loss: float, timeout_s: float) -> None:
+    def __init__(
+        self, flavour: Flavour, capacity: int, loss: float, timeout_s: float, cpus: set[int] | None = None
+    ) -> None:
         context = multiprocessing.get_context("spawn")
         self._conn, child = context.Pipe()
         self._process = context.Process(
-            target=_vehicle, args=(child, flavour.value, capacity, loss, timeout_s, VEHICLE_CPUS), daemon=True
+            target=_vehicle, args=(child, flavour.value, capacity, loss, timeout_s, cpus), daemon=True
         )
         self._process.start()
         if not self._conn.poll(30):
@@ -193,8 +191,19 @@ def _load(client: MissionClient, old: Mission) -> None:
             time.sleep(1.5)  # let a transfer a failed run left behind time out on the vehicle
 
 
-def run_level(flavour: Flavour, loss: float, *, items: int, repeat: int, timeout_s: float) -> list[Result]:
-    """Every client at one loss level, against one vehicle process, ``repeat`` rounds."""
+def run_level(
+    flavour: Flavour,
+    loss: float,
+    *,
+    items: int,
+    repeat: int,
+    timeout_s: float,
+    vehicle_cpus: set[int] | None = None,
+) -> list[Result]:
+    """Every client at one loss level, against one vehicle process, ``repeat`` rounds.
+
+    ``vehicle_cpus``: the CPUs the vehicle process may run on (``--pin``); None = any.
+    """
     from quicknav_mav.testing.mavsdk_peer import MavsdkGround, from_mavsdk, to_mavsdk
 
     new, old = make_mission(items), make_mission(items, offset=7)
@@ -209,7 +218,7 @@ def run_level(flavour: Flavour, loss: float, *, items: int, repeat: int, timeout
         if differences:
             raise RuntimeError(f"the list read back differs: {differences[0]}")
 
-    vehicle = Vehicle(flavour, items + 10, loss, timeout_s)
+    vehicle = Vehicle(flavour, items + 10, loss, timeout_s, vehicle_cpus)
     try:
         setup_link = UdpLink.connect("127.0.0.1", vehicle.setup)
         ours_link = UdpLink.connect("127.0.0.1", vehicle.ours)  # one socket: the vehicle answers it
@@ -333,6 +342,17 @@ def table(results: Sequence[Result]) -> list[str]:
     return lines
 
 
+def _pin() -> set[int] | None:
+    """``--pin``: this process (both clients) off the last CPU; that CPU for the vehicle."""
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) < 2:
+        print("--pin: only one CPU available, nothing pinned")
+        return None
+    os.sched_setaffinity(0, set(cpus[:-1]))
+    print(f"--pin: vehicle on CPU {cpus[-1]}, clients on {cpus[:-1]}")
+    return {cpus[-1]}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks --only transfer")
     parser.add_argument("--items", type=int, default=1000)
@@ -349,12 +369,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="run the vehicle on the last CPU and both clients on the others, as on separate boards",
     )
     args, _ = parser.parse_known_args(argv)
-    if args.pin:
-        global VEHICLE_CPUS
-        cpus = sorted(os.sched_getaffinity(0))
-        if len(cpus) >= 2:
-            VEHICLE_CPUS = {cpus[-1]}
-            os.sched_setaffinity(0, set(cpus[:-1]))
+    vehicle_cpus = _pin() if args.pin else None
     logging.getLogger("quicknav_mav").setLevel(logging.ERROR)  # retries are expected at loss
     levels = [float(x) for x in (args.loss or ("0,0.05,0.2" if args.full else "0,0.05")).split(",")]
     flavours = [Flavour(f) for f in (args.flavour or ("px4" if args.quick else "px4,ardupilot")).split(",")]
@@ -378,6 +393,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     items=args.items,
                     repeat=lossy_repeat if loss else repeat,
                     timeout_s=args.timeout,
+                    vehicle_cpus=vehicle_cpus,
                 )
             except (QuicknavError, ImportError, TimeoutError, RuntimeError) as exc:
                 print(f"{flavour.value} at {loss:.0%} loss: could not run: {exc}")
