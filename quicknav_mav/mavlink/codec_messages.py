@@ -215,13 +215,9 @@ def from_pymavlink(raw: Any, payload: bytes, version: int) -> Message:
             type=raw.type, autopilot=raw.autopilot, base_mode=raw.base_mode, custom_mode=raw.custom_mode,
             system_status=raw.system_status, mavlink_version_field=raw.mavlink_version, **head,
         )  # fmt: skip
-    if name == "MISSION_REQUEST_LIST":
-        return MissionRequestList(
-            target_system=raw.target_system, target_component=raw.target_component,
-            mission_type=raw.mission_type, **head,
-        )  # fmt: skip
-    if name == "MISSION_CLEAR_ALL":
-        return MissionClearAll(
+    if name in ("MISSION_REQUEST_LIST", "MISSION_CLEAR_ALL"):  # the same three fields
+        kind = MissionRequestList if name == "MISSION_REQUEST_LIST" else MissionClearAll
+        return kind(
             target_system=raw.target_system, target_component=raw.target_component,
             mission_type=raw.mission_type, **head,
         )  # fmt: skip
