@@ -38,7 +38,12 @@ per run (how much of each run is the mock's own work: it serves both clients ali
 
 Our client runs on its defaults except for the timeouts and retries above: in particular the
 download window is the client's own choice per flavour (``link_peer.download_config``: 5 requests
-outstanding for ArduPilot, which answers each on its own, as MAVProxy keeps; 1 for PX4).
+outstanding for ArduPilot, which answers each on its own, as MAVProxy keeps; 1 for PX4), and it
+busy-polls its socket during a transfer (``TransferConfig.busy_poll_s``, 0.5 ms: a recv looks
+for the vehicle's answer that long before it sleeps). Without loss the table has that client
+with polling off too ("ours, no busy polling"), and every row gives the CPU time this process
+spent per run ("client CPU": our client's, or MAVSDK's C++ threads'): polling buys its time
+with CPU.
 """
 
 from __future__ import annotations
@@ -91,6 +96,7 @@ class Result:
     loss: float
     times_s: list[float] = field(default_factory=list)
     mock_cpu_s: list[float] = field(default_factory=list)
+    client_cpu_s: list[float] = field(default_factory=list)
     failures: list[str] = field(default_factory=list)
 
     @property
@@ -226,6 +232,7 @@ def run_level(
         once = {"attempts": 1, "download_attempts": 1}  # one upload and one download, as MAVSDK
         same = _client(ours_link, base, flavour=flavour, **once)
         more = _client(ours_link, replace(base, retries=patient), flavour=flavour, **once)
+        sleeping = _client(ours_link, replace(base, busy_poll_s=0.0), flavour=flavour, **once)
         product = _client(
             ours_link, replace(base, retries=patient if loss else DEFAULT_RETRIES), flavour=flavour
         )
@@ -263,6 +270,8 @@ def run_level(
             ]
             if loss and patient > DEFAULT_RETRIES:
                 runs.append((same_work(more), Result(f"ours, {retries}", loss)))
+            if not loss:
+                runs.append((same_work(sleeping), Result("ours, no busy polling", loss)))
             runs.append((verified, Result("ours, verified upload" + (f", {retries}" if loss else ""), loss)))
             for round_ in range(repeat):
                 order = runs[round_ % len(runs) :] + runs[: round_ % len(runs)]  # no client always first
@@ -279,6 +288,7 @@ def run_level(
 
 def _timed(action: Callable[[], None], result: Result, vehicle: Vehicle, *, settle_s: float) -> None:
     cpu = vehicle.cpu_s()
+    client_cpu = time.process_time()  # this process: our client, or MAVSDK's C++ threads
     start = time.perf_counter()
     try:
         action()
@@ -288,6 +298,7 @@ def _timed(action: Callable[[], None], result: Result, vehicle: Vehicle, *, sett
         time.sleep(settle_s)  # let the vehicle drop what the failed run left behind
         return
     result.times_s.append(time.perf_counter() - start)
+    result.client_cpu_s.append(time.process_time() - client_cpu)
     result.mock_cpu_s.append(vehicle.cpu_s() - cpu)
 
 
@@ -319,8 +330,8 @@ def _fmt(seconds: float | None) -> str:
 
 def table(results: Sequence[Result]) -> list[str]:
     lines = [
-        "| loss each way | client | ok / runs | median s | range s | ours / MAVSDK | mock CPU s per run (share) |",
-        "|---|---|---|---|---|---|---|",
+        "| loss each way | client | ok / runs | median s | range s | ours / MAVSDK | client CPU s per run | mock CPU s per run (share) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     mavsdk = {r.loss: r.median_s for r in results if r.client.startswith("MAVSDK")}
     for r in results:
@@ -332,12 +343,14 @@ def table(results: Sequence[Result]) -> list[str]:
             else f"{r.median_s / base:.2f}"
         )
         spread = f"{min(r.times_s):.3f}-{max(r.times_s):.3f}" if r.times_s else ""
-        mock = ""
+        mock = client = ""
         if r.mock_cpu_s and r.median_s:
             cpu = statistics.median(r.mock_cpu_s)
             mock = f"{cpu:.3f} ({cpu / r.median_s:.0%})"
+            client = f"{statistics.median(r.client_cpu_s):.3f}"
         lines.append(
-            f"| {r.loss:.0%} | {r.client} | {len(r.times_s)} / {runs} | {_fmt(r.median_s)} | {spread} | {ratio} | {mock} |"
+            f"| {r.loss:.0%} | {r.client} | {len(r.times_s)} / {runs} | {_fmt(r.median_s)} | {spread} | {ratio} "
+            f"| {client} | {mock} |"
         )
     return lines
 

@@ -55,6 +55,7 @@ from .mavlink_options import (
 log = logging.getLogger(__name__)
 
 _TYPES = {"mission": MissionType.MISSION, "fence": MissionType.FENCE, "rally": MissionType.RALLY}
+_DEFAULTS = TransferConfig()
 _FIRMWARE = {Flavour.ARDUPILOT: int(MavAutopilot.ARDUPILOTMEGA), Flavour.PX4: int(MavAutopilot.PX4)}
 
 
@@ -126,6 +127,11 @@ def _link_options(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument("--retries", type=int, default=5, help="retries per step (default 5)")
     group.add_argument(
+        "--busy-poll", type=float, default=_DEFAULTS.busy_poll_s, metavar="S",
+        help="during a transfer, poll a UDP or TCP socket this long before sleeping, while the "
+        f"vehicle answers that fast, s (default {_DEFAULTS.busy_poll_s:g}; 0: off)",
+    )  # fmt: skip
+    group.add_argument(
         "--attempts", type=int, default=3, help="whole-upload attempts before restoring (default 3)"
     )
     group.add_argument("--sysid", type=int, default=1, help="the autopilot's system id (default 1)")
@@ -159,11 +165,15 @@ def _check(args: argparse.Namespace) -> _Options:
         raise ConfigError(f"must be at least 1, got {args.attempts}", field="--attempts")
     try:
         config = TransferConfig(
-            timeout_s=args.timeout, item_timeout_s=args.item_timeout, retries=args.retries
+            timeout_s=args.timeout,
+            item_timeout_s=args.item_timeout,
+            retries=args.retries,
+            busy_poll_s=args.busy_poll,
         )
     except ValueError as exc:
         raise ConfigError(
-            f"{exc}: --timeout {args.timeout:g}, --item-timeout {args.item_timeout:g}, --retries {args.retries}"
+            f"{exc}: --timeout {args.timeout:g}, --item-timeout {args.item_timeout:g}, "
+            f"--retries {args.retries}, --busy-poll {args.busy_poll:g}"
         ) from exc
     flavour = None if args.flavour == "auto" else Flavour(args.flavour)
     return _Options(config=config, flavour=flavour)

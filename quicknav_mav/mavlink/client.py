@@ -48,9 +48,9 @@ from ..errors import (
 )
 from ..mission.model import Mission, MissionItem, MissionType
 from .codec import ParseStats
-from .connection import MavConnection, PacketTap
+from .connection import MavConnection, PacketTap, Reaction
 from .frames import FramePeek
-from .link import Clock, Link
+from .link import BusyPolling, Clock, Link
 from .link_peer import AutopilotLink, download_config, upload_config
 from .messages import Heartbeat, Message, MissionAck, MissionItemInt, MissionResult
 from .outcome import FINAL_RESULTS, UploadReport, is_transient, with_note
@@ -227,6 +227,26 @@ class MissionClient:
                 self.early_answers += 1
             return reply
 
+        link = self.connection.link
+        poll = link.busy_poll if isinstance(link, BusyPolling) else None
+        idle_window_s = 0.0
+        if poll is not None:
+            idle_window_s, poll.window_s = poll.window_s, self.config.busy_poll_s
+        try:
+            step = self._drive(machine, start, phase, react, early)
+        finally:
+            if poll is not None:
+                poll.window_s = idle_window_s  # heartbeat and idle waits sleep as before
+        self.retries += machine.total_retries
+        if step.error is not None:
+            hint = self.autopilot.signing_hint() if isinstance(step.error, TransferTimeout) else ""
+            raise with_note(step.error, hint) if hint else step.error
+
+    def _drive(
+        self, machine: Machine, start: Step, phase: str, react: Reaction, early: list[Message]
+    ) -> Step:
+        """Feed ``machine`` what arrives until its step is done; the last step."""
+        autopilot = self.autopilot
         step = self._apply(start, phase)
         while not step.done:
             # Encode the answer to the message we most likely get next while the vehicle works.
@@ -252,10 +272,7 @@ class MissionClient:
                         break
             if sent is not None:
                 self._unconfirmed(sent)
-        self.retries += machine.total_retries
-        if step.error is not None:
-            hint = self.autopilot.signing_hint() if isinstance(step.error, TransferTimeout) else ""
-            raise with_note(step.error, hint) if hint else step.error
+        return step
 
     def _unconfirmed(self, sent: Message) -> None:
         self.early_unconfirmed += 1

@@ -18,6 +18,15 @@ The contract (checked for every implementation by ``testing.conformance.check_li
   (TCP, serial) may merge or split chunks, and only the byte order is kept.
 * ``close()`` is idempotent.
 
+**Busy polling** (``BusyPoll``, on the socket links): a ``recv`` may first look for a chunk in a
+tight loop for ``window_s`` before it sleeps in the kernel. Waking a sleeping thread when a
+datagram arrives costs more than a fast peer takes to answer (about 45 us each way across cores
+on the 2-core virtual machine of the benchmarks, against a round trip of 7 us with both ends
+polling), and a transfer is a chain of such round trips. Off by default (``window_s`` 0); the
+transfer client turns it on for the length of a transfer (``TransferConfig.busy_poll_s``). It
+stops polling while the peer answers slower than the window, so a slow link (a radio, a
+simulator that handles MAVLink once per loop) costs one window at most, not one per message.
+
 ``Clock.monotonic()`` is the only time source below the edge. ``RealClock`` reads
 ``time.monotonic()``; ``FakeClock`` is advanced by the code under test (a recv that would wait
 moves it forward instead) and can run callbacks at given times, which is how an in-memory peer
@@ -28,12 +37,16 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import os
 import threading
 import time
 from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
-__all__ = ["Clock", "FakeClock", "Link", "RealClock"]
+_yield = getattr(os, "sched_yield", lambda: None)
+"""Between polls: let a process that is ready to run on this CPU (the vehicle's?) have it."""
+
+__all__ = ["BusyPoll", "BusyPolling", "Clock", "FakeClock", "Link", "RealClock"]
 
 
 @runtime_checkable
@@ -64,6 +77,58 @@ class Link(Protocol):
     def closed(self) -> bool:
         """True once ``close()`` was called."""
         ...
+
+
+class BusyPoll:
+    """How long a socket link's ``recv`` polls before it sleeps, and whether that pays now.
+
+    Polling pays while the peer answers within the window: a chunk that arrives within it keeps
+    polling on; one that arrives later (or none at all) turns it off until a chunk arrives
+    within the window of a ``recv`` that slept. Between polls it yields the CPU
+    (``sched_yield``): when the peer is a process waiting for this very CPU (one core, or both
+    ends on one), it runs at once instead of after our window; on an idle CPU the call returns
+    at once. Real time (``time.perf_counter``), as the socket timeouts are.
+    """
+
+    __slots__ = ("_paying", "window_s")
+
+    def __init__(self, window_s: float = 0.0) -> None:
+        self.window_s = window_s
+        """Seconds to poll before sleeping; 0 (the default): never poll."""
+        self._paying = True
+
+    def recv(
+        self, take: Callable[[], bytes | None], wait: Callable[[float], bytes], timeout_s: float
+    ) -> bytes:
+        """A link's ``recv``: poll ``take`` first while that pays, then sleep in ``wait``.
+
+        Args:
+            take: a non-blocking receive: a chunk waiting now, or None.
+            wait: the link's sleeping receive, given what is left of ``timeout_s``.
+            timeout_s: the whole wait allowed.
+        """
+        start = time.perf_counter()
+        if self._paying and timeout_s > 0.0:
+            end = start + min(self.window_s, timeout_s)
+            while True:
+                chunk = take()
+                if chunk is not None:
+                    return chunk
+                if time.perf_counter() >= end:
+                    self._paying = False  # stays off if the wait below times out
+                    break
+                _yield()
+            timeout_s = max(timeout_s - (time.perf_counter() - start), 0.0)
+        chunk = wait(timeout_s)
+        self._paying = time.perf_counter() - start < self.window_s
+        return chunk
+
+
+@runtime_checkable
+class BusyPolling(Protocol):
+    """A link whose ``recv`` can poll before sleeping (``UdpLink``, ``TcpLink``)."""
+
+    busy_poll: BusyPoll
 
 
 class Clock(Protocol):

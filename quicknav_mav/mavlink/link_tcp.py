@@ -7,7 +7,8 @@ TCP is a byte stream: chunks may merge or split (the frame scanner does not care
 kept and nothing is lost. A client link sees the server going away: ``recv`` raises
 ``LinkClosed`` once the stream ends. The listener accepts any number of connections while it
 receives, reads from all of them and sends every chunk to all of them (as SITL's TCP port
-does); a peer that hangs up is simply dropped from the set.
+does); a peer that hangs up is simply dropped from the set. A client link can busy-poll
+(``link.BusyPoll``) where the platform has ``MSG_DONTWAIT``.
 """
 
 from __future__ import annotations
@@ -16,12 +17,13 @@ import select
 import socket
 
 from ..errors import LinkClosed, LinkError, LinkTimeout
-from .link import RealClock
+from .link import BusyPoll, RealClock
 
 __all__ = ["TcpLink", "TcpServerLink"]
 
 _READ_BYTES = 65536
 _CLOCK = RealClock()
+_DONTWAIT = getattr(socket, "MSG_DONTWAIT", 0)  # not on Windows: no busy polling there
 
 
 def _family(host: str) -> socket.AddressFamily:
@@ -38,6 +40,8 @@ class TcpLink:
         self._closed = False
         self._eof = False
         self.label = label
+        self.busy_poll = BusyPoll()
+        """Polling before ``recv`` sleeps (``link.BusyPoll``); off until a transfer client sets it."""
 
     @classmethod
     def connect(cls, host: str, port: int, *, timeout_s: float = 5.0) -> TcpLink:
@@ -71,22 +75,48 @@ class TcpLink:
             raise LinkError(f"{self.label}: send failed: {exc}") from exc
 
     def recv(self, timeout_s: float) -> bytes:
-        if self._closed:
-            raise LinkClosed(f"{self.label}: recv on a closed link")
-        if self._eof:
-            raise LinkClosed(f"{self.label}: the other end closed the connection")
+        if self.busy_poll.window_s > 0.0 and _DONTWAIT:
+            return self.busy_poll.recv(self._take, self._wait, timeout_s)
+        return self._wait(timeout_s)
+
+    def _wait(self, timeout_s: float) -> bytes:
+        """The next bytes of the stream, sleeping in select() for at most ``timeout_s``."""
+        self._check_open()
         try:
             readable, _, _ = select.select([self._sock], [], [], max(timeout_s, 0.0))
             if not readable:
                 raise LinkTimeout(f"{self.label}: nothing received in {timeout_s:g} s")
             data = self._sock.recv(_READ_BYTES)
         except (OSError, ValueError) as exc:
-            if self._closed:
-                raise LinkClosed(f"{self.label}: closed while receiving") from exc
-            if isinstance(exc, ConnectionResetError):
-                self._eof = True
-                raise LinkClosed(f"{self.label}: the connection was reset") from exc
-            raise LinkError(f"{self.label}: receive failed: {exc}") from exc
+            raise self._failed(exc) from exc
+        return self._data(data)
+
+    def _take(self) -> bytes | None:
+        """Bytes already waiting on the socket, or None (busy polling)."""
+        self._check_open()
+        try:
+            data = self._sock.recv(_READ_BYTES, _DONTWAIT)
+        except BlockingIOError:
+            return None
+        except (OSError, ValueError) as exc:
+            raise self._failed(exc) from exc
+        return self._data(data)
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise LinkClosed(f"{self.label}: recv on a closed link")
+        if self._eof:
+            raise LinkClosed(f"{self.label}: the other end closed the connection")
+
+    def _failed(self, exc: BaseException) -> LinkClosed | LinkError:
+        if self._closed:
+            return LinkClosed(f"{self.label}: closed while receiving")
+        if isinstance(exc, ConnectionResetError):
+            self._eof = True
+            return LinkClosed(f"{self.label}: the connection was reset")
+        return LinkError(f"{self.label}: receive failed: {exc}")
+
+    def _data(self, data: bytes) -> bytes:
         if not data:
             self._eof = True
             raise LinkClosed(f"{self.label}: the other end closed the connection")

@@ -11,6 +11,8 @@ library, ``errors`` and ``link``.
 * One datagram is one chunk. UDP promises neither delivery nor order; on loopback both hold
   unless the receiver falls behind by more than its socket buffer, which is asked for 4 MiB.
 * UDP cannot tell that the peer went away: ``recv`` then just times out.
+* ``busy_poll`` (``link.BusyPoll``): with a window set, ``recv`` first polls the socket without
+  blocking for that long, while the peer answers within it.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import socket
 from typing import Any
 
 from ..errors import LinkClosed, LinkError, LinkTimeout
+from .link import BusyPoll
 
 __all__ = ["UdpLink"]
 
@@ -41,6 +44,9 @@ class UdpLink:
         self._closed = False
         self.label = label
         self.unaddressed_drops = 0
+        self._polling = False  # the socket is non-blocking for busy polling
+        self.busy_poll = BusyPoll()
+        """Polling before ``recv`` sleeps (``link.BusyPoll``); off until a transfer client sets it."""
 
     @classmethod
     def listen(cls, host: str, port: int) -> UdpLink:
@@ -123,7 +129,14 @@ class UdpLink:
                 raise LinkError(f"{self.label}: send to {address[0]}:{address[1]} failed: {exc}") from exc
 
     def recv(self, timeout_s: float) -> bytes:
+        if self.busy_poll.window_s > 0.0:
+            return self.busy_poll.recv(self._take, self._wait, timeout_s)
+        return self._wait(timeout_s)
+
+    def _wait(self, timeout_s: float) -> bytes:
+        """The next non-empty datagram, sleeping in the kernel for at most ``timeout_s``."""
         sock = self._sock
+        self._polling = False
         while True:
             if self._closed:
                 raise LinkClosed(f"{self.label}: recv on a closed link")
@@ -136,19 +149,41 @@ class UdpLink:
                 if self._closed:
                     raise LinkClosed(f"{self.label}: closed while receiving") from None
                 raise LinkTimeout(f"{self.label}: nothing received in {timeout_s:g} s") from None
+            except ConnectionRefusedError:
+                continue  # an ICMP "port unreachable" from an earlier send; not data
             except (OSError, ValueError) as exc:
-                if self._closed:
-                    raise LinkClosed(f"{self.label}: closed while receiving") from exc
-                if isinstance(exc, ConnectionRefusedError):
-                    continue  # an ICMP "port unreachable" from an earlier send; not data
-                raise LinkError(f"{self.label}: receive failed: {exc}") from exc
-            if self._target is None and address not in self._heard:
-                self._heard.add(address)
-                peer = (str(address[0]), int(address[1]))
-                if peer not in self._peers:
-                    self._peers.append(peer)
+                raise self._failed(exc) from exc
+            self._heard_from(address)
             if data:
                 return data
+
+    def _take(self) -> bytes | None:
+        """A datagram already waiting on the (non-blocking) socket, or None (busy polling)."""
+        if self._closed:
+            raise LinkClosed(f"{self.label}: recv on a closed link")
+        if not self._polling:  # with a timeout, recvfrom would poll() for that long first
+            self._sock.settimeout(0.0)
+            self._polling = True
+        try:
+            data, address = self._sock.recvfrom(_MAX_DATAGRAM)
+        except (BlockingIOError, ConnectionRefusedError):
+            return None
+        except (OSError, ValueError) as exc:
+            raise self._failed(exc) from exc
+        self._heard_from(address)
+        return data or None
+
+    def _failed(self, exc: BaseException) -> LinkClosed | LinkError:
+        if self._closed:
+            return LinkClosed(f"{self.label}: closed while receiving")
+        return LinkError(f"{self.label}: receive failed: {exc}")
+
+    def _heard_from(self, address: Any) -> None:
+        if self._target is None and address not in self._heard:
+            self._heard.add(address)
+            peer = (str(address[0]), int(address[1]))
+            if peer not in self._peers:
+                self._peers.append(peer)
 
     def close(self) -> None:
         if self._closed:

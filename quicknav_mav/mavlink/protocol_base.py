@@ -90,6 +90,14 @@ class TransferConfig:
             and when our item was lost it saves the vehicle's re-request period (PX4 250 ms,
             ArduPilot 1 s). 0 turns it off. The last item is repeated only with
             ``ask_ack_again``.
+        busy_poll_s: during a transfer, how long a socket link (UDP, TCP) looks for the
+            vehicle's next message in a loop before its ``recv`` sleeps (``link.BusyPoll``).
+            Waking a sleeping receiver costs tens of microseconds, more than a vehicle on the
+            same computer or network takes to answer, and a transfer is a chain of round trips:
+            polling halves a 1,000-item transfer against such a vehicle (README, Performance).
+            It costs CPU only while the vehicle answers within the window; a slower vehicle (a
+            radio link, a simulator that reads MAVLink once per loop) turns it off after one
+            window. 0 turns it off. Only the machines' driver reads it.
     """
 
     timeout_s: float = 1.5
@@ -101,10 +109,13 @@ class TransferConfig:
     min_item_timeout_s: float = 0.02
     download_window: int | None = None
     item_resends: int = 2
+    busy_poll_s: float = 0.0005
 
     def __post_init__(self) -> None:
         if self.timeout_s <= 0 or self.item_timeout_s <= 0 or self.min_item_timeout_s <= 0:
             raise ValueError("timeouts must be positive")
+        if self.busy_poll_s < 0:
+            raise ValueError("the busy-poll window must be zero or more")
         if self.retries < 0 or self.item_resends < 0:
             raise ValueError("retries must be zero or more")
         if self.download_window is not None and self.download_window < 1:

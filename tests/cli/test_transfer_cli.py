@@ -74,12 +74,13 @@ def test_download_writes_the_vehicles_mission(vehicle, tmp_path: Path, capsys) -
     assert captured.err == ""  # the vehicle's 'current' flag is state, not a loss worth a warning
 
 
-def test_upload_a_file_then_download_it_back(vehicle, tmp_path: Path, capsys) -> None:
+@pytest.mark.parametrize("busy_poll", [[], ["--busy-poll", "0"], ["--busy-poll", "0.002"]])
+def test_upload_a_file_then_download_it_back(vehicle, tmp_path: Path, capsys, busy_poll) -> None:
     url, autopilot = vehicle
     new = Mission(items=leg_mission().items[:2])
     source = tmp_path / "new.waypoints"
     write_flight_plan(source, FlightPlan(mission=new))
-    assert main(["upload", "--connect", url, str(source), *FAST]) == 0
+    assert main(["upload", "--connect", url, str(source), *FAST, *busy_poll]) == 0
     out = capsys.readouterr().out
     assert "uploaded 2 MISSION items" in out and "verified" in out
     assert fields(autopilot.mission()) == fields(read_flight_plan(source).mission)
@@ -126,6 +127,11 @@ def test_rewrite_dry_run_uploads_nothing(vehicle, tmp_path: Path, capsys) -> Non
         (
             ["download", "--connect", "udpout:127.0.0.1:9", "-o", "x.plan", "--timeout", "0"],
             "timeouts must be positive",
+        ),
+        (
+            ["download", "--connect", "udpout:127.0.0.1:9", "-o", "x.plan", "--busy-poll", "-0.001"],
+            "the busy-poll window must be zero or more: --timeout 1.5, --item-timeout 0.25, "
+            "--retries 5, --busy-poll -0.001",
         ),
         (["upload", "--connect", "udpout:127.0.0.1:9", "missing.plan"], "missing.plan"),
         (

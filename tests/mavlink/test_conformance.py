@@ -51,6 +51,19 @@ def tcp_client_sees_close_pair() -> LinkPair:
     return LinkPair(server, client, RealClock(), stream=True, detects_peer_close=True, wait_s=2.0)
 
 
+def polling(make_pair, window_s: float = 0.002):
+    """``make_pair`` with busy polling on both ends that can poll (as during a transfer)."""
+
+    def make() -> LinkPair:
+        pair = make_pair()
+        for end in (pair.a, pair.b):
+            if hasattr(end, "busy_poll"):
+                end.busy_poll.window_s = window_s
+        return pair
+
+    return make
+
+
 class PtyMasterLink:
     """Test double: the far end of a pseudo-terminal, standing in for the autopilot's UART."""
 
@@ -95,8 +108,26 @@ def serial_pair() -> LinkPair:
 
 @pytest.mark.parametrize(
     "make_pair",
-    [memory_fake_pair, memory_real_pair, udp_pair, tcp_pair, tcp_client_sees_close_pair, serial_pair],
-    ids=["memory-fake-clock", "memory-real-clock", "udp", "tcp", "tcp-client", "serial-pty"],
+    [
+        memory_fake_pair,
+        memory_real_pair,
+        udp_pair,
+        polling(udp_pair),
+        tcp_pair,
+        tcp_client_sees_close_pair,
+        polling(tcp_client_sees_close_pair),
+        serial_pair,
+    ],
+    ids=[
+        "memory-fake-clock",
+        "memory-real-clock",
+        "udp",
+        "udp-busy-poll",
+        "tcp",
+        "tcp-client",
+        "tcp-client-busy-poll",
+        "serial-pty",
+    ],
 )
 def test_link_contract(make_pair) -> None:
     check_link(make_pair, burst=1000)
