@@ -2,7 +2,7 @@
 
 Run: ``python -m benchmarks --only transfer``: PX4 and ArduPilot, 7 rounds without loss and 1 at
 5 % loss, about 2-3 minutes on a 2-core machine. ``--full``: the complete sweep, 0, 5 and 20 %
-loss, 7 rounds without loss and 3 per loss level, about 20 minutes. ``--quick``: PX4 only, 3
+loss, 7 rounds without loss and 3 per loss level, about 15 minutes. ``--quick``: PX4 only, 3
 rounds without loss and 1 at 5 %, under a minute. Any of them can be narrowed or widened with
 ``--items N``, ``--loss 0,0.05,0.2``, ``--repeat N``, ``--lossy-repeat N``, ``--timeout S`` and
 ``--flavour px4,ardupilot``.

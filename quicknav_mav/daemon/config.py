@@ -28,6 +28,7 @@ flavour                 (auto)      ``ardupilot`` or ``px4``; default: from HEAR
 timeout                 1.5         mission protocol timeout, s (devguide default)
 item_timeout            0.25        item re-request timeout, s
 retries                 5           retries per protocol step
+busy_poll               0.0005      during a transfer, poll a UDP/TCP socket this long before sleeping, s (0: off)
 reconnect_after         10          re-open the link after this long without a HEARTBEAT, s
 backoff_max             30          cap of the exponential back-off (DENIED, link errors), s
 signing_key             (none)      key file: 32 raw bytes or 64 hex characters
@@ -103,6 +104,7 @@ class DaemonSettings:
     timeout: float = 1.5
     item_timeout: float = 0.25
     retries: int = 5
+    busy_poll: float = 0.0005
     reconnect_after: float = 10.0
     backoff_max: float = 30.0
     signing_key: str | None = None
@@ -123,7 +125,7 @@ _INT_RANGES = {
     "link_id": (0, 255),
 }
 _POSITIVE = {"poll_interval", "timeout", "item_timeout", "reconnect_after", "backoff_max"}
-_NON_NEGATIVE = {"clearance", "idle"}
+_NON_NEGATIVE = {"clearance", "idle", "busy_poll"}
 
 
 def _error(message: str, key: str, source: str | None) -> ConfigError:

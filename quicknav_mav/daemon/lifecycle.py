@@ -19,7 +19,7 @@ import threading
 from collections.abc import Callable
 
 from ..errors import LinkClosed
-from ..mavlink.link import Clock, Link
+from ..mavlink.link import BusyPoll, BusyPolling, Clock, Link
 
 __all__ = ["GuardLink", "StopRequest"]
 
@@ -81,6 +81,18 @@ class GuardLink:
     @property
     def closed(self) -> bool:
         return self.inner.closed
+
+    @property
+    def busy_poll(self) -> BusyPoll:
+        """The inner link's busy polling, so that transfers poll through the guard.
+
+        Raises:
+            AttributeError: the inner link cannot poll (serial); then the guard cannot either.
+        """
+        inner = self.inner
+        if isinstance(inner, BusyPolling):
+            return inner.busy_poll
+        raise AttributeError(f"{inner!r} cannot busy-poll")
 
     def send(self, data: bytes) -> None:
         self.inner.send(data)

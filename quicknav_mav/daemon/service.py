@@ -310,6 +310,7 @@ class Daemon:
             timeout_s=self.settings.timeout,
             item_timeout_s=self.settings.item_timeout,
             retries=self.settings.retries,
+            busy_poll_s=self.settings.busy_poll,
         )
         client = MissionClient(
             session.guard,

@@ -38,14 +38,14 @@ def test_the_file_replaces_every_flag_and_paths_are_relative_to_it(tmp_path: Pat
         "connect: serial:/dev/ttyAMA0:921600\nobstacles: [a.yaml, sub/b.yaml]\nobstacles-from-fence: true\n"
         "planner: shortest\naltitude: 15\nclearance: 2.5\npoll_interval: 3\nallow_armed: true\nonce: true\n"
         "dry_run: true\nsysid: 2\ncompid: 195\nsigning_key: keys/fleet.key\nrequire_signing: true\n"
-        "signing_state: state/ts\nlink_id: 3\n",
+        "signing_state: state/ts\nlink_id: 3\nbusy_poll: 0\n",
     )
     s = load_settings({}, config_path=path)
     assert s.connect == "serial:/dev/ttyAMA0:921600"
     assert s.obstacles == (str(tmp_path / "a.yaml"), str(tmp_path / "sub/b.yaml"))
     assert s.obstacles_from_fence and s.allow_armed and s.once and s.dry_run and s.require_signing
     assert (s.planner, s.altitude, s.clearance, s.poll_interval) == ("shortest", 15.0, 2.5, 3.0)
-    assert (s.sysid, s.compid, s.link_id) == (2, 195, 3)
+    assert (s.sysid, s.compid, s.link_id, s.busy_poll) == (2, 195, 3, 0.0)
     assert s.signing_key == str(tmp_path / "keys/fleet.key")
     assert s.signing_state == str(tmp_path / "state/ts")
 
@@ -78,6 +78,8 @@ def test_unknown_key_is_an_error_naming_the_key_and_file(tmp_path: Path) -> None
         ("altitude: high", "altitude"),
         ("once: yes please", "once"),
         ("clearance: -2", "clearance"),
+        ("busy_poll: -0.001", "busy_poll"),
+        ("busy_poll: often", "busy_poll"),
         ("flavour: inav", "flavour"),
         ("obstacles: {a: 1}", "obstacles"),
     ],

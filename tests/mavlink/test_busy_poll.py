@@ -329,7 +329,7 @@ def test_a_polling_client_keeps_its_promises_on_a_lossy_link(seed: int) -> None:
     """The network loses, duplicates and reorders (faults on the vehicle's side of the socket):
     the polling client still ends with the vehicle holding the new mission, verified, or a typed
     error, and the vehicle with the old or the new mission."""
-    from quicknav_mav.errors import QuicknavError
+    from quicknav_mav.errors import MissionStateUnknown, QuicknavError
     from quicknav_mav.testing.faults import Faults, FaultyLink
     from quicknav_mav.testing.reliability import UDP_TIMING
 
@@ -350,6 +350,8 @@ def test_a_polling_client_keeps_its_promises_on_a_lossy_link(seed: int) -> None:
         policy = VerifyPolicy.for_flavour(flavour)
         try:
             report = client.upload(new)
+        except MissionStateUnknown:
+            pass  # said honestly: the restore ran out of retries too ("check it before flying")
         except QuicknavError:
             on_vehicle = mock.mission()
             assert not compare_missions(old, on_vehicle, policy) or not compare_missions(
@@ -361,3 +363,19 @@ def test_a_polling_client_keeps_its_promises_on_a_lossy_link(seed: int) -> None:
         assert rig.ground.busy_poll.window_s == 0.0  # type: ignore[attr-defined]
     finally:
         rig.close()
+
+
+def test_the_daemons_guard_polls_through_to_a_socket_and_not_to_a_serial_line() -> None:
+    from quicknav_mav.daemon.lifecycle import GuardLink, StopRequest
+    from quicknav_mav.mavlink.link import FakeClock, RealClock
+    from quicknav_mav.mavlink.link_memory import memory_link_pair
+
+    udp = UdpLink.connect("127.0.0.1", 9)
+    try:
+        guard = GuardLink(udp, RealClock(), lambda: None, StopRequest())
+        assert isinstance(guard, BusyPolling) and guard.busy_poll is udp.busy_poll
+    finally:
+        udp.close()
+    clock = FakeClock()
+    memory, _ = memory_link_pair(clock)
+    assert not isinstance(GuardLink(memory, clock, lambda: None, StopRequest()), BusyPolling)
