@@ -44,7 +44,7 @@ from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
 _yield = getattr(os, "sched_yield", lambda: None)
-"""Between polls: let a process that is ready to run on this CPU (the vehicle's?) have it."""
+"""Between polls: a process waiting for this CPU (the vehicle, on a single core) runs first."""
 
 __all__ = ["BusyPoll", "BusyPolling", "Clock", "FakeClock", "Link", "RealClock"]
 
