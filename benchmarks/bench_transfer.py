@@ -232,7 +232,6 @@ def run_level(
         once = {"attempts": 1, "download_attempts": 1}  # one upload and one download, as MAVSDK
         same = _client(ours_link, base, flavour=flavour, **once)
         more = _client(ours_link, replace(base, retries=patient), flavour=flavour, **once)
-        sleeping = _client(ours_link, replace(base, busy_poll_s=0.0), flavour=flavour, **once)
         product = _client(
             ours_link, replace(base, retries=patient if loss else DEFAULT_RETRIES), flavour=flavour
         )
@@ -271,6 +270,7 @@ def run_level(
             if loss and patient > DEFAULT_RETRIES:
                 runs.append((same_work(more), Result(f"ours, {retries}", loss)))
             if not loss:
+                sleeping = _client(ours_link, replace(base, busy_poll_s=0.0), flavour=flavour, **once)
                 runs.append((same_work(sleeping), Result("ours, no busy polling", loss)))
             runs.append((verified, Result("ours, verified upload" + (f", {retries}" if loss else ""), loss)))
             for round_ in range(repeat):
