@@ -43,6 +43,7 @@ from ..errors import (
     MissionResultError,
     ProtocolError,
     QuicknavError,
+    UserInputError,
 )
 from ..formats import fence_obstacles, read_flight_plan, write_flight_plan, write_text_atomic
 from ..formats.obstacle_sources import ObstacleSources
@@ -462,6 +463,9 @@ def run_rewrite(args: argparse.Namespace) -> int:
             print(f"{_rewrite_line(result)}; nothing uploaded ({why})")
             return 0
         _refuse_armed(client, args)
+        # The report is written once before the vehicle is touched: a --report path that cannot be
+        # written (directory gone, disk full) stops here, with the vehicle's mission unchanged.
+        _write_report(args, {**report, "upload": {"pending": True}})
         try:
             # A flying PX4 (--allow-armed) goes on where it was, not back to seq 0 (resume_at).
             uploaded = guarded_upload(client, resume_at(result), stop, original=original)
@@ -483,8 +487,15 @@ def run_rewrite(args: argparse.Namespace) -> int:
         "firmware": uploaded.target,
         "firmware_changes": list(uploaded.warnings),  # what the firmware keeps differently
     }
-    _write_report(args, report)
     print(f"{_rewrite_line(result)}; {_upload_line(uploaded, result.mission)}")
+    try:
+        _write_report(args, report)
+    except UserInputError as exc:  # the vehicle has the new mission: say so; the file stays whole
+        log.error(
+            "the vehicle has the new mission; the report %s still says the upload is pending: %s",
+            args.report, exc,
+        )  # fmt: skip
+        return 2
     return 0
 
 

@@ -457,3 +457,50 @@ def test_signing_flag_errors_are_one_line_and_status_2(flags, message, tmp_path:
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
     assert SECRET.hex() not in err
+
+
+def _failing_writes(monkeypatch, fail: Callable[[int], bool]) -> list[str]:
+    """Make the rewrite's report writes fail on the calls ``fail`` picks (disk full)."""
+    from quicknav_mav.cli import transfer_cmd
+    from quicknav_mav.errors import UserInputError
+
+    real = transfer_cmd.write_text_atomic
+    written: list[str] = []
+
+    def write(path: Any, text: str) -> None:
+        if fail(len(written)):
+            written.append("failed")
+            raise UserInputError(f"{path}: cannot write: No space left on device")
+        written.append(text)
+        real(path, text)
+
+    monkeypatch.setattr(transfer_cmd, "write_text_atomic", write)
+    return written
+
+
+def test_a_report_that_cannot_be_written_stops_before_the_vehicle_is_touched(
+    vehicle, tmp_path: Path, capsys, monkeypatch
+) -> None:
+    url, autopilot = vehicle
+    obstacles = tmp_path / "site.yaml"
+    obstacles.write_text(OBSTACLES)
+    _failing_writes(monkeypatch, lambda n: True)
+    argv = ["rewrite", "--connect", url, "--obstacles", str(obstacles), "--report", str(tmp_path / "r.json")]
+    assert main([*argv, *FAST]) == 2
+    assert "No space left" in capsys.readouterr().err
+    assert fields(autopilot.mission()) == fields(autopilot.kept(leg_mission()))  # nothing uploaded
+
+
+def test_a_report_failing_after_the_upload_says_the_vehicle_has_the_new_mission(
+    vehicle, tmp_path: Path, capsys, monkeypatch
+) -> None:
+    url, autopilot = vehicle
+    obstacles = tmp_path / "site.yaml"
+    obstacles.write_text(OBSTACLES)
+    report = tmp_path / "r.json"
+    _failing_writes(monkeypatch, lambda n: n >= 1)  # the pending report is written, the final one fails
+    assert main(["rewrite", "--connect", url, "--obstacles", str(obstacles), "--report", str(report), *FAST]) == 2
+    captured = capsys.readouterr()
+    assert "verified" in captured.out and "the vehicle has the new mission" in captured.err
+    assert json.loads(report.read_text())["upload"] == {"pending": True}  # whole, and says what it knows
+    assert len(autopilot.mission().items) > len(leg_mission().items)
