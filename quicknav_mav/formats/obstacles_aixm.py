@@ -14,7 +14,8 @@ Heights: the point's ``elevation`` is the top above sea level (AMSL), with its
 ``verticalAccuracy``; else ``verticalExtent`` is the height above the ground (AGL), with
 ``verticalExtentAccuracy``; a part with neither takes the structure's tallest part (its
 highest top above sea level, else its tallest height; flag ``height-from-parts``: a wire hangs
-below its pylons' tops) or, without any, blocks at every altitude (``height-unknown``). ``horizontalAccuracy`` grows the safe zone. Units: ``M``, ``FT``
+below its pylons' tops) or, without any, blocks at every altitude (``height-unknown``). ``horizontalAccuracy`` grows the safe zone; a part without one
+is taken at eTOD Area 1's 50 m (30 m vertical), flagged ``accuracy-unknown``. Units: ``M``, ``FT``
 (and ``KM``, ``NM`` for accuracies). A structure whose parts have no geometry at all (all
 ``xsi:nil``) is dropped and counted.
 """
@@ -33,6 +34,13 @@ AIXM = "{http://www.aixm.aero/schema/5.1}"
 GML = "{http://www.opengis.net/gml/3.2}"
 XSI_NIL = "{http://www.w3.org/2001/XMLSchema-instance}nil"
 _UNITS = {"M": 1.0, "FT": FT, "KM": 1000.0, "NM": 1852.0}
+AREA1_HORIZONTAL_M = 50.0
+"""Horizontal accuracy taken for a part that publishes none, flagged ``accuracy-unknown``: the
+loosest an eTOD obstacle data set may be (ICAO PANS-AIM, Doc 10066, Appendix 1, obstacle data,
+Area 1: 50 m). Never 0 m: an accuracy left out is not a survey point (DOF's code 9 is likewise
+taken at its code 6, ``obstacles_dof.UNKNOWN_ACCURACY_M``)."""
+AREA1_VERTICAL_M = 30.0
+"""Vertical accuracy taken for a known top that publishes none (Area 1: 30 m), flagged."""
 
 
 def looks_like_aixm(head: bytes) -> bool:
@@ -173,8 +181,10 @@ def scan_aixm(data: bytes, *, path: str | None = None, near: Near | None = None)
                 flags = {"height-from-parts"}
             elif height is None:
                 flags.add("height-unknown")
-            if hacc is None:
+            if hacc is None or (vacc is None and height is not None):
                 flags.add("accuracy-unknown")
+                hacc = AREA1_HORIZONTAL_M if hacc is None else hacc
+                vacc = AREA1_VERTICAL_M if vacc is None and height is not None else vacc
             spec = spec_or_error(
                 where,
                 id=unique_id(name if len(found) == 1 else f"{name}#{index + 1}", seen),

@@ -225,6 +225,25 @@ def test_openair_airspaces_by_class(name: str) -> None:
         }
 
 
+@pytest.mark.parametrize(
+    ("removed", "horizontal_m", "vertical_m"),
+    [
+        (r"<aixm:horizontalAccuracy[^>]*>25</aixm:horizontalAccuracy>", 50.0, 77 * FT),
+        (r"<aixm:verticalAccuracy[^>]*>77</aixm:verticalAccuracy>", 25 * FT, 30.0),
+    ],
+)
+def test_an_aixm_part_without_an_accuracy_is_taken_at_etod_area_1(
+    tmp_path, removed: str, horizontal_m: float, vertical_m: float
+) -> None:
+    text = sample("aixm/swiftaixm__fixtures-aixm51-obstacles-uk.xml").read_text()
+    stripped = tmp_path / "uk.xml"
+    stripped.write_text(re.sub(removed, "", text))
+    (mast,) = scan_file(str(stripped), None)[0].obstacles
+    assert "accuracy-unknown" in mast.flags  # never 0 m, never silent
+    assert mast.accuracy_m == pytest.approx(horizontal_m)
+    assert mast.vertical_accuracy_m == pytest.approx(vertical_m)
+
+
 def test_aixm_structures_and_parts() -> None:
     uk, _ = scan_file(str(sample("aixm/swiftaixm__fixtures-aixm51-obstacles-uk.xml")), None)
     (mast,) = uk.obstacles
