@@ -53,20 +53,20 @@ from ..formats import (
     read_fence,
     read_flight_plan,
 )
-from ..formats.obstacle_sources import DEFAULT_BLOCK, ObstacleSources, sniff_file
+from ..formats.obstacle_sources import ObstacleSources, sniff_file
 from ..formats.plan import dump_plan
 from ..formats.waypoints import dump_waypoints
 from ..mission.fence import fence_zones
 from ..mission.model import FlightPlan, Mission
 from ..mission.nearby import Area
 from ..mission.obstacles import ObstacleSet, Restriction
+from ..mission.obstacles import block_classes as parse_block_classes
 from ..rewrite import FENCE_POLICIES, FENCE_RULES, rewrite_mission
 from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
 from .convert_outputs import Converted, Progress, output_paths, print_results, render_extras, write_outputs
-from .shared_options import add_altitude_options, add_planner_option, altitude_choice
+from .shared_options import add_altitude_options, add_block_class_option, add_planner_option, altitude_choice
 
 log = logging.getLogger(__name__)
-BLOCK_CLASSES = ("PROHIBITED", "REQ_AUTHORISATION", "CONDITIONAL", "NO_RESTRICTION", "all")
 
 
 def parse_at(text: str) -> datetime:
@@ -82,18 +82,7 @@ def parse_at(text: str) -> datetime:
 
 def block_classes(names: list[str] | None) -> frozenset[Restriction]:
     """``--block-class`` values (REQ_AUTHORIZATION, the ED-318 spelling, is accepted too)."""
-    if not names:
-        return DEFAULT_BLOCK
-    if "all" in names:
-        return frozenset(Restriction)
-    return frozenset(Restriction(name.upper().replace("AUTHORIZATION", "AUTHORISATION")) for name in names)
-
-
-def _block_class(text: str) -> str:
-    value = text.upper().replace("AUTHORIZATION", "AUTHORISATION")
-    if text == "all" or value in BLOCK_CLASSES:
-        return "all" if text == "all" else value
-    raise argparse.ArgumentTypeError(f"expected one of {', '.join(BLOCK_CLASSES)}, got {text!r}")
+    return parse_block_classes(names or ())
 
 
 def add_obstacle_options(group: argparse._ArgumentGroup) -> None:
@@ -105,14 +94,7 @@ def add_obstacle_options(group: argparse._ArgumentGroup) -> None:
         help="when the flight starts (ISO 8601, UTC without an offset; default now): geozones inactive "
         "throughout the flight do not block",
     )
-    group.add_argument(
-        "--block-class",
-        type=_block_class,
-        action="append",
-        metavar="CLASS",
-        help="a geozone restriction class that blocks (repeatable): PROHIBITED (default), REQ_AUTHORISATION, "
-        "CONDITIONAL, NO_RESTRICTION or all",
-    )
+    add_block_class_option(group)
     group.add_argument(
         "--turn-allowance",
         type=clearance_value,

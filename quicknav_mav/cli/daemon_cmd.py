@@ -35,10 +35,10 @@ from ..mavlink.link_url import open_link, parse_link_url
 from ..mavlink.signing import SigningConfig, load_signing_config
 from ..mavlink.tlog import TlogWriter
 from ..mission.nearby import Area
-from ..mission.obstacles import ObstacleSet
+from ..mission.obstacles import ObstacleSet, block_classes
 from .file_guard import Named, check_files
 from .mavlink_options import add_fence_options, add_signing_options, stop_signals
-from .shared_options import add_altitude_options, add_id_option, add_planner_option
+from .shared_options import add_altitude_options, add_block_class_option, add_id_option, add_planner_option
 
 __all__ = ["build_daemon", "register", "run"]
 
@@ -50,7 +50,7 @@ _FLAG_KEYS = (
     "fence_rule", "poll_interval",
     "allow_armed", "once", "dry_run", "sysid", "compid", "target_system", "flavour", "signing_key",
     "signing_passphrase_file", "require_signing", "signing_state", "link_id", "once_timeout", "state_dir",
-    "tlog",
+    "tlog", "block_class",
 )  # fmt: skip
 
 
@@ -82,6 +82,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         default=None,
         help="the vehicle's fence exclusion zones are obstacles too",
     )
+    add_block_class_option(p)
     add_planner_option(p, default=None)
     add_altitude_options(p, max_descent_default=None)
     p.add_argument(
@@ -188,7 +189,9 @@ def build_daemon(
         ConfigError, ObstacleFileError, SigningError: the user's settings or files are wrong.
     """
     parse_link_url(settings.connect)  # a bad URL is a user error now, not a reconnect loop later
-    sources = ObstacleSources(settings.obstacles, at=datetime.now(UTC))
+    sources = ObstacleSources(
+        settings.obstacles, block_classes=block_classes(settings.block_class), at=datetime.now(UTC)
+    )
     # Every file read (and checked) once now: a user error stops here; an empty one is told to
     # the ground station once the autopilot is found (``Daemon``).
     obstacles = ObstacleSet(empty_sources=sources.fetch(Area(())).empty_sources)

@@ -26,12 +26,14 @@ import math
 from typing import Any
 
 from ..daemon.config import PLANNERS
+from ..mission.obstacles import BLOCK_CLASSES, block_classes
 
 __all__ = [
     "DEFAULT_ALTITUDE_M",
     "MAX_DESCENT_M",
     "PLANNERS",
     "add_altitude_options",
+    "add_block_class_option",
     "add_id_option",
     "add_planner_option",
     "altitude_choice",
@@ -45,6 +47,27 @@ _PLANNER_HELP = (
     "quicknav: the paper's corner rule (default); shortest: the exact shortest way round; "
     "bruteforce: the paper's exhaustive comparison (slow; refused beyond 200 zones)"
 )
+
+
+def block_class_type(text: str) -> str:
+    """argparse ``type`` of ``--block-class``: the name as given, once it is known to be one."""
+    try:
+        block_classes([text])
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
+def add_block_class_option(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--block-class``, the same on ``convert``, ``rewrite`` and the daemon (``block_class``)."""
+    parser.add_argument(
+        "--block-class",
+        type=block_class_type,
+        action="append",
+        metavar="CLASS",
+        help=f"a geozone restriction class that blocks (repeatable): {', '.join(BLOCK_CLASSES[:-1])} or "
+        "all; default PROHIBITED only",
+    )
 
 
 def add_planner_option(

@@ -57,7 +57,7 @@ from ..mavlink.protocol import TransferConfig
 from ..mavlink.tlog import TlogWriter
 from ..mission.model import FlightPlan, Mission, MissionType, PlanSettings
 from ..mission.nearby import Area
-from ..mission.obstacles import ObstacleSet
+from ..mission.obstacles import ObstacleSet, block_classes
 from .file_guard import Named, check_files, link_files
 from .interrupt import Interrupted, guarded_upload, interrupt_signals
 from .mavlink_options import (
@@ -66,7 +66,13 @@ from .mavlink_options import (
     link_signing,
     signing_config,
 )
-from .shared_options import add_altitude_options, add_id_option, add_planner_option, altitude_choice
+from .shared_options import (
+    add_altitude_options,
+    add_block_class_option,
+    add_id_option,
+    add_planner_option,
+    altitude_choice,
+)
 
 log = logging.getLogger(__name__)
 
@@ -117,6 +123,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     rewrite.add_argument(
         "--obstacles-from-fence", action="store_true", help="also avoid the vehicle's fence exclusion zones"
     )
+    add_block_class_option(rewrite)
     add_planner_option(rewrite, default="quicknav")
     add_altitude_options(rewrite)
     rewrite.add_argument(
@@ -361,7 +368,7 @@ def _obstacle_sources(args: argparse.Namespace) -> ObstacleSources | None:
     and checked now, before the link opens: a bad or empty file is said first."""
     if not args.obstacles:
         return None
-    sources = ObstacleSources(args.obstacles, at=datetime.now(UTC))
+    sources = ObstacleSources(args.obstacles, block_classes=block_classes(args.block_class or ()), at=datetime.now(UTC))
     for source in dict.fromkeys(sources.fetch(Area(())).empty_sources):
         log.warning("%s holds no obstacles; nothing from it is avoided (an empty or wrong file?)", source)
     return sources

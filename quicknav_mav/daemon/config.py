@@ -13,6 +13,7 @@ key                     default     meaning
 connect                 (required)  link URL: ``udpin:0.0.0.0:14550``, ``serial:/dev/ttyS1:921600``...
 obstacles               []          obstacle file(s) of any format convert reads, or .qno: a string or a list
 obstacles_from_fence    false       the vehicle's fence exclusion zones are obstacles too
+block_class             PROHIBITED  geozone restriction class(es) that block: a name or a list (``all``)
 planner                 quicknav    ``quicknav``, ``shortest`` or ``bruteforce``
 altitude                (10)        avoidance waypoint altitude above home, m (or ``leg``); unset: 10, guarded
 max_descent             10          unset ``altitude``: how far below its leg a detour may fly, m
@@ -70,6 +71,7 @@ from ..errors import ConfigError, UserInputError
 from ..formats.documents import brief, load_yaml
 from ..formats.files import read_text
 from ..formats.limits import MAX_CONFIG_BYTES
+from ..mission.obstacles import block_classes
 
 __all__ = [
     "FENCE_POLICIES",
@@ -98,6 +100,9 @@ class DaemonSettings:
     connect: str
     obstacles: tuple[str, ...] = ()
     obstacles_from_fence: bool = False
+    block_class: tuple[str, ...] = ()
+    """The geozone restriction classes that block (``formats.obstacle_sources.block_classes``);
+    empty: PROHIBITED only, as ``convert``."""
     planner: str = "quicknav"
     altitude: float | str | None = None
     """None: 10 m above home, and a detour lower than its leg by more than ``max_descent`` (or off
@@ -309,6 +314,15 @@ def _checked(key: str, value: Any, source: str | None) -> Any:  # noqa: PLR0911,
         return value
     if key == "obstacles":
         return tuple(str(v) for v in value)
+    if key == "block_class":
+        names = [value] if isinstance(value, str) else value
+        if not isinstance(names, list | tuple) or not all(isinstance(v, str) for v in names):
+            raise _error(f"{name} must be a restriction class or a list of them", key, source)
+        try:
+            block_classes(names)
+        except ValueError as exc:
+            raise _error(f"{key}: {exc}", key, source) from None
+        return tuple(names)
     if key in ("connect", *_PATH_KEYS):
         if not isinstance(value, str) or not value:
             raise _error(f"{key} must be a non-empty string", key, source)

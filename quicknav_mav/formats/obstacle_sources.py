@@ -30,7 +30,14 @@ from typing import Any
 
 from ..errors import ObstacleFileError, UserInputError
 from ..mission.nearby import Area
-from ..mission.obstacles import ObstacleSet, ObstacleSpec, Restriction
+from ..mission.obstacles import (
+    BLOCK_CLASSES,
+    DEFAULT_BLOCK,
+    ObstacleSet,
+    ObstacleSpec,
+    Restriction,
+    block_classes,
+)
 from ..mission.schedule import active_during, flight_window
 from .files import decode_text, file_fingerprint, iter_lines, read_bytes, read_head
 from .obstacle_geometry import unique_id
@@ -46,10 +53,18 @@ from .obstacles_kml import scan_kml
 from .obstacles_openair import scan_openair
 from .obstacles_osm import scan_osm_pbf, scan_overpass
 
-__all__ = ["CACHE_REACH_M", "DEFAULT_BLOCK", "ObstacleSources", "SourceSummary", "scan_file", "sniff_file"]
+__all__ = [
+    "BLOCK_CLASSES",
+    "CACHE_REACH_M",
+    "DEFAULT_BLOCK",
+    "ObstacleSources",
+    "SourceSummary",
+    "block_classes",
+    "scan_file",
+    "sniff_file",
+]
 
 CACHE_REACH_M = 5000.0
-DEFAULT_BLOCK = frozenset({Restriction.PROHIBITED})
 
 
 @dataclass(frozen=True, slots=True)

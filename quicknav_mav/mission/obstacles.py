@@ -26,6 +26,7 @@ raises the top. Geozones carry their restriction class and when they apply (``sc
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from enum import Enum
 
@@ -33,6 +34,8 @@ from ..errors import ObstacleFileError
 from .schedule import Schedule
 
 __all__ = [
+    "BLOCK_CLASSES",
+    "DEFAULT_BLOCK",
     "FLAGS",
     "LINE_PIECE_M",
     "CircleShape",
@@ -46,6 +49,7 @@ __all__ = [
     "PolygonShape",
     "Restriction",
     "Shape",
+    "block_classes",
 ]
 
 LINE_PIECE_M = 50.0
@@ -56,7 +60,7 @@ FLAGS = {
     "height-unknown": "no height is known: it blocks at every altitude",
     "height-from-levels": "height estimated from building:levels x 3 m",
     "height-from-parts": "height taken from the structure's tallest part",
-    "accuracy-unknown": "the publisher gives no horizontal accuracy",
+    "accuracy-unknown": "the publisher gives no accuracy (or says unknown): the loosest its format allows is taken",
     "flight-level": "a limit given as a flight level, converted with the standard atmosphere",
     "lower-limit": "the zone starts above the ground; it is treated as reaching down to it",
     "schedule-widened": "a window bounded by sunrise/sunset is taken as the whole day",
@@ -82,6 +86,29 @@ class Restriction(Enum):
     REQ_AUTHORISATION = "REQ_AUTHORISATION"
     CONDITIONAL = "CONDITIONAL"
     NO_RESTRICTION = "NO_RESTRICTION"
+
+
+DEFAULT_BLOCK = frozenset({Restriction.PROHIBITED})
+BLOCK_CLASSES = ("PROHIBITED", "REQ_AUTHORISATION", "CONDITIONAL", "NO_RESTRICTION", "all")
+"""The names ``--block-class`` and the daemon's ``block_class`` take (``all``: every class)."""
+
+
+def block_classes(names: Iterable[str]) -> frozenset[Restriction]:
+    """The restriction classes named (any case; REQ_AUTHORIZATION, the ED-318 spelling, too);
+    none named: ``DEFAULT_BLOCK``.
+
+    Raises:
+        ValueError: a name that is no class, with the accepted names.
+    """
+    chosen: set[Restriction] = set()
+    for name in names:
+        if name.lower() == "all":
+            return frozenset(Restriction)
+        value = name.upper().replace("AUTHORIZATION", "AUTHORISATION")
+        if value not in BLOCK_CLASSES:
+            raise ValueError(f"expected one of {', '.join(BLOCK_CLASSES)}, got {name!r}")
+        chosen.add(Restriction(value))
+    return frozenset(chosen) or DEFAULT_BLOCK
 
 
 @dataclass(frozen=True, slots=True)

@@ -504,3 +504,21 @@ def test_a_report_failing_after_the_upload_says_the_vehicle_has_the_new_mission(
     assert "verified" in captured.out and "the vehicle has the new mission" in captured.err
     assert json.loads(report.read_text())["upload"] == {"pending": True}  # whole, and says what it knows
     assert len(autopilot.mission().items) > len(leg_mission().items)
+
+
+def test_rewrite_blocks_the_geozone_classes_asked_for(vehicle, tmp_path: Path, capsys) -> None:
+    url, autopilot = vehicle
+    lat, lon = HOME
+    zone = [[lon + 0.0009, lat - 0.0002], [lon + 0.0011, lat - 0.0002], [lon + 0.0011, lat + 0.0002],
+            [lon + 0.0009, lat + 0.0002], [lon + 0.0009, lat - 0.0002]]  # fmt: skip
+    geozones = tmp_path / "zones.geojson"
+    geozones.write_text(json.dumps({"type": "FeatureCollection", "features": [{
+        "type": "Feature", "id": "permit-zone", "geometry": {"type": "Polygon", "coordinates": [zone]},
+        "properties": {"restriction": "REQ_AUTHORISATION"},
+    }]}))  # fmt: skip
+    argv = ["rewrite", "--connect", url, "--obstacles", str(geozones), *FAST]
+    assert main(argv) == 0
+    assert "nothing uploaded (no leg crosses an obstacle)" in capsys.readouterr().out  # PROHIBITED only
+    assert main([*argv, "--block-class", "REQ_AUTHORIZATION"]) == 0
+    assert "rewrote 1 of" in capsys.readouterr().out
+    assert len(autopilot.mission().items) > len(leg_mission().items)

@@ -84,6 +84,9 @@ def test_unknown_key_is_an_error_naming_the_key_and_file(tmp_path: Path) -> None
         ("busy_poll: often", "busy_poll"),
         ("flavour: inav", "flavour"),
         ("obstacles: {a: 1}", "obstacles"),
+        ("block_class: FORBIDDEN", "block_class"),
+        ("block_class: [PROHIBITED, 3]", "block_class"),
+        ("block_class: {a: 1}", "block_class"),
     ],
 )
 def test_bad_values_name_the_key(tmp_path: Path, text: str, key: str) -> None:
@@ -180,3 +183,26 @@ def test_fence_settings_take_converts_choices_and_unset_means_not_asked_for(tmp_
         ConfigError, match=r"fence_policy false \(YAML reads off, no, on and yes as booleans\)"
     ):
         load_settings({}, config_path=write(tmp_path, "connect: x\nobstacles: o.yaml\nfence_policy: off\n"))
+
+
+def test_block_class_takes_a_name_or_a_list_as_convert_does(tmp_path: Path) -> None:
+    from quicknav_mav.mission.obstacles import DEFAULT_BLOCK, Restriction, block_classes
+
+    base = "connect: udpin:0.0.0.0:14550\nobstacles: a.yaml\n"
+    assert block_classes(load_settings({}, config_path=write(tmp_path, base)).block_class) == DEFAULT_BLOCK
+    one = load_settings({}, config_path=write(tmp_path, base + "block_class: req_authorization\n"))
+    assert block_classes(one.block_class) == {Restriction.REQ_AUTHORISATION}  # ED-318's spelling too
+    every = load_settings({"block_class": ["all"]}, config_path=write(tmp_path, base + "block_class: [PROHIBITED]\n"))
+    assert block_classes(every.block_class) == frozenset(Restriction)  # the flag wins
+
+
+def test_the_daemon_and_rewrite_take_block_class_as_convert_does() -> None:
+    from quicknav_mav.cli import build_parser
+    from quicknav_mav.cli.daemon_cmd import settings_from_args
+
+    parser = build_parser()
+    args = parser.parse_args(["daemon", "--connect", "udpin:0.0.0.0:14550", "--obstacles", "a.yaml",
+                              "--block-class", "CONDITIONAL", "--block-class", "PROHIBITED"])  # fmt: skip
+    assert settings_from_args(args).block_class == ("CONDITIONAL", "PROHIBITED")
+    with pytest.raises(SystemExit):
+        parser.parse_args(["rewrite", "--connect", "udp:127.0.0.1:1", "--block-class", "FORBIDDEN"])
