@@ -50,12 +50,19 @@ def flown_time_s(result: RewriteResult) -> float:
     return sum(leg.length_m / leg.speed_m_s for leg in result.legs)
 
 
-def _routes(mission: Mission) -> list[list[tuple[float, float]]]:
-    legs = find_legs(mission)
+def _routes(mission: Mission, options: dict[str, Any]) -> list[list[tuple[float, float]]]:
+    # The legs the rewrite will check: from the vehicle's home too when the mission has none
+    # (else the first fetch misses them and a second round has to widen the area).
+    autopilot = options.get("autopilot")
+    legs = find_legs(
+        mission,
+        home=options.get("vehicle_home"),
+        autopilot=autopilot if isinstance(autopilot, int) else None,
+    )
     routes = [
         [(leg.start.lat_deg, leg.start.lon_deg), (leg.end.lat_deg, leg.end.lon_deg)] for leg in legs.legs
     ]
-    home = mission.home_position
+    home = mission.home_position or options.get("vehicle_home")
     if home is not None:
         routes.append([(home.lat_deg, home.lon_deg)])
     return routes
@@ -84,7 +91,7 @@ def rewrite_near(
     mission = source.mission if isinstance(source, FlightPlan) else source
     straight = rewrite_mission(source, ObstacleSet(), **{**options, "fence_policy": "warn"})
     duration = flown_time_s(straight)
-    area = area_around(_routes(mission), margin_m)
+    area = area_around(_routes(mission, options), margin_m)
     obstacles = fetch(area, duration)
     for rounds in range(1, _MAX_ROUNDS + 1):
         result = rewrite_mission(source, obstacles, **options)

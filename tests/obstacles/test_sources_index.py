@@ -209,3 +209,20 @@ def test_a_mission_far_from_every_obstacle_keeps_none(
     far.write_text(dump_plan(mission_plan(40.0, -100.0, 500.0, 30.0, [(40.01, -100.0)])))
     assert main(["convert", str(far), "--obstacles", str(sample(DC))]) == 0
     assert "503 records read, 0 obstacles kept (503 far from the route)" in capsys.readouterr().out
+
+
+def test_the_first_fetch_covers_the_legs_from_the_vehicles_home(tmp_path: Path) -> None:
+    # A mission without a home (PX4's, a file without a home row) flown from the vehicle's home:
+    # the leg home -> first waypoint passes a mast; the first fetch already holds it.
+    from quicknav_mav.mission.model import AltFrame, Position
+
+    frame = LocalFrame(47.0, 8.0)
+    _geojson(tmp_path / "o.geojson", frame, [("mast", [(0, 500)])])
+    north = frame.to_geodetic(0, 1000)
+    mission = Mission(items=(MissionItem(command=16, x=north[0], y=north[1], z=20.0),))
+    near = rewrite_near(
+        FlightPlan(mission=mission), ObstacleSources([str(tmp_path / "o.geojson")]).fetch, margin_m=200.0,
+        vehicle_home=Position(47.0, 8.0, 400.0, AltFrame.AMSL), altitude="leg",
+    )  # fmt: skip
+    assert near.rounds == 1 and [s.id for s in near.obstacles.obstacles] == ["mast"]
+    assert near.result.changed  # the home leg is rewritten round the mast
