@@ -2,8 +2,13 @@
 
 Layer: edge (daemon). Uses the ``MissionClient`` and the ``GuardLink``; no sockets of its own.
 
-ArduPilot keeps a cut upload open (and answers DENIED to a download) until its own 8 s timeout;
-the restore reads the vehicle's list first, so it waits for that, within ``RESTORE_BUDGET_S``.
+On ArduPilot the original goes back at once: MISSION_COUNT truncated the stored list when the
+cut upload began (``MissionItemProtocol_Waypoints::truncate``), so the vehicle cannot still hold
+it, and the same sender may restart an open upload with a new MISSION_COUNT
+(``MissionItemProtocol::handle_mission_count``), where a download would be DENIED until the
+firmware's own 8 s upload timeout. PX4 stages an upload and swaps it in only when complete, so
+there the vehicle's list is read first (DENIED while busy is waited out, within
+``RESTORE_BUDGET_S``) and nothing is uploaded when it still holds the original.
 An upload left unfinished by a kill is found through the journal (``daemon.journal``) by the
 next check: ``recover_unfinished`` completes it or puts the original back.
 """
@@ -16,6 +21,7 @@ from typing import TYPE_CHECKING
 
 from ..errors import LinkError, LinkTimeout, MissionResultError, QuicknavError
 from ..mavlink.client import MissionClient
+from ..mavlink.codec import Flavour
 from ..mavlink.messages import MissionResult, StatusText
 from ..mavlink.verify import VerifyPolicy, stored_mission
 from ..mission.model import Mission, MissionType
@@ -49,6 +55,12 @@ def restore_after_cut(client: MissionClient, guard: GuardLink, original: Mission
     clock = client.clock
     deadline = clock.monotonic() + RESTORE_BUDGET_S
     try:
+        if client.flavour is Flavour.ARDUPILOT:
+            client.upload(original, verify=True, original=original)
+            log.warning(
+                "upload cut by shutdown; the original mission was put back", extra={"event": "restored"}
+            )
+            return True
         while True:
             try:
                 current = client.download(MissionType.MISSION)

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import logging
 
+import pytest
+
 from quicknav_mav.daemon.cycle import Outcome
 from quicknav_mav.mavlink.codec import MavCodec
 from quicknav_mav.mavlink.link import Link
-from quicknav_mav.mavlink.messages import MissionCount
+from quicknav_mav.mavlink.messages import MissionCount, MissionRequestList
 from quicknav_mav.mission.model import MissionType
 
 from .helpers import CLEAR, CROSSING, fake_rig
@@ -63,8 +65,12 @@ def test_denied_while_another_sender_uploads_backs_off_exponentially(caplog) -> 
 
 
 def _stop_when_uploading(rig, times: int):
+    """``times`` stop requests as the first MISSION upload starts (not again at a restore's)."""
+    fired: list[bool] = []
+
     def on_message(message) -> None:
-        if isinstance(message, MissionCount) and message.mission_type == MissionType.MISSION:
+        if isinstance(message, MissionCount) and message.mission_type == MissionType.MISSION and not fired:
+            fired.append(True)
             for _ in range(times):
                 rig.stop.request("SIGTERM received")
 
@@ -82,15 +88,33 @@ def test_a_stop_during_an_upload_finishes_it_first() -> None:
         assert len(held.items) > len(CROSSING.items)  # the complete, verified rewrite
 
 
-def test_a_forced_stop_during_an_upload_restores_the_original() -> None:
-    with fake_rig("ardupilot", mission=CROSSING) as rig:
+@pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+def test_a_forced_stop_during_an_upload_restores_the_original(flavour: str) -> None:
+    with fake_rig(flavour, mission=CROSSING) as rig:
+        sent: list[tuple[float, object]] = []
         _stop_when_uploading(rig, 2)
+        rig.companion_links[0] = SendHook(
+            rig.companion_links[0], lambda m: sent.append((rig.clock.monotonic(), m))
+        )
         daemon = rig.daemon()
         assert daemon.run() == 0
         assert daemon.stats.outcomes[-1].outcome is Outcome.ABORTED
-        # ArduPilot truncated its list at MISSION_COUNT; the daemon put the original back.
+        # ArduPilot truncated its list at MISSION_COUNT; PX4 never swapped the cut upload in.
         assert strip(rig.mock.mission()) == strip(rig.mock.kept(CROSSING))
         assert not rig.mock.busy()
+        counts = [
+            i
+            for i, (_, m) in enumerate(sent)
+            if isinstance(m, MissionCount) and m.mission_type == MissionType.MISSION
+        ]
+        before_restore = [m for _, m in sent[counts[0] + 1 : counts[-1]]]
+        if flavour == "ardupilot":
+            # The same sender restarts the upload with the original at once: no list read
+            # first, which ArduPilot would DENY until its 8 s upload timeout.
+            assert len(counts) == 2 and not any(isinstance(m, MissionRequestList) for m in before_restore)
+            assert sent[counts[1]][0] - sent[counts[0]][0] < 2.0
+        else:  # the staged upload was dropped: PX4 still holds the original, nothing to upload
+            assert len(counts) == 1
 
 
 def test_the_daemon_reconnects_when_the_link_drops() -> None:
