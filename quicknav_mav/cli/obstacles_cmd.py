@@ -276,5 +276,5 @@ def run_export(args: argparse.Namespace) -> int:
         for feature in features:
             feature["properties"]["attribution"] = "; ".join(loaded.obstacles.attributions)
     write_text_atomic(args.geojson, dump_geojson(features=features))
-    sys.stdout.write(f"{args.geojson}: {len(features)} obstacles\n")
+    sys.stdout.write(f"{args.geojson}: {len(loaded.obstacles.obstacles)} obstacles\n")
     return 0

@@ -14,7 +14,9 @@ except that an unknown one ending in ``_m`` is refused as a likely typo):
 * ``half_size_m`` (a point's square, a footprint's growth), ``radius_m`` (a Point is then a
   circle), ``accuracy_m`` and ``vertical_accuracy_m``;
 * ``restriction``: a geozone class (``PROHIBITED``...), which ``--block-class`` filters;
-* the id is the feature's ``id``, else ``properties.id``, else ``properties.name``.
+* the id is the feature's ``id``, else ``properties.id``, else ``properties.name``;
+* ``role`` ending in ``-circle``: the outline polygon ``obstacles export`` and ``--geojson`` draw
+  beside a circle's centre Point; it is skipped (the Point, with ``radius_m``, is the circle).
 
 With a route to filter by, a file none of whose features is near it but whose swapped
 coordinates would be is refused: it was written ``[lat, lon]``.
@@ -171,6 +173,11 @@ def scan_geojson(data: bytes, *, path: str | None = None, near: Near | None = No
         result.read += 1
         if geometry is None:
             result.drop("no geometry")
+            continue
+        if isinstance(properties.get("role"), str) and properties["role"].endswith("-circle"):
+            # The outline this product draws beside a circle's centre Point (``formats.geojson``),
+            # for tools that cannot draw circles: the Point is the obstacle, read once.
+            result.drop("a circle's drawn outline (its centre Point is read)")
             continue
         fields = _properties(properties, where)
         radius = fields.pop("radius_m", None)

@@ -90,12 +90,13 @@ class BusyPoll:
     at once. Real time (``time.perf_counter``), as the socket timeouts are.
     """
 
-    __slots__ = ("_paying", "window_s")
+    __slots__ = ("_now", "_paying", "window_s")
 
-    def __init__(self, window_s: float = 0.0) -> None:
+    def __init__(self, window_s: float = 0.0, *, now: Callable[[], float] = time.perf_counter) -> None:
         self.window_s = window_s
         """Seconds to poll before sleeping; 0 (the default): never poll."""
         self._paying = True
+        self._now = now  # a test's own clock: the decision is then the same on any machine
 
     def recv(
         self, take: Callable[[], bytes | None], wait: Callable[[float], bytes], timeout_s: float
@@ -107,20 +108,20 @@ class BusyPoll:
             wait: the link's sleeping receive, given what is left of ``timeout_s``.
             timeout_s: the whole wait allowed.
         """
-        start = time.perf_counter()
+        start = self._now()
         if self._paying and timeout_s > 0.0:
             end = start + min(self.window_s, timeout_s)
             while True:
                 chunk = take()
                 if chunk is not None:
                     return chunk
-                if time.perf_counter() >= end:
+                if self._now() >= end:
                     self._paying = False  # stays off if the wait below times out
                     break
                 _yield()
-            timeout_s = max(timeout_s - (time.perf_counter() - start), 0.0)
+            timeout_s = max(timeout_s - (self._now() - start), 0.0)
         chunk = wait(timeout_s)
-        self._paying = time.perf_counter() - start < self.window_s
+        self._paying = self._now() - start < self.window_s
         return chunk
 
 

@@ -66,20 +66,36 @@ def test_after_the_window_it_sleeps_for_what_is_left_of_the_timeout() -> None:
     assert 0.0 < left <= 1.0 - 0.002
 
 
+class Stepped(Receives):
+    """``Receives`` on a clock of its own: each take costs 0.1 ms, a wait its ``wait_s``."""
+
+    clock = [0.0]
+
+    def take(self) -> bytes | None:
+        self.clock[0] += 0.0001
+        return super().take()
+
+    def wait(self, timeout_s: float) -> bytes:
+        self.waits.append(timeout_s)
+        self.clock[0] += self.wait_s
+        return b"slept"
+
+
 def test_a_slow_answer_turns_polling_off_and_a_quick_one_turns_it_back_on() -> None:
-    poll = BusyPoll(window_s=0.001)
-    slow = Receives(wait_s=0.005)  # the answer comes after the window
+    # On the receives' own clock: a loaded machine cannot make a quick answer look slow.
+    poll = BusyPoll(window_s=0.001, now=lambda: Stepped.clock[0])
+    slow = Stepped(wait_s=0.005)  # the answer comes after the window
     poll.recv(slow.take, slow.wait, 1.0)
-    assert slow.takes > 0
+    assert slow.takes >= 10  # polled the whole window, 0.1 ms a take
     # Off now: the next recv sleeps at once, and a slow answer keeps it off.
-    again = Receives(wait_s=0.005)
+    again = Stepped(wait_s=0.005)
     poll.recv(again.take, again.wait, 1.0)
     assert again.takes == 0 and again.waits == [1.0]
     # A recv that slept and got its chunk at once (well within the window): polling is back.
-    quick = Receives()
+    quick = Stepped()
     poll.recv(quick.take, quick.wait, 1.0)
     assert quick.takes == 0
-    after = Receives(chunk_on_take=1)
+    after = Stepped(chunk_on_take=1)
     assert poll.recv(after.take, after.wait, 1.0) == b"polled"
 
 

@@ -226,3 +226,19 @@ def test_the_first_fetch_covers_the_legs_from_the_vehicles_home(tmp_path: Path) 
     )  # fmt: skip
     assert near.rounds == 1 and [s.id for s in near.obstacles.obstacles] == ["mast"]
     assert near.result.changed  # the home leg is rewritten round the mast
+
+
+def test_an_export_reads_back_as_the_same_obstacles(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Circles are written as their centre Point (radius_m) and a drawn outline polygon for other
+    # tools; reading the export back gives each obstacle once, circles as circles.
+    from quicknav_mav.formats import read_obstacles
+
+    source = MISSIONS.parent / "example-obstacles.yaml"
+    out = tmp_path / "export.geojson"
+    assert main(["obstacles", "export", str(source), "--geojson", str(out)]) == 0
+    original = read_obstacles(source).obstacles
+    assert f"{len(original)} obstacles" in capsys.readouterr().out
+    again = ObstacleSources([str(out)]).fetch(None).obstacles
+    assert sorted(s.id for s in again) == sorted(s.id for s in original)
+    assert {s.id: type(s.shape).__name__ for s in again} == {s.id: type(s.shape).__name__ for s in original}
+    assert any(type(s.shape).__name__ == "CircleShape" for s in original)  # the case that matters
