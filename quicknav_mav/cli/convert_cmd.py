@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import math
 import sys
 from dataclasses import replace
 from datetime import UTC, datetime
@@ -64,7 +63,13 @@ from ..mission.obstacles import block_classes as parse_block_classes
 from ..rewrite import FENCE_POLICIES, FENCE_RULES, rewrite_mission
 from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
 from .convert_outputs import Converted, Progress, output_paths, print_results, render_extras, write_outputs
-from .shared_options import add_altitude_options, add_block_class_option, add_planner_option, altitude_choice
+from .shared_options import (
+    add_altitude_options,
+    add_block_class_option,
+    add_planner_option,
+    altitude_choice,
+    finite_value,
+)
 
 log = logging.getLogger(__name__)
 
@@ -115,22 +120,9 @@ def _target(args: argparse.Namespace) -> Target | None:
         raise ConfigError(str(exc), field="--vehicle") from None
 
 
-def _finite(text: str, expected: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
-    return value
-
-
 def clearance_value(text: str) -> float:
     """A ``--clearance`` argument: finite metres >= 0."""
-    value = _finite(text, "a clearance in metres >= 0")
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a clearance in metres >= 0, got {text!r}")
-    return value
+    return finite_value(text, "a clearance in metres >= 0", minimum=0.0)
 
 
 def register(subparsers: argparse._SubParsersAction[Any]) -> None:
@@ -207,7 +199,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     add_obstacle_options(around)
     around.add_argument(
         "--home-alt",
-        type=lambda text: _finite(text, "home's altitude in metres AMSL"),
+        type=lambda text: finite_value(text, "home's altitude in metres AMSL"),
         metavar="M",
         help="home's altitude above mean sea level, for AMSL legs (a home row at 0 m is taken as unknown)",
     )

@@ -38,6 +38,7 @@ __all__ = [
     "add_planner_option",
     "altitude_choice",
     "altitude_value",
+    "finite_value",
 ]
 
 DEFAULT_ALTITUDE_M = 10.0
@@ -103,27 +104,24 @@ def add_id_option(
     )  # fmt: skip
 
 
-def altitude_value(text: str) -> float | str:
-    """An ``--altitude`` argument: finite metres above home, or ``leg``."""
-    if text == "leg":
-        return text
+def finite_value(text: str, expected: str, *, minimum: float = -math.inf) -> float:
+    """An argparse number: finite and at least ``minimum``, else "expected ``expected``"."""
     try:
         value = float(text)
     except ValueError:
         value = math.nan
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected metres above home or 'leg', got {text!r}")
+    if not (math.isfinite(value) and value >= minimum):
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
     return value
+
+
+def altitude_value(text: str) -> float | str:
+    """An ``--altitude`` argument: finite metres above home, or ``leg``."""
+    return text if text == "leg" else finite_value(text, "metres above home or 'leg'")
 
 
 def _metres(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"expected metres >= 0, got {text!r}")
-    return value
+    return finite_value(text, "metres >= 0", minimum=0.0)
 
 
 def add_altitude_options(
