@@ -175,3 +175,39 @@ def test_an_interrupted_rewrite_leaves_the_rewrite_or_the_original_mission(
         assert same(on_vehicle, ORIGINAL, flavour), line
         assert "the vehicle holds its original MISSION list (30 items)" in line
         assert '"interrupted"' in report.read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
+def test_a_third_signal_stops_the_restore_and_says_check_the_mission(
+    flavour: str, procs: list[subprocess.Popen[str]], tmp_path: Path
+) -> None:
+    # Two signals cut the upload; the third comes once the restore of the original is under way
+    # (its own "upload: 5/" progress line): the command stops and says it cannot vouch.
+    port = start_vehicle(procs, tmp_path, flavour, ORIGINAL)
+    new_file = tmp_path / "new.waypoints"
+    write_flight_plan(new_file, FlightPlan(mission=NEW))
+    proc = subprocess.Popen(
+        [*CLI, "-vv", "upload", "--connect", f"udpout:127.0.0.1:{port}", *FAST, str(new_file)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )  # fmt: skip
+    procs.append(proc)
+    assert proc.stderr is not None
+    seen: list[str] = []
+    signalled = 0
+    for line in proc.stderr:
+        seen.append(line)
+        if signalled == 0 and "upload: 5/" in line:
+            proc.send_signal(signal.SIGINT)
+            time.sleep(0.2)  # two signals at once would arrive as one
+            proc.send_signal(signal.SIGINT)
+            signalled = 2
+        elif signalled == 2 and "upload: 5/" in line:  # the restore, 5 items in
+            proc.send_signal(signal.SIGINT)
+            signalled = 3
+    status = proc.wait(60)
+    err = "".join(seen)
+    assert signalled == 3, err
+    assert status == 130 and "Traceback" not in err
+    line = last_line(err)
+    assert "CHECK THE MISSION" in line and "stopped by a third signal" in line, line
+    assert "the upload was cut after" in line and "putting the original back (30 items)" in line
