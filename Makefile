@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test bench lint typecheck check clean install
+.PHONY: demo test test-vehicles bench lint typecheck check clean install
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
@@ -24,6 +24,12 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -n 2
+
+# The protocol, daemon and CLI tests again with the mock autopilot playing ArduPlane / PX4 fixed
+# wing, then ArduRover, instead of ArduCopter / PX4 multicopter (tests that name a vehicle keep it).
+test-vehicles: $(STAMP)
+	$(PY) -m pytest -n 2 tests/mavlink tests/daemon tests/cli --mock-vehicle plane
+	$(PY) -m pytest -n 2 tests/mavlink tests/daemon tests/cli --mock-vehicle rover
 
 bench: $(STAMP)
 	$(PY) -m benchmarks

@@ -9,6 +9,40 @@ from pathlib import Path
 
 import pytest
 
+MOCK_VEHICLES = {
+    "copter": ("copter", "px4-mc"),
+    "plane": ("plane", "px4-fw"),
+    "rover": ("rover", "px4-mc"),
+}
+"""``--mock-vehicle NAME``: the vehicles an in-process mock plays when a test names none
+(ArduPilot's, PX4's): the suite run against each vehicle's storage and stream rules."""
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption(
+        "--mock-vehicle", choices=sorted(MOCK_VEHICLES), default="copter",
+        help="the vehicle a mock autopilot plays when a test names none (default copter / PX4 multicopter)",
+    )  # fmt: skip
+
+
+def pytest_report_header(config: pytest.Config) -> str:
+    ardupilot, px4 = MOCK_VEHICLES[config.getoption("--mock-vehicle")]
+    return f"mock autopilot vehicles: ArduPilot {ardupilot}, PX4 {px4}"
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _mock_vehicle(pytestconfig: pytest.Config) -> Iterator[None]:
+    """Every mock a test builds without naming a vehicle plays ``--mock-vehicle``'s (the
+    client's own reading of a HEARTBEAT is left alone)."""
+    from quicknav_mav.firmware.vehicle import Vehicle
+    from quicknav_mav.testing.autopilot import DEFAULT_VEHICLES
+
+    saved = dict(DEFAULT_VEHICLES)
+    ardupilot, px4 = MOCK_VEHICLES[pytestconfig.getoption("--mock-vehicle")]
+    DEFAULT_VEHICLES.update(ardupilot=Vehicle(ardupilot), px4=Vehicle(px4))
+    yield
+    DEFAULT_VEHICLES.update(saved)
+
 
 @pytest.fixture(autouse=True, scope="session")
 def _state_directory(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:

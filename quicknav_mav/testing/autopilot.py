@@ -85,7 +85,13 @@ from .autopilot_status import CAPABILITIES, autopilot_version, heartbeat, home_p
 from .autopilot_storage import MISSION, Engine
 from .autopilot_streams import MissionCurrentStreams
 
-__all__ = ["CAPABILITIES", "MockAutopilot", "wire_item_of", "wire_message_of"]
+__all__ = ["CAPABILITIES", "DEFAULT_VEHICLES", "MockAutopilot", "wire_item_of", "wire_message_of"]
+
+DEFAULT_VEHICLES: dict[str, Vehicle] = {
+    flavour: Vehicle.default_for(flavour) for flavour in ("ardupilot", "px4")
+}
+"""The vehicle a mock plays when none is named: Copter, a PX4 multicopter. The test suite can
+run against another (``pytest --mock-vehicle plane``, ``tests/conftest.py``)."""
 
 log = logging.getLogger(__name__)
 
@@ -169,7 +175,7 @@ class MockAutopilot:
     ) -> None:
         if vehicle is None:
             self.flavour = Flavour(flavour or Flavour.ARDUPILOT)
-            self.vehicle = Vehicle.default_for(self.flavour.value)
+            self.vehicle = DEFAULT_VEHICLES[self.flavour.value]
         else:
             self.vehicle = Vehicle(vehicle)
             self.flavour = Flavour(flavour or self.vehicle.firmware.value)

@@ -26,7 +26,7 @@ from quicknav_mav.mavlink.link import FakeClock
 from quicknav_mav.mavlink.verify import VerifyPolicy, compare_missions
 from quicknav_mav.mavlink.wire_items import Flavour
 from quicknav_mav.mission.model import FlightPlan, Mission
-from quicknav_mav.testing.autopilot import MockAutopilot
+from quicknav_mav.testing.autopilot import DEFAULT_VEHICLES, MockAutopilot
 from quicknav_mav.testing.reliability import make_mission
 
 from ..mavlink.test_autopilot_cli import free_udp_port
@@ -55,7 +55,7 @@ def start_vehicle(procs: list[subprocess.Popen[str]], tmp_path: Path, flavour: s
     procs.append(
         subprocess.Popen(
             [*CLI, "mock-autopilot", "--listen", f"udpin:127.0.0.1:{port}", "--flavour", flavour,
-             "--mission", str(preload), "--delay", "0.015"],
+             "--mission", str(preload), "--delay", "0.015", "--vehicle", DEFAULT_VEHICLES[flavour].value],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, text=True,
         )
     )  # fmt: skip
@@ -63,7 +63,7 @@ def start_vehicle(procs: list[subprocess.Popen[str]], tmp_path: Path, flavour: s
 
 
 def same(on_vehicle: Mission, sent: Mission, flavour: str) -> bool:
-    """The vehicle holds ``sent`` as its firmware keeps it (the mock's default vehicle)."""
+    """The vehicle holds ``sent`` as its firmware keeps it (the vehicle ``start_vehicle`` runs)."""
     kept = MockAutopilot([], FakeClock(), flavour=flavour).kept(sent)
     return not compare_missions(kept, on_vehicle, VerifyPolicy.for_flavour(Flavour(flavour)))
 

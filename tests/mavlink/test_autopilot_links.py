@@ -86,7 +86,7 @@ def is_a(kind: type) -> Callable[[Message], bool]:
 def test_streams_heartbeat_and_mission_current(link_pair: LinkRig, flavour: str) -> None:
     """HEARTBEAT always; MISSION_CURRENT unasked only where the firmware streams it (PX4 1 Hz;
     the ArduPilot default vehicle is a Copter, whose SRn_EXT_STAT default is 0)."""
-    ap = link_pair.autopilot(flavour=flavour)
+    ap = link_pair.autopilot(flavour=flavour, vehicle="copter" if flavour == "ardupilot" else "px4-mc")
     gcs = Ground(link_pair, link_pair.ground)
     gcs.send(Heartbeat(type=6, autopilot=8))
     beat = gcs.expect(is_a(Heartbeat))
