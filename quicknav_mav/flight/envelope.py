@@ -1,0 +1,211 @@
+"""The flight envelope of a path: every place the vehicle's guidance can take it.
+
+Layer: core (flight). Imports ``geo`` and this package only; no I/O.
+
+A path is a sequence of :class:`PathPoint` in local metres (the positions the vehicle flies
+to, in order, with the item fields its firmware honours). Its envelope is the polyline's own
+legs plus, at every corner, the convex pieces the firmware's corner behaviour can occupy
+(``scurve``, ``px4_mc``, ``fixed_wing``). The envelope answers two questions: does it hold a
+point (the tests fly kinematic models and check every sample), and how close does it come to a
+safe-zone box (the rewriter's flown clearance).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+from ..geo.shapes import Box, Point2
+from .fixed_wing import fixed_wing_regions
+from .polygons import ConvexPolygon, segment_box_distance
+from .profiles import FixedWingProfile, FlightProfile, Px4McProfile, SCurveProfile
+from .px4_mc import px4_mc_regions, settled, switch_radius_m
+from .scurve import scurve_regions
+from .turns import turn_at
+from .vehicles import Vehicle
+
+__all__ = ["CornerEnvelope", "FlightEnvelope", "PathPoint", "flight_envelope", "stops_at"]
+
+
+@dataclass(frozen=True, slots=True)
+class PathPoint:
+    """A position the vehicle flies to, with the fields its firmware may honour there.
+
+    Attributes:
+        point: the position, local metres.
+        hold_s: NAV_WAYPOINT param1, seconds (a Copter or Rover stops when it is >= 1 s, which
+            is what the firmware stores: whole seconds).
+        radius_m: NAV_WAYPOINT param2, the item's acceptance radius, metres (0: the default).
+        stop: the vehicle stops here whatever the fields (a landing, the end of the mission).
+    """
+
+    point: Point2
+    hold_s: float = 0.0
+    radius_m: float = 0.0
+    stop: bool = False
+
+
+def stops_at(profile: FlightProfile, waypoint: PathPoint) -> bool:
+    """True when the firmware comes to a stop at ``waypoint`` (so the corner is not cut).
+
+    ArduCopter: a hold time makes the waypoint not "fast" (``ModeAuto::do_nav_wp``); its
+    ``p1`` is stored in whole seconds (``AP_Mission::mavlink_int_to_mission_cmd``), so a hold
+    under 1 s is none. ArduRover likewise. PX4 counts its hold time only once it is within the
+    acceptance radius, and the planes never stop: neither is taken as a stop.
+    """
+    if waypoint.stop:
+        return True
+    vehicle = profile.vehicle
+    return vehicle in (Vehicle.COPTER, Vehicle.ROVER) and waypoint.hold_s >= 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class CornerEnvelope:
+    """The pieces the path may occupy around one corner, beyond the legs themselves.
+
+    Attributes:
+        index: the corner's position in the path (1 .. len - 2).
+        regions: convex pieces, metres.
+    """
+
+    index: int
+    regions: tuple[ConvexPolygon, ...]
+
+    @property
+    def cut(self) -> bool:
+        """True when the firmware leaves the polyline at this corner."""
+        return any(region.area_m2 > 0 for region in self.regions)
+
+
+@dataclass(frozen=True, slots=True)
+class FlightEnvelope:
+    """The legs of a path and the pieces around its corners.
+
+    Attributes:
+        points: the path's positions, metres.
+        corners: one entry per interior point, in order.
+    """
+
+    points: tuple[Point2, ...]
+    corners: tuple[CornerEnvelope, ...]
+
+    def leg_count(self) -> int:
+        return max(len(self.points) - 1, 0)
+
+    def pieces_of_leg(self, leg: int) -> Iterator[ConvexPolygon]:
+        """The corner pieces that belong to leg ``leg`` (points[leg] -> points[leg + 1]): those
+        of the corners at both of its ends."""
+        for corner in self.corners:
+            if corner.index in (leg, leg + 1):
+                yield from corner.regions
+
+    def contains(self, point: Point2, tol_m: float = 1e-6) -> bool:
+        """True when ``point`` lies on a leg or in a corner piece (within ``tol_m`` metres)."""
+        for i in range(self.leg_count()):
+            a = self.points[i]
+            b = self.points[i + 1]
+            if _point_segment_m(point, a, b) <= tol_m:
+                return True
+        return any(region.contains(point, tol_m) for corner in self.corners for region in corner.regions)
+
+    def leg_distance_to_box(self, leg: int, box: Box) -> float:
+        """How close leg ``leg``, with the corners at its ends, comes to ``box``, metres."""
+        a = self.points[leg]
+        b = self.points[leg + 1]
+        best = segment_box_distance((a.x, a.y), (b.x, b.y), box)
+        for region in self.pieces_of_leg(leg):
+            if best == 0.0:
+                break
+            best = min(best, region.distance_to_box(box))
+        return best
+
+    def distance_to_box(self, box: Box) -> float:
+        """How close the whole envelope comes to ``box``, metres (0 when it enters)."""
+        return min((self.leg_distance_to_box(i, box) for i in range(self.leg_count())), default=math.inf)
+
+    def leg_bounds(self, leg: int) -> Box:
+        """The bounding box of leg ``leg`` and its corner pieces, metres."""
+        xs = [self.points[leg].x, self.points[leg + 1].x]
+        ys = [self.points[leg].y, self.points[leg + 1].y]
+        for region in self.pieces_of_leg(leg):
+            xs.extend(x for x, _ in region.ring)
+            ys.extend(y for _, y in region.ring)
+        return Box(min(xs), min(ys), max(xs), max(ys))
+
+
+def _point_segment_m(p: Point2, a: Point2, b: Point2) -> float:
+    dx = b.x - a.x
+    dy = b.y - a.y
+    length_sq = dx * dx + dy * dy
+    t = 0.0 if length_sq == 0.0 else max(0.0, min(1.0, ((p.x - a.x) * dx + (p.y - a.y) * dy) / length_sq))
+    return math.hypot(p.x - a.x - t * dx, p.y - a.y - t * dy)
+
+
+def flight_envelope(
+    path: Sequence[PathPoint],
+    profile: FlightProfile,
+    *,
+    speeds_m_s: Sequence[float] | None = None,
+) -> FlightEnvelope:
+    """The envelope of flying ``path`` with ``profile``'s firmware and parameters.
+
+    Args:
+        path: the positions in the order flown (at least one).
+        profile: the vehicle's guidance numbers (``flight.profiles.profile_of``).
+        speeds_m_s: the speed of each leg (``len(path) - 1`` values); by default the
+            profile's cruise speed. A corner uses the faster of its two legs.
+
+    Raises:
+        ValueError: ``speeds_m_s`` has the wrong length or a non-positive value.
+    """
+    points = tuple(p.point for p in path)
+    legs = max(len(points) - 1, 0)
+    default = _cruise_speed(profile)
+    speeds = list(speeds_m_s) if speeds_m_s is not None else [default] * legs
+    if len(speeds) != legs or not all(math.isfinite(s) and s > 0 for s in speeds):
+        raise ValueError(f"speeds_m_s needs {legs} positive speeds, got {speeds!r}")
+    corners: list[CornerEnvelope] = []
+    carried: tuple[ConvexPolygon, ...] = ()
+    for i in range(1, len(points) - 1):
+        turn = turn_at(points[i - 1], points[i], points[i + 1])
+        speed = max(speeds[i - 1], speeds[i])
+        stops = stops_at(profile, path[i])
+        regions: tuple[ConvexPolygon, ...]
+        if turn is None:
+            regions = ()
+        elif isinstance(profile, SCurveProfile):
+            regions = scurve_regions(profile, turn, speed_m_s=speed, stops=stops)
+        elif isinstance(profile, Px4McProfile):
+            # The first leg starts at rest on its first point: no turn to finish there.
+            arrives_settled = settled(
+                profile,
+                turn,
+                previous_switch_m=0.0 if i == 1 else switch_radius_m(profile, path[i - 1].radius_m),
+                item_radius_m=path[i].radius_m,
+                speed_m_s=speed,
+            )
+            regions = px4_mc_regions(
+                profile,
+                turn,
+                speed_m_s=speed,
+                item_radius_m=path[i].radius_m,
+                arrives_settled=arrives_settled,
+                carried=carried,
+            )
+        else:
+            assert isinstance(profile, FixedWingProfile)
+            regions = fixed_wing_regions(
+                profile, turn, speed_m_s=speed, item_radius_m=path[i].radius_m, carried=carried
+            )
+        carried = regions
+        corners.append(CornerEnvelope(index=i, regions=regions))
+    return FlightEnvelope(points=points, corners=tuple(corners))
+
+
+def _cruise_speed(profile: FlightProfile) -> float:
+    if isinstance(profile, SCurveProfile):
+        return profile.speed_m_s
+    if isinstance(profile, Px4McProfile):
+        return profile.cruise_m_s
+    return profile.airspeed_m_s

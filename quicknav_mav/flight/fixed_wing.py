@@ -1,0 +1,176 @@
+"""Where a fixed-wing aircraft flies at a corner: ArduPlane's L1 and PX4's NPFG, bounded.
+
+Layer: core (flight). Imports ``geo`` and this package only.
+
+Firmware:
+
+* **Where the turn starts.** ArduPlane starts the next leg when the aircraft is within the
+  acceptance distance of the waypoint or crosses the line through it square to the leg
+  (``Plane::verify_nav_wp``): the item's acceptance radius when set, else
+  ``AP_L1_Control::turn_distance``, min(WP_RADIUS, L1 distance) scaled down linearly for turns
+  under 90 degrees. PX4 uses max(NAV_ACC_RAD, NPFG's switch distance)
+  (``Navigator::get_acceptance_radius``, ``NPFG::switchDistance``). The model's switch point S
+  lies that far before W on the incoming leg (or at W).
+* **How tight it turns.** The lateral acceleration is the guidance law's demand, capped by the
+  bank limit: L1 asks at most 4 zeta^2 V^2 / L1 (``AP_L1_Control::update_waypoint``), NPFG at
+  most 4 pi zeta / T * V (``NPFG::pGain``, ``lateralAccel``), and the bank limit allows
+  g tan(limit) (``nav_roll_cd``, ``NPFG::updateRollSetpoint``). The tightest turn is therefore
+  rho = max(V^2 / (g tan(limit)), the guidance's saturated radius); the demand falls as the
+  heading comes round, so the turn is modelled as arcs of radius rho to ``WIDEST`` * rho.
+* **Where it ends up.** An arc of radius rho from S turning through theta ends at
+  Q = S + rho (sin theta u1 + (1 - cos theta) n): outside the next leg by
+  rho (1 - cos theta) - d sin theta when the turn started too late (d < rho tan(theta / 2)).
+  From there the guidance converges onto the leg: the offset stays within a band of its own
+  size on its side as far as the next waypoint, and swings to the other side by at most
+  ``SWING`` of it.
+* **Corners it cannot fly as turns** (a heading change over 135 degrees, a next leg shorter
+  than two turning circles, a corner reached while still turning from the last): the aircraft
+  may loop either way, so the bound is the circle of the switch distance plus a full turning
+  circle around W, and its hull with the next waypoint.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..geo.shapes import Box, Point2
+from .polygons import ConvexPolygon
+from .profiles import GRAVITY_M_S2, FixedWingProfile
+from .turns import STRAIGHT_RAD, Turn
+
+__all__ = ["SHARPEST_RAD", "SWING", "WIDEST", "fixed_wing_regions", "turn_radius_m"]
+
+# The widest arc of a turn, as a multiple of the tightest one. The guidance's demand is full
+# while the heading error is large and falls as it comes round; 2 covers every turn the
+# test-side L1 and NPFG models fly for speeds of 10-35 m/s, periods 10-25 s and bank limits
+# 25-60 degrees (tests/flight).
+WIDEST = 2.0
+
+# The roll loop's time constant: ArduPlane RLL2SRV_TCONST and PX4 NPFG_ROLL_TC, both 0.5 s by
+# default.
+ROLL_LAG_S = 0.5
+
+# Past this heading change (radians) a turn is treated as a possible loop either way.
+SHARPEST_RAD = math.radians(135)
+
+# How far the return onto the next leg swings past it, as a share of the offset it starts
+# from. Linear theory gives exp(-pi zeta / sqrt(1 - zeta^2)), under 10 % for zeta >= 0.6; the
+# capture from a large offset (L1 heads in at 45 degrees) and the roll lag swing further.
+SWING = 0.5
+
+
+def turn_radius_m(profile: FixedWingProfile, speed_m_s: float) -> float:
+    """The tightest turn the guidance flies at ``speed_m_s``, metres."""
+    bank = speed_m_s**2 / (GRAVITY_M_S2 * math.tan(math.radians(profile.roll_limit_deg)))
+    if profile.law == "l1":
+        guidance = profile.guidance_distance_m(speed_m_s) / (4 * profile.damping**2)
+    else:
+        guidance = speed_m_s * profile.period_s / (4 * math.pi * profile.damping)
+    return max(bank, guidance)
+
+
+def _arc_points(turn: Turn, start: Point2, radius: float) -> list[Point2]:
+    """The polygon circumscribing the arc of ``radius`` from ``start`` turning through the
+    corner's angle (its vertices are tangent intersections, so it contains the arc)."""
+    n_in = turn.inner_normal_in()
+    u1 = turn.u1
+    steps = max(2, math.ceil(turn.turn_rad / (math.pi / 8)))
+    delta = turn.turn_rad / steps
+    grow = 1.0 / math.cos(delta / 2)
+    cx = start.x + radius * n_in[0]
+    cy = start.y + radius * n_in[1]
+    points = [start]
+    for k in range(steps):
+        phi = (k + 0.5) * delta
+        rx = radius * (math.sin(phi) * u1[0] - math.cos(phi) * n_in[0])
+        ry = radius * (math.sin(phi) * u1[1] - math.cos(phi) * n_in[1])
+        points.append(Point2(cx + grow * rx, cy + grow * ry))
+    end = turn.turn_rad
+    points.append(
+        Point2(
+            cx + radius * (math.sin(end) * u1[0] - math.cos(end) * n_in[0]),
+            cy + radius * (math.sin(end) * u1[1] - math.cos(end) * n_in[1]),
+        )
+    )
+    return points
+
+
+def _circle(center: Point2, radius: float) -> list[Point2]:
+    """A 16-gon circumscribing the circle of ``radius`` around ``center``."""
+    grow = radius / math.cos(math.pi / 16)
+    return [
+        Point2(center.x + grow * math.cos(k * math.pi / 8), center.y + grow * math.sin(k * math.pi / 8))
+        for k in range(16)
+    ]
+
+
+def _balloon(turn: Turn, radius: float) -> ConvexPolygon:
+    """The circle of ``radius`` around W and, on the next waypoint, the circle of ``SWING`` of
+    it: an aircraft that loops may still be converging onto the leg when it reaches B."""
+    far = turn.point(ahead_m=turn.length_out_m)
+    return ConvexPolygon.hull_of(_circle(turn.w, radius) + _circle(far, SWING * radius))
+
+
+def fixed_wing_regions(
+    profile: FixedWingProfile,
+    turn: Turn,
+    *,
+    speed_m_s: float,
+    item_radius_m: float,
+    carried: tuple[ConvexPolygon, ...],
+) -> tuple[ConvexPolygon, ...]:
+    """The pieces a fixed-wing aircraft may occupy at ``turn``, beyond the legs.
+
+    Args:
+        profile: ArduPlane L1 or PX4 NPFG guidance numbers.
+        turn: the corner.
+        speed_m_s: the faster of the two legs' speeds (ground speed).
+        item_radius_m: the waypoint's param2 (0: none).
+        carried: the previous corner's pieces (where the aircraft may still be turning).
+    """
+    if turn.turn_rad < STRAIGHT_RAD:
+        return ()
+    d = min(profile.switch_distance_m(speed_m_s, turn.turn_rad, item_radius_m), turn.length_in_m)
+    tightest = turn_radius_m(profile, speed_m_s)
+    widest = WIDEST * tightest
+    previous_busy = any(
+        region.distance_to_box(_square(turn.w, d + widest)) == 0.0 and region.area_m2 > 0
+        for region in carried
+    )
+    if turn.turn_rad > SHARPEST_RAD or turn.length_out_m < 2 * widest or previous_busy:
+        # A turn the aircraft cannot fly as a turn: a reversal, a next leg shorter than its
+        # turning circle, or a corner it reaches still turning from the last one. It may loop
+        # either way (L1 keeps the side it first chose, ``_prevent_indecision``): anywhere
+        # within its switch distance plus a full turning circle of W, then on to B.
+        return (_balloon(turn, d + 2 * widest + speed_m_s * ROLL_LAG_S),)
+    # The bank builds through the roll loop's lag, so the turn itself begins between the switch
+    # point and ROLL_LAG_S of flight later (past W when the switch is that close to it).
+    starts = (turn.along_in(d), turn.along_in(d - speed_m_s * ROLL_LAG_S))
+    radii = (tightest, widest)
+    turn_points: list[Point2] = [turn.w]
+    for start in starts:
+        for radius in radii:
+            turn_points.extend(_arc_points(turn, start, radius))
+    pieces = [ConvexPolygon.hull_of(turn_points)]
+    # After the turn: from each arc's end, the guidance's return onto the next leg, which
+    # swings past it by at most SWING of the offset it starts from.
+    far = turn.point(ahead_m=turn.length_out_m)
+    n_in = turn.inner_normal_out()
+    post: list[Point2] = [turn.w, far]
+    for start, radius in ((a, r) for a in starts for r in radii):
+        end = _arc_points(turn, start, radius)[-1]
+        along = (end.x - turn.w.x) * turn.u2[0] + (end.y - turn.w.y) * turn.u2[1]
+        offset = (end.x - turn.w.x) * n_in[0] + (end.y - turn.w.y) * n_in[1]  # + inside, - outside
+        side = 1.0 if offset >= 0 else -1.0
+        size = abs(offset)
+        swing = SWING * size
+        post.append(end)
+        post.append(turn.point(ahead_m=along, inner_m=-side * swing))
+        post.append(turn.point(ahead_m=turn.length_out_m, inner_m=side * size))
+        post.append(turn.point(ahead_m=turn.length_out_m, inner_m=-side * swing))
+    pieces.append(ConvexPolygon.hull_of(post))
+    return tuple(pieces)
+
+
+def _square(center: Point2, half: float) -> Box:
+    return Box(center.x - half, center.y - half, center.x + half, center.y + half)
