@@ -14,8 +14,16 @@ set-up or environment). ``docs/flight.md`` cites the firmware behind every formu
 """
 
 from .envelope import CornerEnvelope, FlightEnvelope, PathPoint, flight_envelope, stops_at
-from .profiles import FixedWingProfile, FlightProfile, Px4McProfile, SCurveProfile, VehicleParams, profile_of
-from .vehicles import DEFAULTS, ParamDefault, Vehicle, parse_vehicle
+from .profiles import (
+    FixedWingProfile,
+    FlightProfile,
+    Px4McProfile,
+    SCurveProfile,
+    VehicleParams,
+    alias_names,
+    profile_of,
+)
+from .vehicles import DEFAULTS, ParamDefault, Vehicle, parse_vehicle, vehicle_from_heartbeat
 
 __all__ = [
     "DEFAULTS",
@@ -29,8 +37,10 @@ __all__ = [
     "SCurveProfile",
     "Vehicle",
     "VehicleParams",
+    "alias_names",
     "flight_envelope",
     "parse_vehicle",
     "profile_of",
     "stops_at",
+    "vehicle_from_heartbeat",
 ]

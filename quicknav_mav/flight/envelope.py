@@ -18,14 +18,14 @@ from dataclasses import dataclass
 
 from ..geo.shapes import Box, Point2
 from .fixed_wing import fixed_wing_regions
-from .polygons import ConvexPolygon, segment_box_distance
+from .polygons import ConvexPolygon, signed_box_distance, signed_segment_box_distance
 from .profiles import FixedWingProfile, FlightProfile, Px4McProfile, SCurveProfile
-from .px4_mc import px4_mc_regions, settled, switch_radius_m
+from .px4_mc import SETTLED, px4_mc_end_region, px4_mc_regions, settled, switch_radius_m
 from .scurve import scurve_regions
-from .turns import turn_at
+from .turns import STRAIGHT_RAD, turn_at
 from .vehicles import Vehicle
 
-__all__ = ["CornerEnvelope", "FlightEnvelope", "PathPoint", "flight_envelope", "stops_at"]
+__all__ = ["CornerEnvelope", "FlightEnvelope", "PathPoint", "cruise_speed_m_s", "flight_envelope", "stops_at"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,7 +65,8 @@ class CornerEnvelope:
     """The pieces the path may occupy around one corner, beyond the legs themselves.
 
     Attributes:
-        index: the corner's position in the path (1 .. len - 2).
+        index: the corner's position in the path (1 .. len - 2; len - 1 for where a PX4
+            multicopter stops at the end still coming back from the last corner).
         regions: convex pieces, metres.
     """
 
@@ -110,18 +111,25 @@ class FlightEnvelope:
         return any(region.contains(point, tol_m) for corner in self.corners for region in corner.regions)
 
     def leg_distance_to_box(self, leg: int, box: Box) -> float:
-        """How close leg ``leg``, with the corners at its ends, comes to ``box``, metres."""
+        """How close leg ``leg``, with the corners at its ends, comes to ``box``, metres;
+        negative when it enters: minus the depth of its deepest point inside."""
         a = self.points[leg]
         b = self.points[leg + 1]
-        best = segment_box_distance((a.x, a.y), (b.x, b.y), box)
+        best = signed_segment_box_distance((a.x, a.y), (b.x, b.y), box)
         for region in self.pieces_of_leg(leg):
-            if best == 0.0:
-                break
-            best = min(best, region.distance_to_box(box))
+            xs = [x for x, _ in region.ring]
+            ys = [y for _, y in region.ring]
+            # The piece's bounding box is no closer than the piece: skip it when that is too far.
+            gap = math.hypot(
+                max(box.xmin - max(xs), 0.0, min(xs) - box.xmax),
+                max(box.ymin - max(ys), 0.0, min(ys) - box.ymax),
+            )
+            if gap < best:
+                best = min(best, signed_box_distance(region.ring, box))
         return best
 
     def distance_to_box(self, box: Box) -> float:
-        """How close the whole envelope comes to ``box``, metres (0 when it enters)."""
+        """How close the whole envelope comes to ``box``, metres (negative: how deep it enters)."""
         return min((self.leg_distance_to_box(i, box) for i in range(self.leg_count())), default=math.inf)
 
     def leg_bounds(self, leg: int) -> Box:
@@ -161,14 +169,19 @@ def flight_envelope(
     """
     points = tuple(p.point for p in path)
     legs = max(len(points) - 1, 0)
-    default = _cruise_speed(profile)
+    default = cruise_speed_m_s(profile)
     speeds = list(speeds_m_s) if speeds_m_s is not None else [default] * legs
     if len(speeds) != legs or not all(math.isfinite(s) and s > 0 for s in speeds):
         raise ValueError(f"speeds_m_s needs {legs} positive speeds, got {speeds!r}")
     corners: list[CornerEnvelope] = []
     carried: tuple[ConvexPolygon, ...] = ()
+    offset = 0.0  # fixed wing: how far off its leg the aircraft may still be
+    run = 0.0  # how far the path has run straight into points[i]
+    arrival = SETTLED  # PX4: how the vehicle may reach points[i]
     for i in range(1, len(points) - 1):
         turn = turn_at(points[i - 1], points[i], points[i + 1])
+        straight_before = i > 1 and _straight(points[i - 2], points[i - 1], points[i])
+        run = (run if straight_before else 0.0) + points[i - 1].distance_to(points[i])
         speed = max(speeds[i - 1], speeds[i])
         stops = stops_at(profile, path[i])
         regions: tuple[ConvexPolygon, ...]
@@ -185,25 +198,47 @@ def flight_envelope(
                 item_radius_m=path[i].radius_m,
                 speed_m_s=speed,
             )
-            regions = px4_mc_regions(
+            regions, arrival = px4_mc_regions(
                 profile,
                 turn,
                 speed_m_s=speed,
                 item_radius_m=path[i].radius_m,
                 arrives_settled=arrives_settled,
                 carried=carried,
+                arrival=arrival,
             )
         else:
             assert isinstance(profile, FixedWingProfile)
-            regions = fixed_wing_regions(
-                profile, turn, speed_m_s=speed, item_radius_m=path[i].radius_m, carried=carried
+            regions, offset = fixed_wing_regions(
+                profile,
+                turn,
+                speed_m_s=speed,
+                item_radius_m=path[i].radius_m,
+                carried=carried,
+                offset_in_m=offset,
+                run_in_m=run,
             )
-        carried = regions
+        # What the next corner may inherit: the whole cut (PX4), or only the turning piece
+        # (fixed wing: its return band along the leg is accounted for by ``offset``).
+        carried = (
+            regions[:1]
+            if isinstance(profile, FixedWingProfile) and turn is not None and turn.turn_rad >= STRAIGHT_RAD
+            else regions
+        )
         corners.append(CornerEnvelope(index=i, regions=regions))
+    end = px4_mc_end_region(points[-1], arrival) if len(points) > 1 else None
+    if end is not None:
+        corners.append(CornerEnvelope(index=len(points) - 1, regions=(end,)))
     return FlightEnvelope(points=points, corners=tuple(corners))
 
 
-def _cruise_speed(profile: FlightProfile) -> float:
+def _straight(a: Point2, w: Point2, b: Point2) -> bool:
+    turn = turn_at(a, w, b)
+    return turn is not None and turn.turn_rad < STRAIGHT_RAD
+
+
+def cruise_speed_m_s(profile: FlightProfile) -> float:
+    """The speed the firmware flies a mission at unless told otherwise, m/s."""
     if isinstance(profile, SCurveProfile):
         return profile.speed_m_s
     if isinstance(profile, Px4McProfile):

@@ -16,13 +16,17 @@ Firmware:
   most 4 pi zeta / T * V (``NPFG::pGain``, ``lateralAccel``), and the bank limit allows
   g tan(limit) (``nav_roll_cd``, ``NPFG::updateRollSetpoint``). The tightest turn is therefore
   rho = max(V^2 / (g tan(limit)), the guidance's saturated radius); the demand falls as the
-  heading comes round, so the turn is modelled as arcs of radius rho to ``WIDEST`` * rho.
+  heading comes round, so the turn is modelled as arcs of radius rho to ``WIDEST`` * rho, and,
+  for a corner under 90 degrees, to rho / sin(theta) (the demand is the saturated one times
+  the sine of the heading error it starts from).
 * **Where it ends up.** An arc of radius rho from S turning through theta ends at
   Q = S + rho (sin theta u1 + (1 - cos theta) n): outside the next leg by
   rho (1 - cos theta) - d sin theta when the turn started too late (d < rho tan(theta / 2)).
   From there the guidance converges onto the leg: the offset stays within a band of its own
   size on its side as far as the next waypoint, and swings to the other side by at most
   ``SWING`` of it.
+* **Gentle corners** (under 30 degrees) barely change the demand: the aircraft may also hold
+  its heading for the roll lag and about one guidance distance past W, then converge back.
 * **Corners it cannot fly as turns** (a heading change over 135 degrees, a next leg shorter
   than two turning circles, a corner reached while still turning from the last): the aircraft
   may loop either way, so the bound is the circle of the switch distance plus a full turning
@@ -38,17 +42,25 @@ from .polygons import ConvexPolygon
 from .profiles import GRAVITY_M_S2, FixedWingProfile
 from .turns import STRAIGHT_RAD, Turn
 
-__all__ = ["SHARPEST_RAD", "SWING", "WIDEST", "fixed_wing_regions", "turn_radius_m"]
+__all__ = ["LINEAR_MARGIN", "SHARPEST_RAD", "SWING", "WIDEST", "fixed_wing_regions", "turn_radius_m"]
 
 # The widest arc of a turn, as a multiple of the tightest one. The guidance's demand is full
-# while the heading error is large and falls as it comes round; 2 covers every turn the
-# test-side L1 and NPFG models fly for speeds of 10-35 m/s, periods 10-25 s and bank limits
-# 25-60 degrees (tests/flight).
+# while the heading error is large and falls as it comes round; 2 covers the turns the
+# test-side L1 and NPFG models fly for speeds of 12-30 m/s, periods 8-25 s and bank limits
+# 30-60 degrees (tests/flight), with the linear loop's excursion (``LINEAR_MARGIN``) for the
+# gentler corners, where the demand is never saturated.
 WIDEST = 2.0
 
 # The roll loop's time constant: ArduPlane RLL2SRV_TCONST and PX4 NPFG_ROLL_TC, both 0.5 s by
 # default.
 ROLL_LAG_S = 0.5
+
+# Under this heading change (radians) a corner also gets the straight-on piece.
+GENTLE_RAD = math.radians(30)
+
+# The linear loop's excursion after a corner under 90 degrees, times this: 1.25 covers the
+# test-side models' tracks (their worst is 1.1 times the linear figure, at 10-20 degrees).
+LINEAR_MARGIN = 1.25
 
 # Past this heading change (radians) a turn is treated as a possible loop either way.
 SHARPEST_RAD = math.radians(135)
@@ -56,7 +68,7 @@ SHARPEST_RAD = math.radians(135)
 # How far the return onto the next leg swings past it, as a share of the offset it starts
 # from. Linear theory gives exp(-pi zeta / sqrt(1 - zeta^2)), under 10 % for zeta >= 0.6; the
 # capture from a large offset (L1 heads in at 45 degrees) and the roll lag swing further.
-SWING = 0.5
+SWING = 0.75
 
 
 def turn_radius_m(profile: FixedWingProfile, speed_m_s: float) -> float:
@@ -118,7 +130,9 @@ def fixed_wing_regions(
     speed_m_s: float,
     item_radius_m: float,
     carried: tuple[ConvexPolygon, ...],
-) -> tuple[ConvexPolygon, ...]:
+    offset_in_m: float = 0.0,
+    run_in_m: float | None = None,
+) -> tuple[tuple[ConvexPolygon, ...], float]:
     """The pieces a fixed-wing aircraft may occupy at ``turn``, beyond the legs.
 
     Args:
@@ -126,11 +140,31 @@ def fixed_wing_regions(
         turn: the corner.
         speed_m_s: the faster of the two legs' speeds (ground speed).
         item_radius_m: the waypoint's param2 (0: none).
-        carried: the previous corner's pieces (where the aircraft may still be turning).
+        carried: the previous corner's turning piece (where the aircraft may still be turning).
+        offset_in_m: how far off the incoming leg the aircraft may still be when it gets here
+            (the previous corner's return has not always died out).
+        run_in_m: how far the path runs straight into W (the incoming leg and any legs before
+            it on the same line); by default the incoming leg.
+
+    Returns:
+        The pieces (the turning piece first, when there is one), and how far off the outgoing
+        leg the aircraft may still be at its end.
     """
+    e_in = max(offset_in_m, 0.0)
+    far = turn.point(ahead_m=turn.length_out_m)
     if turn.turn_rad < STRAIGHT_RAD:
-        return ()
-    d = min(profile.switch_distance_m(speed_m_s, turn.turn_rad, item_radius_m), turn.length_in_m)
+        if e_in <= 0:
+            return (), 0.0
+        # Straight on: the previous corner's return carries on along this leg (on either side:
+        # a straight corner has no inner side, so the leg's left normal is used).
+        nx, ny = -turn.u2[1] * e_in, turn.u2[0] * e_in
+        band = [Point2(p.x + sign * nx, p.y + sign * ny) for p in (turn.w, far) for sign in (1.0, -1.0)]
+        return (ConvexPolygon.hull_of(band),), e_in
+    # ArduPlane moves on to W's leg only at the previous waypoint, so its switch point is on
+    # the incoming leg. PX4 accepts a waypoint as soon as it is within the switch distance, so
+    # through straight-on waypoints it may switch (and start turning) further back on the line.
+    run = turn.length_in_m if run_in_m is None or profile.law == "l1" else max(run_in_m, turn.length_in_m)
+    d = min(profile.switch_distance_m(speed_m_s, turn.turn_rad, item_radius_m), run)
     tightest = turn_radius_m(profile, speed_m_s)
     widest = WIDEST * tightest
     previous_busy = any(
@@ -142,21 +176,31 @@ def fixed_wing_regions(
         # turning circle, or a corner it reaches still turning from the last one. It may loop
         # either way (L1 keeps the side it first chose, ``_prevent_indecision``): anywhere
         # within its switch distance plus a full turning circle of W, then on to B.
-        return (_balloon(turn, d + 2 * widest + speed_m_s * ROLL_LAG_S),)
+        radius = d + 2 * widest + speed_m_s * ROLL_LAG_S + e_in
+        return (_balloon(turn, radius),), SWING * radius
     # The bank builds through the roll loop's lag, so the turn itself begins between the switch
-    # point and ROLL_LAG_S of flight later (past W when the switch is that close to it).
-    starts = (turn.along_in(d), turn.along_in(d - speed_m_s * ROLL_LAG_S))
-    radii = (tightest, widest)
+    # point and ROLL_LAG_S of flight later (past W when the switch is that close to it), from
+    # wherever within the incoming offset the aircraft is.
+    starts = [
+        turn.along_in(back, inner_m=side)
+        for back in (d, d - speed_m_s * ROLL_LAG_S)
+        for side in ((0.0, e_in, -e_in) if e_in > 0 else (0.0,))
+    ]
+    # A gentle corner is turned gently: the demand is the saturated one times sin(heading
+    # error), so the arc may be as wide as the tightest one over sin(theta).
+    gentle = tightest / max(turn.sin_turn, 1e-3) if turn.turn_rad < math.pi / 2 else widest
+    radii = (tightest, max(widest, gentle))
     turn_points: list[Point2] = [turn.w]
     for start in starts:
         for radius in radii:
             turn_points.extend(_arc_points(turn, start, radius))
     pieces = [ConvexPolygon.hull_of(turn_points)]
     # After the turn: from each arc's end, the guidance's return onto the next leg, which
-    # swings past it by at most SWING of the offset it starts from.
-    far = turn.point(ahead_m=turn.length_out_m)
+    # swings past it by at most SWING of the offset it starts from and may not have died out
+    # by B.
     n_in = turn.inner_normal_out()
     post: list[Point2] = [turn.w, far]
+    residual = 0.0
     for start, radius in ((a, r) for a in starts for r in radii):
         end = _arc_points(turn, start, radius)[-1]
         along = (end.x - turn.w.x) * turn.u2[0] + (end.y - turn.w.y) * turn.u2[1]
@@ -164,12 +208,47 @@ def fixed_wing_regions(
         side = 1.0 if offset >= 0 else -1.0
         size = abs(offset)
         swing = SWING * size
+        residual = max(residual, size, swing)
         post.append(end)
         post.append(turn.point(ahead_m=along, inner_m=-side * swing))
         post.append(turn.point(ahead_m=turn.length_out_m, inner_m=side * size))
         post.append(turn.point(ahead_m=turn.length_out_m, inner_m=-side * swing))
+    if turn.turn_rad < math.pi / 2:
+        # Below the bank limit the guidance behaves as the linear second-order loop it is tuned
+        # as: a heading error theta is a lateral speed V sin(theta) across the new leg, and the
+        # loop, of natural frequency 2 pi / period and damping zeta, carries the aircraft out
+        # by at most V sin(theta) / omega exp(-zeta phi / sqrt(1 - zeta^2)),
+        # phi = atan(sqrt(1 - zeta^2) / zeta), before it comes back (LINEAR_MARGIN on top).
+        excursion = _linear_excursion_m(profile, speed_m_s, turn.turn_rad)
+        post.append(turn.point(inner_m=-excursion))
+        post.append(turn.point(ahead_m=turn.length_out_m, inner_m=-excursion))
+        post.append(turn.point(ahead_m=turn.length_out_m, inner_m=SWING * excursion))
+        residual = max(residual, excursion)
     pieces.append(ConvexPolygon.hull_of(post))
-    return tuple(pieces)
+    if turn.turn_rad < GENTLE_RAD:
+        # A gentle corner barely moves the demand: the aircraft may hold its heading for the roll
+        # lag and about one guidance distance past W before it is back on the leg.
+        ahead = speed_m_s * ROLL_LAG_S + profile.guidance_distance_m(speed_m_s)
+        pieces.append(
+            ConvexPolygon.hull_of(
+                [
+                    turn.w,
+                    turn.along_in(-ahead),
+                    turn.point(
+                        ahead_m=min(turn.length_out_m, ahead + profile.guidance_distance_m(speed_m_s))
+                    ),
+                ]
+            )
+        )
+    return tuple(pieces), residual
+
+
+def _linear_excursion_m(profile: FixedWingProfile, speed_m_s: float, turn_rad: float) -> float:
+    omega = 2 * math.pi / profile.period_s
+    zeta = min(max(profile.damping, 0.05), 0.999)  # a smaller damping only overstates it
+    root = math.sqrt(1 - zeta * zeta)
+    peak = math.exp(-zeta * math.atan2(root, zeta) / root)
+    return LINEAR_MARGIN * speed_m_s * math.sin(turn_rad) / omega * peak
 
 
 def _square(center: Point2, half: float) -> Box:

@@ -17,7 +17,13 @@ from dataclasses import dataclass
 
 from ..geo.shapes import Box, Point2
 
-__all__ = ["ConvexPolygon", "box_distance", "segment_box_distance", "segment_distance"]
+__all__ = [
+    "ConvexPolygon",
+    "box_distance",
+    "segment_box_distance",
+    "signed_box_distance",
+    "signed_segment_box_distance",
+]
 
 
 def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
@@ -42,21 +48,6 @@ def _hull(points: Iterable[tuple[float, float]]) -> tuple[tuple[float, float], .
     return tuple(lower[:-1] + upper[:-1])
 
 
-def segment_distance(
-    a: tuple[float, float], b: tuple[float, float], c: tuple[float, float], d: tuple[float, float]
-) -> float:
-    """The distance between segments a-b and c-d, metres (0 when they cross)."""
-    d1 = _cross(a, b, c)
-    d2 = _cross(a, b, d)
-    d3 = _cross(c, d, a)
-    d4 = _cross(c, d, b)
-    if ((d1 > 0 > d2) or (d1 < 0 < d2)) and ((d3 > 0 > d4) or (d3 < 0 < d4)):
-        return 0.0
-    return min(
-        _point_segment(a, c, d), _point_segment(b, c, d), _point_segment(c, a, b), _point_segment(d, a, b)
-    )
-
-
 def _point_segment(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
     dx = b[0] - a[0]
     dy = b[1] - a[1]
@@ -75,25 +66,61 @@ def _inside_box(p: tuple[float, float], box: Box) -> bool:
     return box.xmin <= p[0] <= box.xmax and box.ymin <= p[1] <= box.ymax
 
 
+def _point_box(p: tuple[float, float], box: Box) -> float:
+    dx = max(box.xmin - p[0], 0.0, p[0] - box.xmax)
+    dy = max(box.ymin - p[1], 0.0, p[1] - box.ymax)
+    return math.hypot(dx, dy)
+
+
+def _segment_meets_box(a: tuple[float, float], b: tuple[float, float], box: Box) -> bool:
+    """True when segment a-b touches the closed box (Liang-Barsky clipping)."""
+    t0, t1 = 0.0, 1.0
+    dx = b[0] - a[0]
+    dy = b[1] - a[1]
+    for p, q in (
+        (-dx, a[0] - box.xmin),
+        (dx, box.xmax - a[0]),
+        (-dy, a[1] - box.ymin),
+        (dy, box.ymax - a[1]),
+    ):
+        if p == 0.0:
+            if q < 0.0:
+                return False
+            continue
+        t = q / p
+        if p < 0.0:
+            t0 = max(t0, t)
+        else:
+            t1 = min(t1, t)
+        if t0 > t1:
+            return False
+    return True
+
+
 def segment_box_distance(a: tuple[float, float], b: tuple[float, float], box: Box) -> float:
     """The distance from segment a-b to the closed box, metres (0 when they meet)."""
-    if _inside_box(a, box) or _inside_box(b, box):
-        return 0.0
-    ring = _box_ring(box)
-    return min(segment_distance(a, b, ring[i], ring[(i + 1) % 4]) for i in range(4))
+    return box_distance((a, b), box)
 
 
 def box_distance(ring: Sequence[tuple[float, float]], box: Box) -> float:
-    """The distance from a convex ring (counter-clockwise; 1 to n points) to a closed box."""
-    if any(_inside_box(p, box) for p in ring):
+    """The distance from a convex ring (counter-clockwise; 1 to n points) to a closed box.
+
+    Two disjoint convex sets are closest at a vertex of one of them, so once nothing crosses,
+    the distance is the nearest of the ring's vertices to the box and the box's corners to the
+    ring's edges.
+    """
+    n = len(ring)
+    edges = [(ring[i], ring[(i + 1) % n]) for i in range(n if n > 2 else 1)] if n > 1 else []
+    if any(_segment_meets_box(a, b, box) for a, b in edges) or (n == 1 and _inside_box(ring[0], box)):
         return 0.0
     corners = _box_ring(box)
-    if len(ring) >= 3 and any(_contains(ring, c, 0.0) for c in corners):
+    if n >= 3 and any(_contains(ring, c, 0.0) for c in corners):
         return 0.0
-    if len(ring) == 1:
-        return segment_box_distance(ring[0], ring[0], box)
-    edges = [(ring[i], ring[(i + 1) % len(ring)]) for i in range(len(ring) if len(ring) > 2 else 1)]
-    return min(segment_box_distance(a, b, box) for a, b in edges)
+    best = min(_point_box(p, box) for p in ring)
+    for c in corners:
+        for a, b in edges:
+            best = min(best, _point_segment(c, a, b))
+    return best
 
 
 def _contains(ring: Sequence[tuple[float, float]], p: tuple[float, float], tol_m: float) -> bool:
@@ -185,3 +212,63 @@ class ConvexPolygon:
         if not out:
             return None
         return ConvexPolygon(_hull(out)) if len(out) > 1 else ConvexPolygon(tuple(out))
+
+
+def _depth(p: tuple[float, float], box: Box) -> float:
+    """How far inside the box ``p`` is (<= 0 outside), metres."""
+    return min(p[0] - box.xmin, box.xmax - p[0], p[1] - box.ymin, box.ymax - p[1])
+
+
+def _box_clip(ring: Sequence[tuple[float, float]], box: Box) -> ConvexPolygon | None:
+    piece: ConvexPolygon | None = ConvexPolygon(tuple(ring))
+    for nx, ny, offset in (
+        (1.0, 0.0, box.xmax),
+        (-1.0, 0.0, -box.xmin),
+        (0.0, 1.0, box.ymax),
+        (0.0, -1.0, -box.ymin),
+    ):
+        if piece is None:
+            return None
+        piece = piece.clipped(nx, ny, offset)
+    return piece
+
+
+def signed_box_distance(ring: Sequence[tuple[float, float]], box: Box) -> float:
+    """The distance from a convex ring to a box, metres; negative when it enters the box: minus
+    how deep its deepest point lies inside (the deepest point of the overlap, a convex piece,
+    is one of its vertices or, when the ring covers it, the box's centre)."""
+    gap = box_distance(ring, box)
+    if gap > 0:
+        return gap
+    inside = _box_clip(ring, box)
+    if inside is None:
+        return 0.0
+    candidates = list(inside.ring)
+    centre = ((box.xmin + box.xmax) / 2, (box.ymin + box.ymax) / 2)
+    if len(ring) >= 3 and _contains(ring, centre, 0.0):
+        candidates.append(centre)
+    if len(inside.ring) >= 3:
+        candidates.append(
+            (
+                sum(x for x, _ in inside.ring) / len(inside.ring),
+                sum(y for _, y in inside.ring) / len(inside.ring),
+            )
+        )
+    return -max(0.0, max(_depth(p, box) for p in candidates))
+
+
+def signed_segment_box_distance(a: tuple[float, float], b: tuple[float, float], box: Box) -> float:
+    """``signed_box_distance`` for segment a-b: negative by the depth of its deepest point."""
+    gap = segment_box_distance(a, b, box)
+    if gap > 0:
+        return gap
+    inside = _box_clip((a, b), box)
+    if inside is None:
+        return 0.0
+    ends = inside.ring
+    # The depth along a segment is concave and piecewise linear: sample its inside part.
+    samples = [
+        (ends[0][0] + (ends[-1][0] - ends[0][0]) * k / 16, ends[0][1] + (ends[-1][1] - ends[0][1]) * k / 16)
+        for k in range(17)
+    ]
+    return -max(0.0, max(_depth(p, box) for p in samples))

@@ -25,6 +25,7 @@ __all__ = [
     "Px4McProfile",
     "SCurveProfile",
     "VehicleParams",
+    "alias_names",
     "profile_of",
 ]
 
@@ -36,6 +37,11 @@ _ALIASES: dict[Vehicle, dict[str, tuple[str, float]]] = {
     Vehicle.COPTER: {"WP_RADIUS_M": ("WPNAV_RADIUS", 100.0)},
     Vehicle.PLANE: {"LIM_ROLL_CD": ("ROLL_LIMIT_DEG", 0.01), "TRIM_ARSPD_CM": ("AIRSPEED_CRUISE", 0.01)},
 }
+
+
+def alias_names(vehicle: Vehicle) -> dict[str, str]:
+    """Older name -> the name the model reads, for ``vehicle`` (a firmware has one or the other)."""
+    return {alias: target for alias, (target, _) in _ALIASES.get(vehicle, {}).items()}
 
 
 @dataclass(frozen=True, slots=True)
@@ -148,18 +154,25 @@ class SCurveProfile:
         The accelerating half of a rest-to-rest S-curve is symmetric in time, so its distance
         is speed * duration / 2 (the decelerating half is its mirror image). The acceleration
         rises and falls through raised-cosine jerk ramps of ``tj`` around constant jerk
-        (``SCurve::calculate_path``, ``add_segments_jerk``), so reaching v takes: with the
-        acceleration limit reached, v/a + a/j + tj; with only the jerk limit reached,
-        2 (P/j + tj) for the peak P with P (P/j + tj) = v; with neither, 4 tj (the firmware
-        then shortens tj, which only shortens the phase).
+        (``SCurve::calculate_path``, ``add_segments_jerk``): raising it to a peak P takes
+        ramp(P) = tj + max(P/j, tj) (two ramps of tj at least, at a lower jerk when P/j < tj),
+        and the phase lasts v/P + ramp(P). With the acceleration limit reached, P = a; short of
+        it, P solves P ramp(P) = v and the phase lasts 2 ramp(P). (The firmware shortens tj
+        for small speed changes, which only shortens the phase.)
         """
         v = max(speed_m_s, 0.0)
         a, j, tj = self.accel_m_s2, self.jerk_m_s3, self.jerk_ramp_s
-        if a * (a / j + tj) <= v:
-            duration = v / a + a / j + tj
+
+        def ramp(peak: float) -> float:
+            return tj + max(peak / j, tj)
+
+        if a * ramp(a) <= v:
+            duration = v / a + ramp(a)
         else:
-            peak = j * (-tj + math.sqrt(tj * tj + 4 * v / j)) / 2
-            duration = 2 * (peak / j + tj) if peak / j >= tj else 4 * tj
+            peak = j * (-tj + math.sqrt(tj * tj + 4 * v / j)) / 2  # P (P/j + tj) = v
+            if peak / j < tj:
+                peak = v / (2 * tj)  # P * 2 tj = v
+            duration = 2 * ramp(peak)
         return 0.5 * v * duration
 
 

@@ -23,21 +23,44 @@ Firmware (PX4/PX4-Autopilot):
   next leg cannot be braked within the switch point's distance to that leg, the vehicle
   overshoots it by at most the difference (PX4's own braking distance,
   ``computeBrakingDistanceFromVelocity``: v (v / 2a + a / j)), and from there heads for B:
-  the overshoot piece is the hull of that band near W and B.
+  the overshoot piece is that band either side of the next leg (the return swings across
+  it), all the way to B. The vehicle then reaches the next corner with its heading off the leg
+  by up to atan(overshoot / what is left of the leg), which that corner adds to its own turn.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
+from ..geo.shapes import Point2
 from .polygons import ConvexPolygon
 from .profiles import Px4McProfile
 from .turns import STRAIGHT_RAD, Turn
 
-__all__ = ["braking_m", "px4_mc_regions", "settled", "switch_radius_m", "switch_speed_m_s"]
+__all__ = [
+    "CHORD_SWING",
+    "OVERSHOOT_FACTOR",
+    "SETTLED",
+    "Arrival",
+    "braking_m",
+    "px4_mc_end_region",
+    "px4_mc_regions",
+    "settled",
+    "switch_radius_m",
+    "switch_speed_m_s",
+]
 
+# The overshoot past the next leg, times PX4's braking distance of the velocity across it
+# (calibrated against the test-side model: the setpoint keeps pointing at the leg).
+OVERSHOOT_FACTOR = 1.75
+# How far the path from the switch point to the next waypoint swings past their chord, as a
+# share of the braking distance of the velocity across the chord (calibrated: the test-side
+# model swings up to a fifth of it, with MPC_ACC_HOR / MPC_JERK_AUTO near 1 s).
+CHORD_SWING = 0.5
+# PositionSmoothing::_isTurning: the velocity is more than acos(0.98) off the target's direction.
+TURNING_RAD = math.acos(0.98)
 # PositionSmoothing::_getL1Point: the look-ahead is max(acceptance radius, 5 m).
-OVERSHOOT_FACTOR = 1.5
 _L1_MIN_M = 5.0
 
 
@@ -103,6 +126,27 @@ def _balloon(turn: Turn, radius: float) -> ConvexPolygon:
     return ConvexPolygon.hull_of(points)
 
 
+@dataclass(frozen=True, slots=True)
+class Arrival:
+    """How the vehicle may reach a corner while still coming back from the last one.
+
+    Attributes:
+        heading_rad: how far its heading may be off the incoming leg, either way.
+        offset_m: how far it may be off the incoming leg's line, either side.
+    """
+
+    heading_rad: float = 0.0
+    offset_m: float = 0.0
+
+
+SETTLED = Arrival()
+
+
+def _sin_range(lo: float, hi: float) -> float:
+    """The largest sine over [lo, hi] within [0, pi]."""
+    return 1.0 if lo <= math.pi / 2 <= hi else max(math.sin(lo), math.sin(hi))
+
+
 def px4_mc_regions(
     profile: Px4McProfile,
     turn: Turn,
@@ -111,7 +155,8 @@ def px4_mc_regions(
     item_radius_m: float,
     arrives_settled: bool,
     carried: tuple[ConvexPolygon, ...] = (),
-) -> tuple[ConvexPolygon, ...]:
+    arrival: Arrival = SETTLED,
+) -> tuple[tuple[ConvexPolygon, ...], Arrival]:
     """The pieces a PX4 multicopter may occupy at ``turn``, beyond the legs.
 
     Args:
@@ -123,10 +168,25 @@ def px4_mc_regions(
             (``settled``). When it does not (a short incoming leg: it may still be turning, at
             any heading), the bound is the circle the switch happens in, grown by the braking
             reach at the leg's speed, and its hull with the next waypoint.
+        carried: the previous corner's pieces (where the vehicle may still be).
+        arrival: how it may reach this corner (still coming back from the previous one's
+            overshoot).
+
+    Returns:
+        The pieces, and how the vehicle may reach the next corner.
     """
     switch = switch_radius_m(profile, item_radius_m)
     if not arrives_settled:
-        return (_balloon(turn, switch + braking_m(profile, speed_m_s)),)
+        # It then heads for the next waypoint from wherever the turn left it: off the next leg
+        # by up to what its velocity across the leg carries it (braked with the full limits,
+        # OVERSHOOT_FACTOR on top) beyond the switch circle, so at the next corner its heading
+        # is off by up to that over the leg's length.
+        across = speed_m_s * _sin_range(
+            max(turn.turn_rad - arrival.heading_rad, 0.0), min(turn.turn_rad + arrival.heading_rad, math.pi)
+        )
+        spread = switch + OVERSHOOT_FACTOR * braking_m(profile, across)
+        after = Arrival(math.atan2(spread, turn.length_out_m), spread) if across > 0 else SETTLED
+        return (_balloon(turn, switch + braking_m(profile, speed_m_s)),), after
     d = min(switch, turn.length_in_m)
     far = turn.point(ahead_m=turn.length_out_m)
     hull_points = [(turn.along_in(d).x, turn.along_in(d).y), (turn.w.x, turn.w.y), (far.x, far.y)]
@@ -134,37 +194,73 @@ def px4_mc_regions(
         piece = _square_clip(region, turn.w.x, turn.w.y, switch)
         if piece is not None:
             hull_points.extend(piece.ring)
+    # Heading from S for B the velocity swings past the chord's direction and back, so the path
+    # may cross the chord S-B to its far side from W by CHORD_SWING of the braking distance of
+    # the velocity across the chord.
+    start = turn.along_in(d)
+    chord = (far.x - start.x, far.y - start.y)
+    length = math.hypot(*chord)
+    if length > 0 and turn.side != 0:
+        n = (-chord[1] / length * turn.side, chord[0] / length * turn.side)  # away from W
+        sin_alpha = abs(turn.u1[0] * chord[1] - turn.u1[1] * chord[0]) / length
+        swing = CHORD_SWING * braking_m(profile, speed_m_s * sin_alpha)
+        hull_points += [(p.x + swing * n[0], p.y + swing * n[1]) for p in (start, far)]
     pieces = [ConvexPolygon.hull_of(hull_points)]
-    if turn.turn_rad < STRAIGHT_RAD:
-        return tuple(pieces)
+    # The heading change the velocity has to make: the corner's, give or take the heading
+    # error it arrives with.
+    lo = max(turn.turn_rad - arrival.heading_rad, 0.0)
+    hi = min(turn.turn_rad + arrival.heading_rad, math.pi)
+    if hi < STRAIGHT_RAD:
+        return tuple(pieces), SETTLED
     setpoint_radius = item_radius_m if item_radius_m > 0 else profile.acceptance_radius_m
     corner = profile.corner_speed_m_s(turn.interior_rad, setpoint_radius, speed_m_s)
     speed = switch_speed_m_s(profile, corner, d, speed_m_s)
-    cos_turn = math.cos(turn.turn_rad)
     # Across the next leg's line, and back along it past W (a turn sharper than 90 degrees):
-    # the velocity components the trajectory must brake, against the room S leaves for each.
-    # The velocity moves along the straight line to its new setpoint (the axes are time
-    # synchronised), so the component across the leg gets only cos(theta / 2) of the limits;
-    # the setpoint itself still points at the leg, which OVERSHOOT_FACTOR allows for.
-    share = max(math.cos(turn.turn_rad / 2), 0.05)
-    over = OVERSHOOT_FACTOR * braking_m(profile, speed * turn.sin_turn, share) - d * turn.sin_turn
-    behind = OVERSHOOT_FACTOR * braking_m(profile, speed * max(0.0, -cos_turn), share) - d * max(
-        0.0, -cos_turn
-    )
+    # the velocity components the trajectory must brake, against the room S leaves for each
+    # (less the offset it may arrive with). The velocity moves along the straight line to its
+    # new setpoint (the axes are time synchronised), so the component across the leg gets only
+    # cos(theta / 2) of the limits; the setpoint itself still points at the leg, which
+    # OVERSHOOT_FACTOR allows for.
+    share = max(math.cos(hi / 2), 0.05)
+    across = _sin_range(lo, hi)
+    back = max(0.0, -math.cos(hi))
+    room = max(d * turn.sin_turn - arrival.offset_m, 0.0)
+    room_back = max(d * max(0.0, -math.cos(turn.turn_rad)) - arrival.offset_m, 0.0)
+    # Within TURNING_RAD of the direction to its target the trajectory is not "turning" and
+    # speeds up again (``PositionSmoothing::_isTurning``): the last of the heading error may be
+    # flown at the leg's speed.
+    lateral = max(speed * across, speed_m_s * math.sin(min(hi, TURNING_RAD)))
+    over = OVERSHOOT_FACTOR * braking_m(profile, lateral, share) - room
+    behind = OVERSHOOT_FACTOR * braking_m(profile, speed * back, share) - room_back
     if over <= 0 and behind <= 0:
-        return tuple(pieces)
+        return tuple(pieces), SETTLED
     over = max(over, 0.0)
     behind = max(behind, over)
     reach = min(turn.length_out_m, max(setpoint_radius, _L1_MIN_M) + d + over)
-    pieces.append(
-        ConvexPolygon.hull_of(
-            [
-                turn.point(ahead_m=-behind),
-                turn.point(ahead_m=-behind, inner_m=-over),
-                turn.point(ahead_m=reach, inner_m=-over),
-                # From wherever the overshoot ends the trajectory heads straight for B.
-                far,
-            ]
-        )
+    # The band of the overshoot either side of the next leg (coming back the trajectory swings
+    # across the leg by no more than it overshot: the velocity loop is damped), as far as B:
+    # from the far edge of the overshoot the path to B curves (its velocity starts along the
+    # leg), so it is not bounded by the straight line to B.
+    nx, ny = -turn.u2[1], turn.u2[0]
+    band = [
+        (p.x + side * over * nx, p.y + side * over * ny)
+        for p in (turn.point(ahead_m=-behind), far)
+        for side in (1.0, -1.0)
+    ]
+    pieces.append(ConvexPolygon.hull_of([*band, (far.x, far.y)]))
+    # At the next corner it may still be off by the band, heading back at most across what is
+    # left of the leg (any heading when the overshoot takes all of it).
+    left = turn.length_out_m - reach
+    return tuple(pieces), Arrival(math.atan2(over, left) if left > 0 else math.pi / 2, over)
+
+
+def px4_mc_end_region(end: Point2, arrival: Arrival) -> ConvexPolygon | None:
+    """Where the vehicle may be stopping at the path's last point when it gets there still off
+    the leg (``arrival``): it stops on the point, converging from as far off as the band it
+    arrives in, and may run that far past it. None when it arrives settled."""
+    half = arrival.offset_m
+    if half <= 0:
+        return None
+    return ConvexPolygon.hull_of(
+        [(end.x + sx * half, end.y + sy * half) for sx in (1.0, -1.0) for sy in (1.0, -1.0)]
     )
-    return tuple(pieces)

@@ -25,7 +25,10 @@ Two bounds follow, and the envelope is their intersection:
   a sin(theta). Since a falls and b rises, at any moment min(a, b) <= max(a_m, b_m), the values
   at the midpoint, and condition 3 gives max(a_m, b_m) sin(theta) <= |midpoint - W| < R. So
   every point of the path is within R of one leg's line: inside the strip of width R along
-  leg 1 or the strip along leg 2, on the inner side.
+  leg 1 or the strip along leg 2, on the inner side. One loop's lag widens the first: the
+  firmware tests the midpoint and then moves the next leg on by dt in the same loop, so b runs
+  one loop ahead of the profile it tested, and the strip along leg 1 is R + v dt sin(theta)
+  wide (dt = 1 / SCHED_LOOP_RATE, 400 Hz by default and never under 50 Hz: ``LOOP_S``).
 
 This is the *target* the position controller tracks, not the vehicle: its tracking error (wind,
 GPS) is not part of the envelope, and belongs in ``--clearance``.
@@ -37,7 +40,11 @@ from .polygons import ConvexPolygon
 from .profiles import SCurveProfile
 from .turns import STRAIGHT_RAD, Turn
 
-__all__ = ["scurve_regions"]
+__all__ = ["LOOP_S", "scurve_regions"]
+
+# The longest main loop, seconds: SCHED_LOOP_RATE is 50 to 400 Hz (Copter and Rover run their
+# navigation in the main loop, ``AP_Scheduler``).
+LOOP_S = 1 / 50
 
 
 def scurve_regions(
@@ -62,9 +69,13 @@ def scurve_regions(
     b0 = min(turn.length_out_m / 2, reach)
     triangle = ConvexPolygon.hull_of([turn.point(back_m=a0), turn.w, turn.point(ahead_m=b0)])
     pieces: list[ConvexPolygon] = []
-    for normal in (turn.inner_normal_in(), turn.inner_normal_out()):
-        # The strip (P - W) . n <= R on the inner side of one leg's line.
-        offset = normal[0] * turn.w.x + normal[1] * turn.w.y + profile.radius_m
+    lag = speed_m_s * LOOP_S * turn.sin_turn
+    for normal, width in (
+        (turn.inner_normal_in(), profile.radius_m + lag),
+        (turn.inner_normal_out(), profile.radius_m),
+    ):
+        # The strip (P - W) . n <= width on the inner side of one leg's line.
+        offset = normal[0] * turn.w.x + normal[1] * turn.w.y + width
         piece = triangle.clipped(normal[0], normal[1], offset)
         if piece is not None:
             pieces.append(piece)

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import StrEnum
 
-__all__ = ["DEFAULTS", "ParamDefault", "Vehicle", "parse_vehicle"]
+__all__ = ["DEFAULTS", "ParamDefault", "Vehicle", "parse_vehicle", "vehicle_from_heartbeat"]
 
 
 class Vehicle(StrEnum):
@@ -55,6 +55,27 @@ def parse_vehicle(text: str) -> Vehicle:
     except ValueError:
         names = ", ".join(v.value for v in Vehicle)
         raise ValueError(f"unknown vehicle {text!r}; choose one of {names}") from None
+
+
+# HEARTBEAT.autopilot (MAV_AUTOPILOT) and HEARTBEAT.type (MAV_TYPE) values, common.xml.
+_AUTOPILOT_ARDUPILOT = 3
+_AUTOPILOT_PX4 = 12
+_FIXED_WING_TYPES = frozenset({1, 16, 19, 20, 21, 22, 23, 24, 25})  # FIXED_WING, FLAPPING_WING, VTOL_*
+_ROVER_TYPES = frozenset({10, 11})  # GROUND_ROVER, SURFACE_BOAT
+
+
+def vehicle_from_heartbeat(autopilot: int, mav_type: int) -> Vehicle | None:
+    """The vehicle a HEARTBEAT describes, or None for an autopilot the model does not know.
+
+    A VTOL counts as its fixed-wing self (the wider turns)."""
+    fixed_wing = mav_type in _FIXED_WING_TYPES
+    if autopilot == _AUTOPILOT_PX4:
+        return Vehicle.PX4_FW if fixed_wing else Vehicle.PX4_MC
+    if autopilot == _AUTOPILOT_ARDUPILOT:
+        if fixed_wing:
+            return Vehicle.PLANE
+        return Vehicle.ROVER if mav_type in _ROVER_TYPES else Vehicle.COPTER
+    return None
 
 
 @dataclass(frozen=True, slots=True)

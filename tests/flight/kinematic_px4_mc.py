@@ -9,7 +9,8 @@ Written from PX4's rules, independently of ``quicknav_mav.flight``:
   (``PositionSmoothing::_getCrossingPoint``, ``_isTurning``, ``_getL1Point``);
 * its size is the fastest speed that still slows to the corner speed by the target, the corner
   speed being sqrt(MPC_XY_TRAJ_P * MPC_ACC_HOR * r * tan(alpha / 2))
-  (``computeXYSpeedFromWaypoints``, ``computeMaxSpeedInWaypoint``,
+  and never more than the speed that could still stop at the waypoint after it
+  (``computeXYSpeedFromWaypoints<3>``, ``computeMaxSpeedInWaypoint``,
   ``computeMaxSpeedFromDistance``), held while turning;
 * the trajectory's velocity follows the setpoint under the acceleration and jerk limits, along
   the straight line to it (a jerk-limited loop standing in for ``VelocitySmoothing`` with its
@@ -30,16 +31,19 @@ def _unit(x: float, y: float) -> tuple[float, float]:
     return (0.0, 0.0) if n < 1e-12 else (x / n, y / n)
 
 
-def _corner_speed(p, target, nxt, *, accel, traj_p, radius, cruise) -> float:
-    if math.hypot(nxt[0] - target[0], nxt[1] - target[1]) <= 0.001:
+def _corner_speed(p, target, nxt, *, accel, jerk, traj_p, radius, cruise) -> float:
+    gap = math.hypot(nxt[0] - target[0], nxt[1] - target[1])
+    if gap <= 0.001:
         return 0.0
-    if math.hypot(nxt[0] - target[0], nxt[1] - target[1]) < radius:
+    if gap < radius:
         return 0.0  # waypoint_overlap
     a = _unit(target[0] - p[0], target[1] - p[1])
     b = _unit(target[0] - nxt[0], target[1] - nxt[1])
     alpha = math.acos(max(-1.0, min(1.0, a[0] * b[0] + a[1] * b[1])))
     alpha = min(max(alpha, 0.0), math.pi - 1e-6)
-    return min(math.sqrt(traj_p * accel * radius * math.tan(alpha / 2)), cruise)
+    # computeXYSpeedFromWaypoints<3> looks one waypoint further and plans to stop there.
+    exit_speed = min(cruise, _speed_from_distance(jerk, accel, gap, 0.0))
+    return min(math.sqrt(traj_p * accel * radius * math.tan(alpha / 2)), exit_speed, cruise)
 
 
 def _speed_from_distance(jerk: float, accel: float, distance: float, final: float) -> float:
@@ -98,9 +102,12 @@ def fly_px4_mc(
     track = [p]
     speed_previous = 0.0
     steps = 0
+    # Bounded in time and memory: the path at a tenth of the cruise speed, plus a minute.
+    total = sum(math.dist(points[i], points[i + 1]) for i in range(len(points) - 1))
+    budget = int((10 * total / cruise + 60) / dt)
     while True:
         steps += 1
-        if steps > 500_000:
+        if steps > budget:
             raise RuntimeError("PX4 model did not finish")
         last = index == len(points) - 1
         target = points[index]
@@ -132,7 +139,9 @@ def fly_px4_mc(
         corner = (
             0.0
             if last
-            else _corner_speed(p, target, nxt, accel=accel, traj_p=traj_p, radius=acceptance, cruise=cruise)
+            else _corner_speed(
+                p, target, nxt, accel=accel, jerk=jerk, traj_p=traj_p, radius=acceptance, cruise=cruise
+            )
         )
         speed = min(cruise, _speed_from_distance(jerk, accel, math.hypot(*to_target), corner))
         if turning:

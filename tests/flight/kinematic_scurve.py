@@ -104,14 +104,17 @@ def _accel_phase(
     samples = [(0.0, 0.0, 0.0, 0.0)]
     t = s = v = a = 0.0
     h = step / 10
-    while t < total:
+    while t < total - 1e-12:
         for _ in range(10):
-            j = jerk_at(t + h / 2)
-            a_new = a + j * h
-            v_new = v + (a + a_new) / 2 * h
-            s += (v + v_new) / 2 * h
+            dh = min(h, total - t)  # end exactly at the phase's end
+            if dh <= 0:
+                break
+            j = jerk_at(t + dh / 2)
+            a_new = a + j * dh
+            v_new = v + (a + a_new) / 2 * dh
+            s += (v + v_new) / 2 * dh
             a, v = a_new, v_new
-            t += h
+            t += dh
         samples.append((t, s, v, a))
     return samples
 
@@ -140,12 +143,18 @@ def make_leg(
                 hi = mid
         cruise = lo
     ramp = _accel_phase(cruise, accel, jerk, tj, step)
-    while 2 * ramp[-1][1] > length:  # the fine integration can land a hair over
+    for _ in range(100):  # the fine integration can land a hair over
+        if 2 * ramp[-1][1] <= length:
+            break
         cruise *= 0.999
         ramp = _accel_phase(cruise, accel, jerk, tj, step)
+    else:
+        raise ValueError(f"no speed fits a leg of {length} m")
     d = ramp[-1][1]
     t_acc = ramp[-1][0]
     v_top = ramp[-1][2]
+    if v_top < 1e-3:  # a leg too short to move along: the tabulation below would be unbounded
+        raise ValueError(f"leg of {length} m has no speed to fly it at")
     cruise_time = max(length - 2 * d, 0.0) / max(v_top, 1e-9)
     times, pos, vel, acc = [], [], [], []
     for t, s, v, a in ramp:
@@ -216,9 +225,11 @@ def fly_scurve(
         return i + 1 < len(legs) and (i + 1) not in holds
 
     guard = 0
+    # Bounded in time and memory: every leg flown end to end, every hold, and a minute.
+    budget = int((sum(leg.end for leg in legs) + len(holds) + 60) / dt)
     while current < len(legs):
         guard += 1
-        if guard > 2_000_000:
+        if guard > budget:
             raise RuntimeError("S-curve model did not finish")
         leg = legs[current]
         if hold_left > 0:
