@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 from pyproj import CRS, Geod, Transformer
 from pyproj.exceptions import ProjError
@@ -76,6 +77,18 @@ def geodesic_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_
     return float(distance)
 
 
+@lru_cache(maxsize=32)
+def _transformers(lat_deg: float, lon_deg: float) -> tuple[Transformer, Transformer]:
+    # Building a pair costs tens of milliseconds, and one rewrite (planning for the flown path
+    # re-plans several times) builds frames on the same origin over and over. pyproj keeps a
+    # Transformer's PROJ object per thread, so a shared pair is safe.
+    local = CRS.from_proj4(f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} +datum=WGS84 +units=m +no_defs")
+    return (
+        Transformer.from_crs(_WGS84, local, always_xy=True),
+        Transformer.from_crs(local, _WGS84, always_xy=True),
+    )
+
+
 @dataclass(frozen=True, slots=True)
 class LocalFrame:
     """A local metric frame (x east, y north, metres) centred on an origin.
@@ -100,12 +113,7 @@ class LocalFrame:
     def __post_init__(self) -> None:
         _check_lat_lon(self.origin_lat_deg, self.origin_lon_deg, f"frame origin ({self.origin_name})")
         try:
-            local = CRS.from_proj4(
-                f"+proj=aeqd +lat_0={self.origin_lat_deg!r} +lon_0={self.origin_lon_deg!r} "
-                "+datum=WGS84 +units=m +no_defs"
-            )
-            forward = Transformer.from_crs(_WGS84, local, always_xy=True)
-            inverse = Transformer.from_crs(local, _WGS84, always_xy=True)
+            forward, inverse = _transformers(self.origin_lat_deg, self.origin_lon_deg)
         except ProjError as exc:  # pragma: no cover - valid lat/lon always builds
             raise ProjectionError(f"cannot build a local frame at {self.origin_name}: {exc}") from exc
         # A frozen dataclass: the transformers are derived state, set once here.
