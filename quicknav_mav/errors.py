@@ -11,6 +11,7 @@ Layer: shared by all layers; imports only the standard library.
     │   ├── WaypointsFormatError       QGC WPL 110 .waypoints / .txt
     │   ├── FenceFormatError           ArduPilot fence and rally files
     │   ├── ObstacleFileError          obstacle YAML
+    │   ├── ParamFileError             vehicle parameter files (.param, .parm, .params)
     │   ├── TlogError                  a .tlog file that cannot be opened or written
     │   ├── ConfigError                daemon config, CLI flag combinations
     │   ├── UnsupportedItemError       content we refuse rather than drop silently
@@ -21,7 +22,8 @@ Layer: shared by all layers; imports only the standard library.
     │   └── PlannerLimitError          input too large for the chosen planner (bruteforce)
     ├── PlanningError (2)
     │   ├── NoPathError                no safe path exists for a leg
-    │   └── FenceBreachError           a rewritten leg would leave the geofence (--fence-policy)
+    │   ├── FenceBreachError           a rewritten leg would leave the geofence (--fence-policy)
+    │   └── FlightClearanceError       the flown path comes closer than the clearance (--flight-policy)
     ├── LinkError (3)                  transport failures
     │   ├── LinkClosed
     │   └── LinkTimeout
@@ -48,6 +50,7 @@ __all__ = [
     "ConfigError",
     "FenceBreachError",
     "FenceFormatError",
+    "FlightClearanceError",
     "InvalidMissionError",
     "LinkClosed",
     "LinkError",
@@ -57,6 +60,7 @@ __all__ = [
     "MissionStateUnknown",
     "NoPathError",
     "ObstacleFileError",
+    "ParamFileError",
     "PlanFormatError",
     "PlannerLimitError",
     "PlanningError",
@@ -160,6 +164,10 @@ class ObstacleFileError(UserInputError):
     """An obstacle YAML file is malformed."""
 
 
+class ParamFileError(UserInputError):
+    """A vehicle parameter file (ArduPilot ``.param``, QGroundControl ``.params``) is malformed."""
+
+
 class TlogError(UserInputError):
     """A ``.tlog`` file cannot be opened, read or written (corrupt records are skipped, not this)."""
 
@@ -213,6 +221,11 @@ class NoPathError(PlanningError):
 
 class FenceBreachError(PlanningError):
     """A leg of the rewritten mission leaves the geofence, and the fence policy refuses it."""
+
+
+class FlightClearanceError(PlanningError):
+    """The path the vehicle flies (its corners, per its firmware) comes closer to a safe zone
+    than the requested clearance, and ``--flight-policy error`` refuses it."""
 
 
 class LinkError(QuicknavError):
