@@ -36,6 +36,7 @@ from ..mission.model import Mission, MissionType
 from ..testing.autopilot import MockAutopilot
 from ..testing.autopilot_failures import FailureMode, parse_failure
 from ..testing.autopilot_items import Flavour, Timeouts
+from ..testing.autopilot_params import parse_param_overrides
 from ..testing.autopilot_runner import AutopilotThread
 from ..testing.faults import Faults, FaultyLink
 from .file_guard import Named, check_files, link_files
@@ -101,6 +102,10 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     )
     add_id_option(parser, "source-system", dest="sysid", default=1, old=("--sysid",),
                   whose="the system id of the vehicle this mock plays")  # fmt: skip
+    parser.add_argument(
+        "--param", action="append", default=[], metavar="NAME=VALUE",
+        help="a parameter over the firmware's defaults, served by PARAM_REQUEST_READ (repeatable)",
+    )  # fmt: skip
     parser.add_argument(
         "--armed", action="store_true", help="report the vehicle armed (HEARTBEAT MAV_MODE_FLAG_SAFETY_ARMED)"
     )
@@ -256,6 +261,10 @@ def run(args: argparse.Namespace) -> int:
         failure = parse_failure(args.fail) if args.fail else None
     except ValueError as exc:
         raise ConfigError(str(exc), field="--fail") from None
+    try:
+        parameters = parse_param_overrides(args.param)
+    except ValueError as exc:
+        raise ConfigError(str(exc), field="--param") from None
     preloads = _preloads(args)
     vehicle = _vehicle(args)
     flavour = vehicle.firmware.value
@@ -285,6 +294,7 @@ def run(args: argparse.Namespace) -> int:
             links, clock, flavour=flavour, capacity=args.capacity, failure=failure, timeouts=timeouts,
             system_id=args.sysid, heartbeat_period_s=args.heartbeat, armed=args.armed, signing=signing,
             routing=args.routing, mavlink1=args.mavlink1, home_set=args.home_set, vehicle=vehicle, home=home,
+            parameters=parameters,
         )  # fmt: skip
         for preload in preloads:
             _load(mock, preload, args)

@@ -37,11 +37,12 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 
 from ..firmware import Target, Vehicle
 from ..firmware import model as firmware
+from ..flight.vehicles import Vehicle as FlightVehicle
 from ..mavlink.codec import ParseStats, mission_from_wire, mission_to_wire
 from ..mavlink.link import Clock, Link
 from ..mavlink.messages import (
@@ -78,6 +79,7 @@ from .autopilot_items import (
     wire_item_of,
     wire_message_of,
 )
+from .autopilot_params import PARAM_MESSAGES, ParamServer
 from .autopilot_ports import Ports
 from .autopilot_px4 import Px4Engine
 from .autopilot_routing import Router
@@ -139,6 +141,8 @@ class MockAutopilot:
         version: the firmware release (major, minor) the model applies; None: the current one.
         home: the vehicle's home (SITL's ``--home``): the seq-0 item ArduPilot reads back, and
             HOME_POSITION; a preloaded mission's home replaces it.
+        parameters: NAME -> value over the vehicle's firmware defaults (``--param NAME=VALUE``),
+            served as its firmware answers PARAM_REQUEST_* (``autopilot_params``).
     """
 
     def __init__(
@@ -166,6 +170,7 @@ class MockAutopilot:
         vehicle: Vehicle | str | None = None,
         version: tuple[int, int] | None = None,
         home: WireItem | None = None,
+        parameters: Mapping[str, float] | None = None,
     ) -> None:
         if vehicle is None:
             self.flavour = Flavour(flavour or Flavour.ARDUPILOT)
@@ -206,6 +211,10 @@ class MockAutopilot:
         self._components = (
             (component_id, MAV_COMP_ID_MISSIONPLANNER) if self.flavour is Flavour.PX4 else (component_id,)
         )
+        known = {v.value for v in FlightVehicle}
+        flight_vehicle = FlightVehicle(self.vehicle.value) if self.vehicle.value in known else None
+        self.params = ParamServer(flight_vehicle, dict(parameters or {}))
+        """The vehicle's parameters, answered as its firmware answers PARAM_REQUEST_*."""
         self._next_heartbeat = clock.monotonic()
         self.streams = MissionCurrentStreams(self.vehicle, len(self.ports), clock.monotonic())
         """MISSION_CURRENT's interval on each port (``intervals_ms``; 0 = not streamed)."""
@@ -374,6 +383,10 @@ class MockAutopilot:
             return
         if isinstance(message, CommandLong):
             self._command(peer, message)
+            return
+        if isinstance(message, OtherMessage) and message.name in PARAM_MESSAGES:
+            for reply in self.params.answer(message):
+                self.ports.send(peer, reply)
             return
         if isinstance(message, OtherMessage) and message.name == "MISSION_SET_CURRENT":
             self._mission_set_current(peer, int_field(message, "seq"))
