@@ -20,12 +20,15 @@ from collections.abc import Sequence
 from typing import Any
 
 from .mission.obstacles import PolygonShape
-from .rewriting.result import LegOutcome, LegStatus, RewriteResult
+from .rewriting.flown import SEARCH_M
+from .rewriting.result import FlightSummary, LegFlight, LegOutcome, LegStatus, RewriteResult
 
 __all__ = ["REPORT_FORMAT", "REPORT_VERSION", "dump_report_json", "format_report", "report_dict"]
 
 REPORT_FORMAT = "quicknav-mav rewrite report"
 REPORT_VERSION = 1
+
+_OK = LegFlight(min_clearance_m=None, zone_id=None, ok=True, corners_cut=0)
 
 _ASSUMPTIONS = (
     "distances are geodesic (WGS84) between the positions the vehicle flies to",
@@ -79,6 +82,40 @@ def _leg_dict(leg: LegOutcome) -> dict[str, Any]:
         "altitude_m": _round(leg.altitude_m),
         "fallback": leg.fallback,
     }
+
+
+def _flight_leg(flight: LegFlight | None) -> dict[str, Any] | None:
+    if flight is None:
+        return None
+    return {
+        "min_clearance_m": _round(flight.min_clearance_m),
+        "zone_id": flight.zone_id,
+        "ok": flight.ok,
+        "corners_cut": flight.corners_cut,
+        "lever": flight.lever,
+        "grown_m": flight.grown_m,
+    }
+
+
+def _flight_dict(summary: FlightSummary) -> dict[str, Any]:
+    return {
+        "vehicle": summary.vehicle,
+        "parameters": summary.parameters,
+        "source": summary.source,
+        "lever": summary.lever,
+        "policy": summary.policy,
+        "violations": summary.violations,
+        "search_m": SEARCH_M,
+    }
+
+
+def _flown_text(flight: LegFlight | None) -> str:
+    if flight is None:
+        return "-"
+    if flight.min_clearance_m is None:
+        return f">{SEARCH_M:g}"
+    lever = {"none": "", "grow": " grow", "hold": " hold", "radius": " radius"}[flight.lever]
+    return f"{flight.min_clearance_m:.2f}{'' if flight.ok else '!'}{lever}"
 
 
 def _totals(result: RewriteResult) -> dict[str, Any]:
@@ -140,7 +177,7 @@ def report_dict(
     """
     settings = result.settings
     frame = result.frame
-    return {
+    entry = {
         "input": source,
         "output": output,
         "planner": settings.planner,
@@ -169,7 +206,12 @@ def report_dict(
             for zone in result.zones
         ],
         "attributions": list(attributions),
-        "legs": [_leg_dict(leg) for leg in result.legs],
+        "legs": [
+            {**_leg_dict(leg), **({} if result.flight is None else {"flight": _flight_leg(flight)})}
+            for leg, flight in zip(
+                result.legs, result.flight.legs if result.flight else [None] * len(result.legs), strict=True
+            )
+        ],
         "unchecked": [{"seq": gap.seq, "reason": gap.reason} for gap in result.gaps],
         "totals": _totals(result),
         "fence": _fence_dict(result),
@@ -186,6 +228,9 @@ def report_dict(
         ],
         "assumptions": list(_ASSUMPTIONS),
     }
+    if result.flight is not None:  # planned for the flown path (--vehicle): how it was flown
+        entry["flight"] = _flight_dict(result.flight)
+    return entry
 
 
 def dump_report_json(reports: Sequence[dict[str, Any]]) -> str:
@@ -257,10 +302,23 @@ def format_report(
             f"inside {'every' if settings.fence_rule == 'all' else 'one'} inclusion zone, "
             f"policy {settings.fence_policy}"
         )
-    shown = [leg for leg in result.legs if leg.status is not LegStatus.CLEAR]
+    summary = result.flight
+    flights = dict(zip((id(leg) for leg in result.legs), summary.legs, strict=True)) if summary else {}
+    if summary is not None:
+        lines.append(
+            f"  flown as {summary.vehicle} ({summary.source}): {summary.violations} leg(s) closer than the "
+            f"clearance; lever {summary.lever}, policy {summary.policy}"
+        )
+    shown = [
+        leg
+        for leg in result.legs
+        if leg.status is not LegStatus.CLEAR or (summary is not None and not (flights[id(leg)] or _OK).ok)
+    ]
     if shown:
+        flown_head = f" {'flown m':>12}" if summary is not None else ""
         lines.append(
             f"  {'leg (input seqs)':<22} {'status':<10} {'obstacles':<28} {'new seqs':<13} {'before m':>9} {'after m':>9}"
+            + flown_head
         )
         for leg in shown:
             seqs = [p.seq for p in leg.inserted]
@@ -268,9 +326,10 @@ def format_report(
             obstacles = ", ".join(leg.detected)
             if len(obstacles) > 28:
                 obstacles = obstacles[:25] + "..."
+            flown = f" {_flown_text(flights[id(leg)]):>12}" if summary is not None else ""
             lines.append(
                 f"  {leg.label:<22} {leg.status.value:<10} {obstacles:<28} {inserted:<13} "
-                f"{leg.straight_length_m:>9.1f} {leg.length_m:>9.1f}"
+                f"{leg.straight_length_m:>9.1f} {leg.length_m:>9.1f}" + flown
             )
     clear = len(result.legs) - len(shown)
     if clear:

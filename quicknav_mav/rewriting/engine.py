@@ -22,7 +22,8 @@ Items the rewrite does not insert are never re-projected: their fields are copie
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 
 from ..errors import ConfigError, ProjectionError, QuicknavError
 from ..firmware import Target, WaypointForm, waypoint_form
@@ -47,7 +48,7 @@ from .result import RewriteResult, RewriteSettings, RewriteWarning
 from .speed import default_speed, speeds_by_seq
 from .zones import safe_zones
 
-__all__ = ["DEFAULT_ALTITUDE_M", "rewrite_mission"]
+__all__ = ["DEFAULT_ALTITUDE_M", "LegKey", "rewrite_mission"]
 
 DEFAULT_ALTITUDE_M = 10.0
 
@@ -92,6 +93,10 @@ def _frame_for(mission: Mission, vehicle_home: Position | None) -> LocalFrame | 
     return None
 
 
+LegKey = tuple[int, int, str]
+"""An input leg: (from_seq, to_seq, kind value)."""
+
+
 @dataclass
 class _Run:
     """State of one rewrite (private)."""
@@ -105,6 +110,20 @@ class _Run:
     guard: FenceGuard | None = None
     form: WaypointForm | None = None
     home: Position | None = None
+    margins: dict[LegKey, float] = field(default_factory=dict)
+    grown: dict[float, PlannerPool] = field(default_factory=dict)
+
+    def pool_for(self, leg: Leg) -> PlannerPool:
+        """The planners for an input leg: the zones grown further by its margin, if it has one
+        (``flyable`` asks for it when the flown path cuts the corners of its detour)."""
+        margin = self.margins.get((leg.from_seq, leg.to_seq, leg.kind.value), 0.0)
+        if margin <= 0:
+            return self.pool
+        if margin not in self.grown:
+            self.grown[margin] = PlannerPool(
+                self.pool.zones, planner=self.pool.planner, clearance_m=self.pool.clearance_m + margin
+            )
+        return self.grown[margin]
 
     def local(self, position: Position) -> Point2:
         return Point2(*self.frame.to_local(position.lat_deg, position.lon_deg))
@@ -146,6 +165,7 @@ def rewrite_mission(
     home_alt_m: float | None = None,
     autopilot: int | None = None,
     max_descent_m: float | None = None,
+    leg_margins_m: Mapping[LegKey, float] | None = None,
 ) -> RewriteResult:
     """Rewrite a mission so that every leg it can rewrite flies around the obstacles.
 
@@ -184,6 +204,9 @@ def rewrite_mission(
         max_descent_m: None when ``altitude`` was chosen by the user; a number when it is the
             default: then a detour more than this far below its leg, or home-relative on a
             terrain-following leg, is refused (``altitude_choice``).
+        leg_margins_m: per input leg ``(from_seq, to_seq, kind)``, metres more growth for its
+            detour (``flyable``: room for the corners the firmware cuts). Only a blocked leg's
+            detour uses it; the check of the result is against the clearance alone.
 
     Returns:
         The rewritten mission (and plan) with one outcome per leg and the warnings.
@@ -272,13 +295,14 @@ def rewrite_mission(
         guard=guard,
         form=waypoint_form(target) if target is not None else None,
         home=home,
+        margins=dict(leg_margins_m or {}),
     )
     attempts: dict[int, str] = {}
     for _ in range(len(legs.legs) + 1):
         insertions, planned, notes = plan_detours(
             mission,
             legs,
-            plan=lambda m, leg, want: run.plan(m, leg, want_detour=want),
+            plan=lambda m, leg, want: run.plan(m, leg, want_detour=want, pool=run.pool_for(leg)),
             detour_items=lambda leg, planning: _detour_items(run, leg, planning),
             clearance_m=clearance_m,
             taken_back=attempts,
@@ -348,7 +372,7 @@ def _detour_items(
         straight = [(leg.start.lat_deg, leg.start.lon_deg), (leg.end.lat_deg, leg.end.lon_deg)]
         chosen = detour_inside_fence(
             run.guard,
-            run.pool,
+            run.pool_for(leg),
             first,
             straight,
             lambda pool: run.plan(run.mission, leg, want_detour=True, pool=pool),

@@ -16,7 +16,9 @@ from ..mission.legs import LegGap, LegKind
 from ..mission.model import FlightPlan, Mission
 
 __all__ = [
+    "FlightSummary",
     "InsertedPoint",
+    "LegFlight",
     "LegOutcome",
     "LegStatus",
     "RewriteResult",
@@ -185,6 +187,58 @@ class RewriteSettings:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class LegFlight:
+    """How close the path the vehicle flies comes to the safe zones on one input leg.
+
+    Args:
+        min_clearance_m: the smallest distance from the leg's flight envelope (its rewritten
+            pieces and the corners the firmware flies at their ends) to a safe zone that blocks
+            at its altitude, metres; None when no zone is within ``flown.SEARCH_M`` of it.
+        zone_id: the zone at that distance.
+        ok: at least the requested clearance.
+        corners_cut: corners of the leg the firmware leaves the polyline at.
+        lever: what brought it there: ``none``, ``grow`` (its detour planned round zones grown
+            by ``grown_m`` more), ``hold`` (a 1 s hold on its avoidance points: a Copter or
+            Rover stops there) or ``radius`` (a 1 m acceptance radius on them: a Plane flies
+            over them).
+        grown_m: the extra growth of its detour's zones, metres.
+    """
+
+    min_clearance_m: float | None
+    zone_id: str | None
+    ok: bool
+    corners_cut: int
+    lever: str = "none"
+    grown_m: float = 0.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FlightSummary:
+    """The flight model's part of a rewrite.
+
+    Args:
+        vehicle: the ``--vehicle`` name (``copter``, ``px4-mc``...).
+        parameters: the parameters used and where each came from (one line).
+        source: where the parameters came from (a file, the vehicle, ``firmware defaults``).
+        lever: the lever setting (``auto``, ``grow``, ``fields``, ``none``).
+        policy: ``warn`` or ``error``.
+        legs: one entry per input leg (``RewriteResult.legs``), None where not measured.
+    """
+
+    vehicle: str
+    parameters: str
+    source: str
+    lever: str
+    policy: str
+    legs: tuple[LegFlight | None, ...]
+
+    @property
+    def violations(self) -> int:
+        """Input legs whose flown path comes closer than the clearance."""
+        return sum(1 for leg in self.legs if leg is not None and not leg.ok)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class RewriteResult:
     """The rewritten mission and everything the report needs.
 
@@ -199,6 +253,7 @@ class RewriteResult:
         frame: the local frame, or None when nothing needed projecting.
         settings: what was used.
         fence: the geofence zones every leg was checked against (empty: no fence).
+        flight: the flown clearance per leg, when a vehicle's flight model was used.
     """
 
     mission: Mission
@@ -211,6 +266,7 @@ class RewriteResult:
     frame: LocalFrame | None
     settings: RewriteSettings
     fence: tuple[FenceZone, ...] = ()
+    flight: FlightSummary | None = None
 
     @property
     def inserted_count(self) -> int:
