@@ -38,8 +38,10 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from collections.abc import Callable
 from dataclasses import replace
 from datetime import UTC, datetime
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -60,9 +62,11 @@ from ..mission.model import FlightPlan, Mission
 from ..mission.nearby import Area
 from ..mission.obstacles import ObstacleSet, Restriction
 from ..mission.obstacles import block_classes as parse_block_classes
-from ..rewrite import FENCE_POLICIES, FENCE_RULES, rewrite_mission
+from ..rewrite import FENCE_POLICIES, FENCE_RULES, RewriteResult, rewrite_mission
+from ..rewriting.flyable import FlightOptions, rewrite_flyable
 from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
 from .convert_outputs import Converted, Progress, output_paths, print_results, render_extras, write_outputs
+from .flight_options import add_flight_options, describe_params, flight_options
 from .shared_options import (
     add_altitude_options,
     add_block_class_option,
@@ -236,9 +240,11 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     )
     parser.add_argument(
         "--vehicle", metavar="NAME", default=None,
-        help="write avoidance waypoints in the form this firmware keeps exactly: copter, plane, rover "
-        "(ArduPilot: yaw 0, cm altitudes), px4-mc, px4-fw (default: firmware-neutral, yaw NaN)",
+        help="the vehicle's firmware: copter, plane, rover, px4-mc, px4-fw. Avoidance waypoints are written in "
+        "the form it keeps exactly (ArduPilot: yaw 0, cm altitudes; default: firmware-neutral, yaw NaN), and "
+        "every leg is planned for the path it flies (its defaults unless --params; docs/flight.md)",
     )
+    add_flight_options(parser)
     extras = parser.add_argument_group("more outputs")
     extras.add_argument("--report", metavar="FILE", help="also write the report as JSON")
     extras.add_argument("--plot", metavar="FILE", help="draw the missions into a .png or .svg file")
@@ -310,7 +316,12 @@ def empty_source_notes(obstacles: ObstacleSet) -> list[str]:
 
 
 def _one(
-    args: argparse.Namespace, source: Path, output: Path | None, shared: Obstacles, fence: Mission | None
+    args: argparse.Namespace,
+    source: Path,
+    output: Path | None,
+    shared: Obstacles,
+    fence: Mission | None,
+    flight: FlightOptions | None = None,
 ) -> Converted:
     plan = read_flight_plan(source, allow_unsupported=args.allow_unsupported)
     checked = fence if fence is not None else plan.fence
@@ -330,17 +341,21 @@ def _one(
         "autopilot": {"ardupilot": 3, "px4": 12}.get(args.autopilot or ""),
     }
     try:
+        rewrite: Callable[..., RewriteResult] = (
+            rewrite_mission if flight is None else partial(rewrite_flyable, flight=flight)
+        )
         if shared.sources.paths:
             near = rewrite_near(
                 plan,
                 lambda area, duration: shared.fetch(area, duration, own),
                 margin_m=args.clearance + args.turn_allowance + NEAR_MARGIN_M,
+                rewrite=rewrite,
                 **options,
             )
             result, obstacles = near.result, near.obstacles
         else:
             obstacles = shared.fetch(None, 0.0, own)
-            result = rewrite_mission(plan, obstacles, **options)
+            result = rewrite(plan, obstacles, **options)
         rewritten = _known_types(result.plan or FlightPlan(mission=result.mission), args)
         text = None if output is None else dump_flight_plan(rewritten, output)
     except QuicknavError as exc:
@@ -408,6 +423,9 @@ def run(args: argparse.Namespace) -> int:
     fence = None if args.fence is None else _read_fence_file(args.fence, "--fence")
     notes: list[str] = []  # warnings, shown once the run has succeeded (an error is one line)
     shared = Obstacles(args.obstacles, fence is not None, args, notes)
+    flight = flight_options(args)  # a bad --vehicle or --params fails here, before any planning
+    if flight is not None:
+        print(describe_params(flight))
     progress = Progress(len(inputs))
     done: list[Converted] = []
     failed: list[tuple[Path, QuicknavError]] = []
@@ -415,7 +433,7 @@ def run(args: argparse.Namespace) -> int:
         for index, (source, output) in enumerate(zip(inputs, outputs, strict=True)):
             progress.show(index, source.name)
             try:
-                done.append(_one(args, source, output, shared, fence))
+                done.append(_one(args, source, output, shared, fence, flight))
             except QuicknavError as exc:
                 if not args.keep_going or exc.exit_status != 2:
                     raise

@@ -27,10 +27,11 @@ import json
 import logging
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime
+from functools import partial
 from typing import Any
 
 from ..daemon.config import DEFAULT_FENCE_POLICY
@@ -59,6 +60,7 @@ from ..mission.model import FlightPlan, Mission, MissionType, PlanSettings
 from ..mission.nearby import Area
 from ..mission.obstacles import ObstacleSet, block_classes
 from .file_guard import Named, check_files, link_files
+from .flight_options import add_flight_options, flight_report
 from .interrupt import Interrupted, guarded_upload, interrupt_signals
 from .mavlink_options import (
     add_fence_options,
@@ -130,6 +132,12 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "--clearance", type=float, default=0.0, metavar="M", help="extra clearance around zones, m"
     )
     add_fence_options(rewrite)
+    add_flight_options(rewrite)
+    rewrite.add_argument(
+        "--flight-model", choices=["vehicle", "off"], default="vehicle",
+        help="vehicle (default): plan for the path the vehicle flies, with the parameters read from it "
+        "(PARAM_REQUEST_READ; --params FILE instead); off: straight legs only",
+    )  # fmt: skip
     rewrite.add_argument("--report", metavar="FILE", help="write a JSON report of what was done")
     rewrite.add_argument("--dry-run", action="store_true", help="download and rewrite, but do not upload")
     rewrite.add_argument(
@@ -375,21 +383,29 @@ def _obstacle_sources(args: argparse.Namespace) -> ObstacleSources | None:
 
 
 def _rewrite_near(
-    original: Mission, sources: ObstacleSources | None, own: ObstacleSet, margin_m: float, **options: Any
+    original: Mission,
+    sources: ObstacleSources | None,
+    own: ObstacleSet,
+    margin_m: float,
+    *,
+    rewrite: Callable[..., Any] | None = None,
+    **options: Any,
 ) -> tuple[Any, ObstacleSet]:
     """(result, obstacles used): the obstacles near the route, as convert and the daemon load
-    them, with the vehicle fence's exclusion zones (``own``) added."""
+    them, with the vehicle fence's exclusion zones (``own``) added; planned with ``rewrite``
+    (``rewrite_mission``, or the flight model's ``rewrite_flyable``)."""
     from ..rewrite import rewrite_mission
     from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
 
+    rewrite = rewrite or rewrite_mission
     if sources is None:
-        return rewrite_mission(original, own, **options), own
+        return rewrite(original, own, **options), own
 
     def fetch(area: Area, duration_s: float) -> ObstacleSet:
         found = sources.fetch(area, duration_s)
         return found.merged_with(own) if own.obstacles else found
 
-    near = rewrite_near(original, fetch, margin_m=margin_m + NEAR_MARGIN_M, **options)
+    near = rewrite_near(original, fetch, margin_m=margin_m + NEAR_MARGIN_M, rewrite=rewrite, **options)
     return near.result, near.obstacles
 
 
@@ -406,6 +422,8 @@ def run_rewrite(args: argparse.Namespace) -> int:
     from ..daemon.notify import unchecked_from_home  # the planner stack, only when needed
     from ..report import format_report
     from ..rewriting.current_item import resume_at
+    from ..rewriting.flyable import rewrite_flyable
+    from .flight_options import vehicle_flight
 
     sources = _obstacle_sources(args)  # bad files fail before the link opens
     required = args.fence_policy is not None or args.fence_rule is not None or args.obstacles_from_fence
@@ -429,9 +447,11 @@ def run_rewrite(args: argparse.Namespace) -> int:
         rule = fence_rule_for(args.fence_rule, client.flavour)
         checked = fence if fence is not None and fence.items else None
         home = request_home(client) if original.home_position is None else None
+        flight = None if args.flight_model == "off" else vehicle_flight(args, client)
+        rewrite = None if flight is None else partial(rewrite_flyable, flight=flight)
         try:
             result, obstacles = _rewrite_near(
-                original, sources, own, args.clearance, planner=args.planner,
+                original, sources, own, args.clearance, rewrite=rewrite, planner=args.planner,
                 **altitude_choice(args.altitude, args.max_descent), clearance_m=args.clearance, fence=checked, fence_policy=policy, fence_rule=rule,
                 vehicle_home=home, target=client.target, autopilot=3 if client.flavour is Flavour.ARDUPILOT else None,
             )  # fmt: skip
@@ -457,7 +477,7 @@ def run_rewrite(args: argparse.Namespace) -> int:
             "checked": checked is not None,
         }  # fmt: skip
         for warning in result.warnings:
-            if "fence" in warning.code:  # the geofence's verdicts are shown, as convert shows them
+            if "fence" in warning.code or warning.code == "flown-clearance":  # shown, as convert shows them
                 log.warning("%s", warning.message)
         # The report convert prints for a file, for the vehicle's mission: every leg, every warning.
         sys.stdout.write(
@@ -550,6 +570,7 @@ def _rewrite_report(args: argparse.Namespace, flavour: Flavour, result: Any) -> 
             for leg in result.legs
         ],
         "warnings": [{"code": w.code, "message": w.message, "seq": w.seq} for w in result.warnings],
+        "flight": flight_report(result),
     }  # fmt: skip
 
 

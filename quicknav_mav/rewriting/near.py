@@ -73,6 +73,7 @@ def rewrite_near(
     fetch: Callable[[Area, float], ObstacleSet],
     *,
     margin_m: float,
+    rewrite: Callable[..., RewriteResult] = rewrite_mission,
     **options: Any,
 ) -> NearRewrite:
     """``rewrite_mission`` with the obstacles ``fetch`` returns for the area around the route.
@@ -83,10 +84,12 @@ def rewrite_near(
         margin_m: how far from every flown leg obstacles must have been fetched, metres
             (clearance + the vehicle's turn allowance; each obstacle's own size and accuracy
             is added by the filter).
-        options: passed to ``rewrite_mission`` (planner, altitude, clearance_m, fence...).
+        rewrite: the rewriter (``rewrite_mission``, or ``flyable.rewrite_flyable`` with its
+            flight options bound: planning for the path the vehicle flies).
+        options: passed to ``rewrite`` (planner, altitude, clearance_m, fence...).
 
     Raises:
-        Whatever ``rewrite_mission`` raises; QuicknavError when the route keeps growing.
+        Whatever ``rewrite`` raises; QuicknavError when the route keeps growing.
     """
     mission = source.mission if isinstance(source, FlightPlan) else source
     straight = rewrite_mission(source, ObstacleSet(), **{**options, "fence_policy": "warn"})
@@ -94,7 +97,7 @@ def rewrite_near(
     area = area_around(_routes(mission, options), margin_m)
     obstacles = fetch(area, duration)
     for rounds in range(1, _MAX_ROUNDS + 1):
-        result = rewrite_mission(source, obstacles, **options)
+        result = rewrite(source, obstacles, **options)
         flown = flown_time_s(result)
         need = area_around([list(leg.route) for leg in result.legs], margin_m)
         if area.covers(need) and flown <= duration:
