@@ -36,6 +36,7 @@ from ..mavlink.signing import SigningConfig, load_signing_config
 from ..mavlink.tlog import TlogWriter
 from ..mission.nearby import Area
 from ..mission.obstacles import ObstacleSet, block_classes
+from ..rewriting.flyable import FLIGHT_LEVERS, FLIGHT_POLICIES
 from .file_guard import Named, check_files
 from .mavlink_options import add_fence_options, add_signing_options, stop_signals
 from .shared_options import add_altitude_options, add_block_class_option, add_id_option, add_planner_option
@@ -47,7 +48,7 @@ log = logging.getLogger(__name__)
 # argparse dest -> settings key, for the flags that may also come from the config file.
 _FLAG_KEYS = (
     "connect", "obstacles", "obstacles_from_fence", "planner", "altitude", "max_descent", "clearance", "fence_policy",
-    "fence_rule", "poll_interval",
+    "fence_rule", "poll_interval", "flight_model", "params", "flight_lever", "flight_policy",
     "allow_armed", "once", "dry_run", "sysid", "compid", "target_system", "flavour", "signing_key",
     "signing_passphrase_file", "require_signing", "signing_state", "link_id", "once_timeout", "state_dir",
     "tlog", "block_class",
@@ -89,6 +90,18 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "--clearance", type=float, metavar="M", help="extra margin around every obstacle, metres (default 0)"
     )
     add_fence_options(p)
+    flight = p.add_argument_group("the path the vehicle flies (docs/flight.md)")
+    flight.add_argument(
+        "--flight-model", choices=["vehicle", "off"], default=None,
+        help="vehicle (default): plan for the path it flies, its parameters read from it; off: straight legs",
+    )  # fmt: skip
+    flight.add_argument("--params", metavar="FILE", help="a .param/.params file instead of the vehicle's own")
+    flight.add_argument(
+        "--flight-lever", choices=FLIGHT_LEVERS, default=None, help="auto (default), grow, fields, none"
+    )
+    flight.add_argument(
+        "--flight-policy", choices=FLIGHT_POLICIES, default=None, help="warn (default) or error"
+    )
     p.add_argument(
         "--poll-interval", type=float, metavar="S", help="fallback download period, seconds (default 5)"
     )

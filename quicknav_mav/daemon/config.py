@@ -20,6 +20,10 @@ max_descent             10          unset ``altitude``: how far below its leg a 
 clearance               0           extra growth of every safe zone, m
 fence_policy            (error)     ``error``, ``warn`` or ``strict``: what a geofence breach does
 fence_rule              (auto)      ``all`` (ArduPilot), ``any`` (PX4) or ``auto`` (by the autopilot)
+flight_model            vehicle     ``vehicle``: plan for the path the vehicle flies, its parameters read from it; ``off``
+params                  (none)      a parameter file (.param, .params) to use instead of the vehicle's own
+flight_lever            auto        ``auto``, ``grow``, ``fields`` or ``none`` (docs/flight.md)
+flight_policy           warn        ``warn`` or ``error``: a leg whose flown path stays closer than the clearance
 poll_interval           5           period of the fallback download-and-compare, s
 mission_current_rate    2           MISSION_CURRENT rate asked of the autopilot on our port, Hz (0: ask nothing)
 idle                    0.5         quiet time on the mission protocol before reading, s
@@ -72,6 +76,7 @@ from ..formats.documents import brief, load_yaml
 from ..formats.files import read_text
 from ..formats.limits import MAX_CONFIG_BYTES
 from ..mission.obstacles import block_classes
+from ..rewriting.flyable import FLIGHT_LEVERS, FLIGHT_POLICIES
 
 __all__ = [
     "FENCE_POLICIES",
@@ -113,6 +118,10 @@ class DaemonSettings:
     """None: ``error``, and the check is skipped when the vehicle's fence cannot be read."""
     fence_rule: str | None = None
     """None: ``auto``."""
+    flight_model: str = "vehicle"
+    params: str | None = None
+    flight_lever: str = "auto"
+    flight_policy: str = "warn"
     poll_interval: float = 5.0
     mission_current_rate: float = 2.0
     """Hz asked with MAV_CMD_SET_MESSAGE_INTERVAL (or REQUEST_DATA_STREAM); 0 asks nothing."""
@@ -142,7 +151,7 @@ class DaemonSettings:
 
 
 _KEYS = tuple(f.name for f in fields(DaemonSettings))
-_PATH_KEYS = {"signing_key", "signing_passphrase_file", "signing_state", "state_dir", "tlog"}
+_PATH_KEYS = {"signing_key", "signing_passphrase_file", "signing_state", "state_dir", "tlog", "params"}
 _BOOL_KEYS = {"obstacles_from_fence", "allow_armed", "once", "dry_run", "require_signing"}
 _INT_RANGES = {
     "sysid": (1, 255),
@@ -303,7 +312,15 @@ def _checked(key: str, value: Any, source: str | None) -> Any:  # noqa: PLR0911,
         if value not in PLANNERS:
             raise _error(f"{name}: choose one of {', '.join(PLANNERS)}", key, source)
         return value
-    for choice_key, choices in (("fence_policy", FENCE_POLICIES), ("fence_rule", FENCE_RULES)):
+    if key == "flight_model" and value is False:
+        return "off"  # YAML 1.1 reads an unquoted off as false
+    for choice_key, choices in (
+        ("fence_policy", FENCE_POLICIES),
+        ("fence_rule", FENCE_RULES),
+        ("flight_model", ("vehicle", "off")),
+        ("flight_lever", FLIGHT_LEVERS),
+        ("flight_policy", FLIGHT_POLICIES),
+    ):
         if key == choice_key and (isinstance(value, bool) or value not in choices):
             if isinstance(value, bool):  # YAML 1.1 reads an unquoted off/no/on/yes as a boolean
                 name = f"{key} {str(value).lower()} (YAML reads off, no, on and yes as booleans)"

@@ -24,6 +24,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from datetime import UTC, datetime
+from functools import partial
 from typing import Any
 
 from ..errors import (
@@ -36,11 +37,14 @@ from ..errors import (
     RemoteProtocolError,
     UserInputError,
 )
+from ..flight import VehicleParams, vehicle_from_heartbeat
 from ..formats import fence_obstacles
 from ..formats.obstacle_sources import ObstacleSources
+from ..formats.params import guess_vehicle, read_params
 from ..mavlink.client import MissionClient, UploadReport
 from ..mavlink.home import request_home
 from ..mavlink.messages import MissionResult, StatusText
+from ..mavlink.params import read_vehicle_params
 from ..mavlink.wire_items import Flavour
 from ..mission.legs import ARDUPILOT
 from ..mission.model import Mission, MissionType, Position
@@ -48,6 +52,7 @@ from ..mission.nearby import Area
 from ..mission.obstacles import ObstacleSet
 from ..rewrite import RewriteResult, rewrite_mission
 from ..rewriting.current_item import resume_at
+from ..rewriting.flyable import FlightOptions, rewrite_flyable
 from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
 from .config import DEFAULT_FENCE_POLICY, DaemonSettings, fence_required
 from .fence import VehicleFence, breach_of, fence_rule_for
@@ -62,6 +67,7 @@ from .notify import (
     fence_breach_text,
     fence_unreadable_text,
     fence_warning_text,
+    flight_text,
     home_unknown_text,
     rewritten_text,
     summary,
@@ -127,6 +133,8 @@ class CheckRunner:
         """The vehicle's fence on this connection (read with every new list and every alarm)."""
         self._last_read: tuple[str, Mission | None] | None = None
         self._fence_refused = False
+        self._flight_params: VehicleParams | None = None
+        """The vehicle's parameters for the flight model, read once on this connection."""
 
     def run(self, check: Check) -> CheckReport:
         """Download, compare and, for a new list, rewrite and upload it.
@@ -218,21 +226,59 @@ class CheckRunner:
             # How its jumps and takeoffs are read: ArduPilot's, or both readings when not ArduPilot.
             "autopilot": ARDUPILOT if self.client.flavour is Flavour.ARDUPILOT else None,
         }
+        flight = self._flight()
+        rewrite: Callable[..., RewriteResult] = (
+            rewrite_mission if flight is None else partial(rewrite_flyable, flight=flight)
+        )
         sources = self.sources
         if sources is None or not sources.paths:
-            return rewrite_mission(mission, own, **options)
+            return rewrite(mission, own, **options)
         sources.at = datetime.now(UTC)  # the edge reads the wall clock: geozones active now
 
         def fetch(area: Area, duration_s: float) -> ObstacleSet:
             found = sources.fetch(area, duration_s)
             return found.merged_with(own) if own.obstacles else found
 
-        near = rewrite_near(mission, fetch, margin_m=self.settings.clearance + NEAR_MARGIN_M, **options)
+        near = rewrite_near(
+            mission, fetch, margin_m=self.settings.clearance + NEAR_MARGIN_M, rewrite=rewrite, **options
+        )
         for line in sources.summaries:
             log.info(
                 "%s", line.line(), extra={"event": "obstacles_read", "path": line.path, "kept": line.kept}
             )
         return near.result
+
+    def _flight(self) -> FlightOptions | None:
+        """The flight model's options: the vehicle's own parameters, read once per connection
+        (or the ``params`` file); None with ``flight_model: off`` or an unknown autopilot."""
+        settings = self.settings
+        if settings.flight_model == "off":
+            return None
+        if self._flight_params is None:
+            if settings.params:
+                read = read_params(settings.params)
+                heartbeat = self.client.heartbeat or self.client.wait_heartbeat()
+                vehicle = guess_vehicle(read) or vehicle_from_heartbeat(heartbeat.autopilot, heartbeat.type)
+                if vehicle is None:
+                    return None
+                self._flight_params = VehicleParams.from_mapping(vehicle, read.values, source=settings.params)
+            else:
+                # What the link shows meanwhile (another upload) still reaches the watcher.
+                clock = self.client.clock
+                params = read_vehicle_params(
+                    self.client, on_message=lambda message: self.watcher.observe(message, clock.monotonic())
+                )
+                if params is None:
+                    return None
+                self._flight_params = params
+            log.info(
+                "flight model: %s",
+                self._flight_params.describe(),
+                extra={"event": "flight_params", "vehicle": self._flight_params.vehicle.value},
+            )
+        return FlightOptions(
+            params=self._flight_params, lever=settings.flight_lever, policy=settings.flight_policy
+        )
 
     def _vehicle_home(self, mission: Mission) -> Position | None:
         """HOME_POSITION, asked for when the mission has no home of its own (PX4)."""
@@ -290,7 +336,7 @@ class CheckRunner:
                 ", ".join(map(str, rtls)) or "none",
                 extra={"event": "home_unknown", "unchecked_items": gaps, "rtl_items": rtls},
             )
-        for text in (unchecked, blocked_text(result), fence_warning_text(result)):
+        for text in (unchecked, blocked_text(result), fence_warning_text(result), flight_text(result)):
             if text is not None:
                 self.send_text(text)
         points, added = summary(result)

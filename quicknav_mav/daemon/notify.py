@@ -111,6 +111,26 @@ def blocked_text(result: RewriteResult) -> StatusText | None:
     return None
 
 
+def flight_text(result: RewriteResult) -> StatusText | None:
+    """A WARNING for the first leg whose flown path (its corners, per the vehicle's firmware)
+    stays closer to a zone than the clearance, if any."""
+    if result.flight is None:
+        return None
+    for outcome, leg in zip(result.legs, result.flight.legs, strict=True):
+        if leg is not None and not leg.ok and leg.min_clearance_m is not None:
+            zone = leg.zone_id or "?"
+            if leg.min_clearance_m < 0:
+                return _text(
+                    SEVERITY_WARNING,
+                    f"QuickNav: leg to {outcome.to_seq} flies {-leg.min_clearance_m:.1f}m into {zone}",
+                )
+            return _text(
+                SEVERITY_WARNING,
+                f"QuickNav: leg to {outcome.to_seq} flies {leg.min_clearance_m:.1f}m from {zone}",
+            )
+    return None
+
+
 def armed_text() -> StatusText:
     """Sent once when a new mission arrives while the vehicle is armed."""
     return _text(SEVERITY_WARNING, "QuickNav: armed; mission not rewritten")
