@@ -116,7 +116,10 @@ class FlightEnvelope:
         a = self.points[leg]
         b = self.points[leg + 1]
         best = signed_segment_box_distance((a.x, a.y), (b.x, b.y), box)
+        deepest = -min(box.xmax - box.xmin, box.ymax - box.ymin) / 2
         for region in self.pieces_of_leg(leg):
+            if best <= deepest:
+                break  # through the box's centre: nothing goes deeper
             xs = [x for x, _ in region.ring]
             ys = [y for _, y in region.ring]
             # The piece's bounding box is no closer than the piece: skip it when that is too far.

@@ -198,12 +198,15 @@ class ConvexPolygon:
             return nx * p[0] + ny * p[1] - offset
 
         ring = self.ring
-        if len(ring) == 1:
-            return self if side(ring[0]) <= 0 else None
+        sides = [side(p) for p in ring]
+        if max(sides) <= 0:
+            return self  # wholly inside: most clips against a box are this
+        if min(sides) > 0:
+            return None
         out: list[tuple[float, float]] = []
         pairs = [(ring[i], ring[(i + 1) % len(ring)]) for i in range(len(ring))]
-        for a, b in pairs:
-            sa, sb = side(a), side(b)
+        for k, (a, b) in enumerate(pairs):
+            sa, sb = sides[k], sides[(k + 1) % len(ring)]
             if sa <= 0:
                 out.append(a)
             if (sa < 0 < sb) or (sb < 0 < sa):
@@ -240,13 +243,13 @@ def signed_box_distance(ring: Sequence[tuple[float, float]], box: Box) -> float:
     gap = box_distance(ring, box)
     if gap > 0:
         return gap
+    centre = ((box.xmin + box.xmax) / 2, (box.ymin + box.ymax) / 2)
+    if len(ring) >= 3 and _contains(ring, centre, 0.0):
+        return -_depth(centre, box)  # no point lies deeper than the centre
     inside = _box_clip(ring, box)
     if inside is None:
         return 0.0
     candidates = list(inside.ring)
-    centre = ((box.xmin + box.xmax) / 2, (box.ymin + box.ymax) / 2)
-    if len(ring) >= 3 and _contains(ring, centre, 0.0):
-        candidates.append(centre)
     if len(inside.ring) >= 3:
         candidates.append(
             (

@@ -35,6 +35,7 @@ SEARCH_M = 30.0
 measured: the leg's flown clearance is then reported as at least that much."""
 
 _TOLERANCE_M = 1e-6
+_SCAN_ZONES = 256  # up to this many zones a scan beats the grid index
 
 
 def path_point(item_command: int, params: tuple[float | None, float | None], point: Point2) -> PathPoint:
@@ -81,11 +82,17 @@ class _Zones:
     def near(self, bounds: Box, reach_m: float) -> list[int]:
         if self.index is None:
             return []
-        return sorted(
-            self.index.query_box(
-                bounds.xmin - reach_m, bounds.ymin - reach_m, bounds.xmax + reach_m, bounds.ymax + reach_m
-            )
-        )
+        xmin, ymin = bounds.xmin - reach_m, bounds.ymin - reach_m
+        xmax, ymax = bounds.xmax + reach_m, bounds.ymax + reach_m
+        if len(self.zones) <= _SCAN_ZONES:
+            # A plane's corner pieces span hundreds of metres: walking the grid's cells over them
+            # costs more than looking at every zone.
+            return [
+                i
+                for i, z in enumerate(self.zones)
+                if z.box.xmin <= xmax and z.box.xmax >= xmin and z.box.ymin <= ymax and z.box.ymax >= ymin
+            ]
+        return sorted(self.index.query_box(xmin, ymin, xmax, ymax))
 
 
 def _excluded(zones: _Zones, flown: _Flown) -> set[int]:
@@ -238,7 +245,10 @@ def flown_clearances(
                 zone = index.zones[z]
                 if z in skip or not blocks(zone.height_m, altitude):
                     continue
-                gap = envelope.leg_distance_to_box(i, zone.box)
+                box = zone.box
+                if best is not None and -min(box.xmax - box.xmin, box.ymax - box.ymin) / 2 >= best:
+                    continue  # even through its centre it would not come closer than ``best``
+                gap = envelope.leg_distance_to_box(i, box)
                 if gap <= reach and (best is None or gap < best):
                     best, best_zone = gap, zone.id
         per_leg.append((best, best_zone, cut))
