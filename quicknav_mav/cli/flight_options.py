@@ -12,7 +12,7 @@ import argparse
 import logging
 
 from ..errors import ConfigError
-from ..flight import Vehicle, VehicleParams, parse_vehicle
+from ..flight import MODELLED, Vehicle, VehicleParams, parse_vehicle, vehicle_label
 from ..formats.params import guess_vehicle, read_params
 from ..mavlink.client import MissionClient
 from ..mavlink.params import read_vehicle_params
@@ -31,7 +31,7 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-VEHICLE_NAMES = ", ".join(v.value for v in Vehicle)
+VEHICLE_NAMES = ", ".join(v.value for v in MODELLED)
 
 
 def add_flight_options(parser: argparse.ArgumentParser, *, vehicle_flag: bool = True) -> None:
@@ -88,6 +88,11 @@ def flight_options_from(
     vehicle: Vehicle | None = None
     if vehicle_name is not None:
         try:
+            named = Vehicle.parse(vehicle_name)
+            if named is Vehicle.GENERIC and params_path is None:
+                # Neither ArduPilot nor PX4: no corners to model; legs are checked as straight lines.
+                log.info("vehicle generic: no flight model, legs are checked as straight lines")
+                return None
             vehicle = parse_vehicle(vehicle_name)
         except ValueError as exc:
             raise ConfigError(str(exc), field="--vehicle") from None
@@ -101,7 +106,7 @@ def flight_options_from(
                     path=params_path,
                     field="--vehicle",
                 )
-            log.info("%s: parameters of a %s", params_path, vehicle.label)
+            log.info("%s: parameters of a %s", params_path, vehicle_label(vehicle))
         params = VehicleParams.from_mapping(vehicle, read.values, source=params_path)
     elif vehicle_values is not None and vehicle is not None:
         params = VehicleParams.from_mapping(vehicle, vehicle_values, source=vehicle_source)
@@ -125,9 +130,7 @@ def describe_params(options: FlightOptions) -> str:
     """The line the CLI prints before planning: which parameters, from where."""
     given = [row.name for row, _, read in options.params.used() if read]
     if not given:
-        return (
-            f"flight model: {options.params.vehicle.label} with the firmware defaults (no parameters given)"
-        )
+        return f"flight model: {vehicle_label(options.params.vehicle)} with the firmware defaults (no parameters given)"
     return f"flight model: {options.params.describe()}"
 
 

@@ -37,14 +37,11 @@ from ..errors import (
     RemoteProtocolError,
     UserInputError,
 )
-from ..flight import VehicleParams, vehicle_from_heartbeat
 from ..formats import fence_obstacles
 from ..formats.obstacle_sources import ObstacleSources
-from ..formats.params import guess_vehicle, read_params
 from ..mavlink.client import MissionClient, UploadReport
 from ..mavlink.home import request_home
 from ..mavlink.messages import MissionResult, StatusText
-from ..mavlink.params import read_vehicle_params
 from ..mavlink.wire_items import Flavour
 from ..mission.legs import ARDUPILOT
 from ..mission.model import Mission, MissionType, Position
@@ -52,10 +49,11 @@ from ..mission.nearby import Area
 from ..mission.obstacles import ObstacleSet
 from ..rewrite import RewriteResult, rewrite_mission
 from ..rewriting.current_item import resume_at
-from ..rewriting.flyable import FlightOptions, rewrite_flyable
+from ..rewriting.flyable import rewrite_flyable
 from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
 from .config import DEFAULT_FENCE_POLICY, DaemonSettings, fence_required
 from .fence import VehicleFence, breach_of, fence_rule_for
+from .flight import VehicleFlight
 from .hashing import mission_hash, plan_hash
 from .journal import PendingUpload, UploadJournal
 from .lifecycle import GuardLink, StopRequest
@@ -133,8 +131,11 @@ class CheckRunner:
         """The vehicle's fence on this connection (read with every new list and every alarm)."""
         self._last_read: tuple[str, Mission | None] | None = None
         self._fence_refused = False
-        self._flight_params: VehicleParams | None = None
-        """The vehicle's parameters for the flight model, read once on this connection."""
+        clock = client.clock
+        self.flight = VehicleFlight(
+            settings, client, lambda message: watcher.observe(message, clock.monotonic())
+        )
+        """The flight model's parameters, read from the vehicle once on this connection."""
 
     def run(self, check: Check) -> CheckReport:
         """Download, compare and, for a new list, rewrite and upload it.
@@ -226,7 +227,7 @@ class CheckRunner:
             # How its jumps and takeoffs are read: ArduPilot's, or both readings when not ArduPilot.
             "autopilot": ARDUPILOT if self.client.flavour is Flavour.ARDUPILOT else None,
         }
-        flight = self._flight()
+        flight = self.flight.options()
         rewrite: Callable[..., RewriteResult] = (
             rewrite_mission if flight is None else partial(rewrite_flyable, flight=flight)
         )
@@ -247,38 +248,6 @@ class CheckRunner:
                 "%s", line.line(), extra={"event": "obstacles_read", "path": line.path, "kept": line.kept}
             )
         return near.result
-
-    def _flight(self) -> FlightOptions | None:
-        """The flight model's options: the vehicle's own parameters, read once per connection
-        (or the ``params`` file); None with ``flight_model: off`` or an unknown autopilot."""
-        settings = self.settings
-        if settings.flight_model == "off":
-            return None
-        if self._flight_params is None:
-            if settings.params:
-                read = read_params(settings.params)
-                heartbeat = self.client.heartbeat or self.client.wait_heartbeat()
-                vehicle = guess_vehicle(read) or vehicle_from_heartbeat(heartbeat.autopilot, heartbeat.type)
-                if vehicle is None:
-                    return None
-                self._flight_params = VehicleParams.from_mapping(vehicle, read.values, source=settings.params)
-            else:
-                # What the link shows meanwhile (another upload) still reaches the watcher.
-                clock = self.client.clock
-                params = read_vehicle_params(
-                    self.client, on_message=lambda message: self.watcher.observe(message, clock.monotonic())
-                )
-                if params is None:
-                    return None
-                self._flight_params = params
-            log.info(
-                "flight model: %s",
-                self._flight_params.describe(),
-                extra={"event": "flight_params", "vehicle": self._flight_params.vehicle.value},
-            )
-        return FlightOptions(
-            params=self._flight_params, lever=settings.flight_lever, policy=settings.flight_policy
-        )
 
     def _vehicle_home(self, mission: Mission) -> Position | None:
         """HOME_POSITION, asked for when the mission has no home of its own (PX4)."""

@@ -23,10 +23,20 @@ from .profiles import (
     alias_names,
     profile_of,
 )
-from .vehicles import DEFAULTS, ParamDefault, Vehicle, parse_vehicle, vehicle_from_heartbeat
+from .vehicles import (
+    DEFAULTS,
+    MODELLED,
+    ParamDefault,
+    Vehicle,
+    is_px4,
+    parse_vehicle,
+    vehicle_from_heartbeat,
+    vehicle_label,
+)
 
 __all__ = [
     "DEFAULTS",
+    "MODELLED",
     "CornerEnvelope",
     "FixedWingProfile",
     "FlightEnvelope",
@@ -39,8 +49,10 @@ __all__ = [
     "VehicleParams",
     "alias_names",
     "flight_envelope",
+    "is_px4",
     "parse_vehicle",
     "profile_of",
     "stops_at",
     "vehicle_from_heartbeat",
+    "vehicle_label",
 ]

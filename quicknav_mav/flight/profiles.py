@@ -16,7 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from ..errors import ConfigError
-from .vehicles import DEFAULTS, ParamDefault, Vehicle
+from .vehicles import DEFAULTS, ParamDefault, Vehicle, vehicle_label
 
 __all__ = [
     "GRAVITY_M_S2",
@@ -106,14 +106,14 @@ class VehicleParams:
             origin = self.source if read else "firmware default"
             unit = f" {row.unit}" if row.unit else ""
             parts.append(f"{row.name} {value:g}{unit} ({origin})")
-        return f"{self.vehicle.label}: " + ", ".join(parts)
+        return f"{vehicle_label(self.vehicle)}: " + ", ".join(parts)
 
 
 def _default(vehicle: Vehicle, name: str) -> ParamDefault:
     for row in DEFAULTS[vehicle]:
         if row.name == name:
             return row
-    raise KeyError(f"{name} is not a parameter the {vehicle.label} flight model reads")
+    raise KeyError(f"{name} is not a parameter the {vehicle_label(vehicle)} flight model reads")
 
 
 def _positive(params: VehicleParams, name: str, *, scale: float = 1.0, low: float = 0.0) -> float:
@@ -121,7 +121,7 @@ def _positive(params: VehicleParams, name: str, *, scale: float = 1.0, low: floa
     if not (math.isfinite(value) and value > low):
         origin = params.source if params.given(name) else "the firmware default"
         raise ConfigError(
-            f"{params.vehicle.label} parameter {name} = {value!r} (from {origin}) must be a finite number "
+            f"{vehicle_label(params.vehicle)} parameter {name} = {value!r} (from {origin}) must be a finite number "
             f"above {low:g}; the flight model cannot size the turns without it",
             field=name,
         )

@@ -11,29 +11,24 @@ names keep ArduPilot's ``cm``/``cm/s`` where the parameter is in centimetres);
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import StrEnum
 
-__all__ = ["DEFAULTS", "ParamDefault", "Vehicle", "parse_vehicle", "vehicle_from_heartbeat"]
+from ..firmware import Firmware, Vehicle
 
+__all__ = [
+    "DEFAULTS",
+    "MODELLED",
+    "ParamDefault",
+    "Vehicle",
+    "is_px4",
+    "parse_vehicle",
+    "vehicle_from_heartbeat",
+    "vehicle_label",
+]
 
-class Vehicle(StrEnum):
-    """An autopilot and vehicle type, by the name the CLI takes (``--vehicle``)."""
-
-    COPTER = "copter"
-    PLANE = "plane"
-    ROVER = "rover"
-    PX4_MC = "px4-mc"
-    PX4_FW = "px4-fw"
-
-    @property
-    def is_px4(self) -> bool:
-        return self in (Vehicle.PX4_MC, Vehicle.PX4_FW)
-
-    @property
-    def label(self) -> str:
-        """A human name: "ArduCopter", "PX4 multicopter", ..."""
-        return _LABELS[self]
-
+# The vehicle type is the firmware model's (``firmware.Vehicle``: the ``--vehicle`` names); the
+# flight model knows every build but GENERIC (an autopilot neither ArduPilot nor PX4).
+MODELLED = tuple(v for v in Vehicle if v is not Vehicle.GENERIC)
+"""The vehicles the flight model has corners for."""
 
 _LABELS = {
     Vehicle.COPTER: "ArduCopter",
@@ -41,41 +36,39 @@ _LABELS = {
     Vehicle.ROVER: "ArduRover",
     Vehicle.PX4_MC: "PX4 multicopter",
     Vehicle.PX4_FW: "PX4 fixed-wing",
+    Vehicle.GENERIC: "a generic autopilot",
 }
+
+
+def vehicle_label(vehicle: Vehicle) -> str:
+    """A human name: "ArduCopter", "PX4 multicopter", ..."""
+    return _LABELS[vehicle]
+
+
+def is_px4(vehicle: Vehicle) -> bool:
+    return vehicle.firmware is Firmware.PX4
 
 
 def parse_vehicle(text: str) -> Vehicle:
     """The vehicle named ``text`` (``copter``, ``plane``, ``rover``, ``px4-mc``, ``px4-fw``).
 
     Raises:
-        ValueError: an unknown name; the message lists the known ones.
+        ValueError: an unknown name, or one the flight model has no corners for; the message
+            lists the known ones.
     """
-    try:
-        return Vehicle(text.strip().lower())
-    except ValueError:
-        names = ", ".join(v.value for v in Vehicle)
-        raise ValueError(f"unknown vehicle {text!r}; choose one of {names}") from None
-
-
-# HEARTBEAT.autopilot (MAV_AUTOPILOT) and HEARTBEAT.type (MAV_TYPE) values, common.xml.
-_AUTOPILOT_ARDUPILOT = 3
-_AUTOPILOT_PX4 = 12
-_FIXED_WING_TYPES = frozenset({1, 16, 19, 20, 21, 22, 23, 24, 25})  # FIXED_WING, FLAPPING_WING, VTOL_*
-_ROVER_TYPES = frozenset({10, 11})  # GROUND_ROVER, SURFACE_BOAT
+    vehicle = Vehicle.parse(text)  # raises ValueError naming the known vehicles
+    if vehicle not in MODELLED:
+        names = ", ".join(v.value for v in MODELLED)
+        raise ValueError(f"no flight model for vehicle {text!r}; choose one of {names}")
+    return vehicle
 
 
 def vehicle_from_heartbeat(autopilot: int, mav_type: int) -> Vehicle | None:
     """The vehicle a HEARTBEAT describes, or None for an autopilot the model does not know.
 
-    A VTOL counts as its fixed-wing self (the wider turns)."""
-    fixed_wing = mav_type in _FIXED_WING_TYPES
-    if autopilot == _AUTOPILOT_PX4:
-        return Vehicle.PX4_FW if fixed_wing else Vehicle.PX4_MC
-    if autopilot == _AUTOPILOT_ARDUPILOT:
-        if fixed_wing:
-            return Vehicle.PLANE
-        return Vehicle.ROVER if mav_type in _ROVER_TYPES else Vehicle.COPTER
-    return None
+    A VTOL counts as its fixed-wing self (the wider turns: ``Vehicle.from_heartbeat``)."""
+    vehicle = Vehicle.from_heartbeat(autopilot, mav_type)
+    return vehicle if vehicle in MODELLED else None
 
 
 @dataclass(frozen=True, slots=True)

@@ -32,7 +32,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from ..errors import LinkTimeout
-from ..flight import DEFAULTS, Vehicle, VehicleParams, alias_names, vehicle_from_heartbeat
+from ..flight import DEFAULTS, Vehicle, VehicleParams, alias_names, vehicle_from_heartbeat, vehicle_label
 from .client import MissionClient
 from .messages import Message, OtherMessage
 from .wire_items import Flavour
@@ -214,5 +214,5 @@ def read_vehicle_params(
     reading = read_parameters(client, names, either=either, timeout_s=timeout_s, on_message=on_message)
     absent = [n for n in reading.missing if n not in aliases]
     if absent:
-        log.warning("%s has no %s: the firmware defaults are used for them", vehicle.label, ", ".join(absent))
+        log.warning("%s has no %s: the firmware defaults are used for them", vehicle_label(vehicle), ", ".join(absent))
     return VehicleParams.from_mapping(vehicle, reading.values, source="the vehicle")

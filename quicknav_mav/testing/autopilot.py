@@ -42,7 +42,6 @@ from dataclasses import replace
 
 from ..firmware import Target, Vehicle
 from ..firmware import model as firmware
-from ..flight.vehicles import Vehicle as FlightVehicle
 from ..mavlink.codec import ParseStats, mission_from_wire, mission_to_wire
 from ..mavlink.link import Clock, Link
 from ..mavlink.messages import (
@@ -211,9 +210,10 @@ class MockAutopilot:
         self._components = (
             (component_id, MAV_COMP_ID_MISSIONPLANNER) if self.flavour is Flavour.PX4 else (component_id,)
         )
-        known = {v.value for v in FlightVehicle}
-        flight_vehicle = FlightVehicle(self.vehicle.value) if self.vehicle.value in known else None
-        self.params = ParamServer(flight_vehicle, dict(parameters or {}))
+        # An autopilot the flight model does not know (GENERIC) has no parameters to serve.
+        self.params = ParamServer(
+            None if self.vehicle is Vehicle.GENERIC else self.vehicle, dict(parameters or {})
+        )
         """The vehicle's parameters, answered as its firmware answers PARAM_REQUEST_*."""
         self._next_heartbeat = clock.monotonic()
         self.streams = MissionCurrentStreams(self.vehicle, len(self.ports), clock.monotonic())

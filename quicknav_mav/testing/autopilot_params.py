@@ -26,7 +26,7 @@ import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from ..flight.vehicles import DEFAULTS, Vehicle
+from ..flight.vehicles import DEFAULTS, Vehicle, is_px4
 from ..mavlink.messages import Message, OtherMessage
 
 __all__ = ["PARAM_MESSAGES", "ParamServer", "parse_param_overrides"]
@@ -98,7 +98,7 @@ class ParamServer:
 
     @property
     def px4(self) -> bool:
-        return self.vehicle is not None and self.vehicle.is_px4
+        return self.vehicle is not None and is_px4(self.vehicle)
 
     def value(self, name: str) -> float | None:
         entry = self._table.get(name)

@@ -61,6 +61,18 @@ def test_without_the_flight_options_the_report_is_as_before(
     assert "flight model" not in out and "flown" not in out
 
 
+def test_a_generic_autopilot_has_no_flight_model_and_its_legs_stay_straight_lines(
+    work: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["convert", "example.plan", "--obstacles", "example-obstacles.yaml", "-o", "out.plan"]
+    assert main([*args, "--vehicle", "generic"]) == 0
+    out = capsys.readouterr().out
+    assert "flight model" not in out and "flown" not in out
+    assert main([*args, "--vehicle", "generic", "--params", "P.param"]) == 2
+    err = capsys.readouterr().err
+    assert "no flight model for vehicle 'generic'" in err and "Traceback" not in err, err
+
+
 def test_the_vehicle_is_told_from_the_parameter_file(work: Path, capsys: pytest.CaptureFixture[str]) -> None:
     args = ["convert", "example.plan", "--obstacles", "example-obstacles.yaml", "--clearance", "2"]
     assert main([*args, "--params", "px4-mc.params", "-o", "px4.plan"]) == 0

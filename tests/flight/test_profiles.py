@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from quicknav_mav.errors import ConfigError
 from quicknav_mav.flight import (
     DEFAULTS,
+    MODELLED,
     FixedWingProfile,
     PathPoint,
     Px4McProfile,
@@ -20,6 +21,7 @@ from quicknav_mav.flight import (
     flight_envelope,
     parse_vehicle,
     profile_of,
+    vehicle_from_heartbeat,
 )
 from quicknav_mav.flight.fixed_wing import turn_radius_m
 from quicknav_mav.geo.shapes import Box, Point2
@@ -28,7 +30,8 @@ from .kinematic_scurve import make_leg
 
 
 def test_every_vehicle_has_cited_defaults_and_a_profile() -> None:
-    for vehicle in Vehicle:
+    assert set(DEFAULTS) == set(MODELLED)
+    for vehicle in MODELLED:
         rows = DEFAULTS[vehicle]
         assert rows, vehicle
         for row in rows:
@@ -94,6 +97,11 @@ def test_parse_vehicle() -> None:
     assert parse_vehicle(" PX4-MC ") is Vehicle.PX4_MC
     with pytest.raises(ValueError, match="copter, plane, rover, px4-mc, px4-fw"):
         parse_vehicle("helicopter")
+    # The firmware model's GENERIC (neither ArduPilot nor PX4) has no corners to model.
+    with pytest.raises(ValueError, match="no flight model"):
+        parse_vehicle("generic")
+    assert vehicle_from_heartbeat(0, 2) is None
+    assert vehicle_from_heartbeat(12, 1) is Vehicle.PX4_FW
 
 
 @settings(max_examples=60, deadline=None)

@@ -107,7 +107,7 @@ def test_unreadable_files(tmp_path: Path) -> None:
     with pytest.raises(UserInputError, match="directory"):
         read_params(tmp_path)
     binary = tmp_path / "binary.param"
-    binary.write_bytes(b"\xff\xfe\x00WPNAV")
+    binary.write_bytes(b"WPNAV\x80\x81,2\n")  # not UTF-8, and no byte order mark
     with pytest.raises(UserInputError, match="not UTF-8"):
         read_params(binary)
 
