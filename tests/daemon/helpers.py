@@ -14,10 +14,13 @@ from typing import Any
 from quicknav_mav.daemon.config import DaemonSettings
 from quicknav_mav.daemon.lifecycle import StopRequest
 from quicknav_mav.daemon.service import Daemon
+from quicknav_mav.firmware import Vehicle
+from quicknav_mav.flight import VehicleParams
 from quicknav_mav.mavlink.link import FakeClock, Link
 from quicknav_mav.mavlink.link_memory import memory_link_pair
 from quicknav_mav.mission.model import Frame, Mission, MissionItem, MissionType
 from quicknav_mav.mission.obstacles import ObstacleSet, ObstacleSpec, PointShape
+from quicknav_mav.rewriting.flyable import FlightOptions, rewrite_flyable
 from quicknav_mav.testing.autopilot import MockAutopilot
 from quicknav_mav.testing.autopilot_runner import drive_on_fake_clock
 
@@ -109,6 +112,14 @@ def fake_rig(
         driver.stop()
         for link in (gcs, *ports, *(link for link, _ in pairs)):
             link.close()
+
+
+def daemon_rewrite(mission: Mission, flavour: str, obstacles: ObstacleSet = OBSTACLES, **options: Any) -> Mission:
+    """What the daemon's default flight model plans for ``mission`` against the mock of
+    ``flavour``: the rewrite for the path its vehicle (Copter or PX4 multicopter) flies with the
+    firmware defaults the mock serves."""
+    params = VehicleParams(Vehicle.default_for(flavour))
+    return rewrite_flyable(mission, obstacles, flight=FlightOptions(params=params), **options).mission
 
 
 def inserted_points(before: Mission, after: Mission) -> int:

@@ -23,12 +23,11 @@ from quicknav_mav.mavlink.link import FakeClock
 from quicknav_mav.mavlink.verify import VerifyPolicy, compare_missions
 from quicknav_mav.mavlink.wire_items import Flavour
 from quicknav_mav.mission.model import FlightPlan
-from quicknav_mav.rewrite import rewrite_mission
 from quicknav_mav.testing.autopilot import MockAutopilot
 
 from ..mavlink.test_autopilot_cli import free_udp_port
 from ..processes import vehicle_list
-from .helpers import OBSTACLES, at, line_mission
+from .helpers import OBSTACLES, at, daemon_rewrite, line_mission
 
 CLI = [sys.executable, "-m", "quicknav_mav"]
 ORIGINAL = line_mission((0, 0), (200, 0), (200, 50), (0, 50), (0, 150), (50, 150))
@@ -77,7 +76,8 @@ def test_a_daemon_killed_mid_upload_is_completed_by_the_next_run(
     events = [json.loads(line) for line in second.stderr.splitlines() if line.startswith("{")]
     journal = [e for e in events if e.get("event") == "journal"]
     assert journal, second.stderr[-3000:]
-    expected = MockAutopilot([], FakeClock(), flavour=flavour).kept(rewrite_mission(ORIGINAL, OBSTACLES).mission)
+    # The next run plans the original again, for the path the vehicle flies (the mock's defaults).
+    expected = MockAutopilot([], FakeClock(), flavour=flavour).kept(daemon_rewrite(ORIGINAL, flavour))
     on_vehicle = vehicle_list(port)
     assert not compare_missions(expected, on_vehicle, VerifyPolicy.for_flavour(Flavour(flavour)))
     assert not (state / JOURNAL_NAME).exists()

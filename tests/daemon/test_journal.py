@@ -23,7 +23,7 @@ from quicknav_mav.mavlink.wire_items import Flavour
 from quicknav_mav.mission.model import Mission, MissionItem
 from quicknav_mav.rewrite import rewrite_mission
 
-from .helpers import CROSSING, OBSTACLES, OTHER_CROSSING, fake_rig, line_mission
+from .helpers import CROSSING, OBSTACLES, OTHER_CROSSING, daemon_rewrite, fake_rig, line_mission
 
 CRITICAL, WARNING = 2, 4
 POLICY = VerifyPolicy.for_flavour(Flavour.ARDUPILOT)
@@ -125,7 +125,9 @@ def test_a_cut_ardupilot_upload_is_completed_and_the_ground_station_told(k: int,
         assert daemon.run() == 0
         on_vehicle = rig.mock.mission()
         texts = [(t.severity, t.text) for t in daemon.stats.texts]
-    assert [i.wire_fields() for i in on_vehicle.items] == [i.wire_fields() for i in rig.mock.kept(REWRITE).items]
+    # The original is planned again, for the path the vehicle flies (the mock's Copter defaults).
+    planned = rig.mock.kept(daemon_rewrite(ORIGINAL, "ardupilot", clearance_m=0.0))
+    assert [i.wire_fields() for i in on_vehicle.items] == [i.wire_fields() for i in planned.items]
     assert (CRITICAL, "QuickNav: half-uploaded mission; fixing") in texts
     assert UploadJournal(tmp_path).pending() is None
 
