@@ -14,8 +14,9 @@ from quicknav_mav.mavlink.messages import Heartbeat, OtherMessage
 from quicknav_mav.mavlink.params import decode_param_value, read_parameters, read_vehicle_params
 from quicknav_mav.mavlink.wire_items import Flavour
 from quicknav_mav.testing.autopilot_params import ParamServer, parse_param_overrides
+from quicknav_mav.testing.faults import Faults, FaultyLink
 
-from .conftest import LinkRig
+from .conftest import LinkRig, make_rig
 
 
 def _client(rig: LinkRig) -> MissionClient:
@@ -141,3 +142,25 @@ def test_the_vehicle_type_comes_from_the_heartbeat(link_pair: LinkRig) -> None:
     link_pair.autopilot(flavour="px4", parameters={"NAV_ACC_RAD": 4})
     params = read_vehicle_params(_client(link_pair), timeout_s=link_pair.timeouts(fake=1.0, udp=1.0))
     assert params is not None and params.vehicle is Vehicle.PX4_MC and params.value("NAV_ACC_RAD") == 4.0
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_lost_duplicated_and_reordered_answers_are_asked_for_again(seed: int) -> None:
+    """Over a link that drops a third of the frames each way (and duplicates and reorders
+    some), the reader asks again for what did not come back and ends with every value the
+    vehicle has, never a wrong one."""
+    rig = make_rig("memory")
+    try:
+        rig.autopilot(flavour="ardupilot", vehicle=Vehicle.COPTER, parameters={"WPNAV_RADIUS": 350})
+        messy = Faults(drop=0.3, duplicate=0.1, reorder=0.1)
+        faulty = FaultyLink(rig.ground, rig.clock, outbound=messy, inbound=messy, seed=seed)
+        client = MissionClient(faulty, rig.clock, heartbeat_timeout_s=10.0)
+        names = [row.name for row in DEFAULTS[Vehicle.COPTER]]
+        reading = read_parameters(client, names, timeout_s=1.0, attempts=8)
+        assert faulty.outbound.dropped + faulty.inbound.dropped > 0  # the faults hit
+        assert reading.missing == ()
+        expected = {row.name: row.value for row in DEFAULTS[Vehicle.COPTER]} | {"WPNAV_RADIUS": 350.0}
+        assert reading.values == {name: pytest.approx(value) for name, value in expected.items()}
+        assert reading.requests > len(names)  # lost ones were asked for again
+    finally:
+        rig.close()
