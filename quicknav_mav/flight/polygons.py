@@ -236,10 +236,49 @@ def _box_clip(ring: Sequence[tuple[float, float]], box: Box) -> ConvexPolygon | 
     return piece
 
 
+def _ties(box: Box) -> tuple[tuple[float, float, float], ...]:
+    """The lines (nx, ny, c: nx * x + ny * y = c) where two of the box's four edge distances
+    are equal: its two midlines and the four lines through its corners at 45 degrees. Between
+    them the depth is linear, so its maximum over a convex piece lies on a piece's vertex, on
+    one of these lines, or where three distances meet."""
+    return (
+        (1.0, 0.0, (box.xmin + box.xmax) / 2),  # x - xmin = xmax - x
+        (0.0, 1.0, (box.ymin + box.ymax) / 2),  # y - ymin = ymax - y
+        (1.0, -1.0, box.xmin - box.ymin),  # x - xmin = y - ymin
+        (1.0, 1.0, box.xmin + box.ymax),  # x - xmin = ymax - y
+        (1.0, 1.0, box.xmax + box.ymin),  # xmax - x = y - ymin
+        (1.0, -1.0, box.xmax - box.ymax),  # xmax - x = ymax - y
+    )
+
+
+def _max_depth(ring: Sequence[tuple[float, float]], box: Box) -> float:
+    """How deep the deepest point of a convex piece lying inside the box is (a segment when
+    ``ring`` has two points): exact, from its vertices, its edges' crossings of the lines where
+    the depth bends, and the points where three edge distances meet."""
+    candidates = list(ring)
+    edges = [(ring[0], ring[1])] if len(ring) == 2 else list(zip(ring, (*ring[1:], ring[0]), strict=True))
+    ties = _ties(box)
+    for a, b in edges:
+        for nx, ny, c in ties:
+            fa = nx * a[0] + ny * a[1] - c
+            fb = nx * b[0] + ny * b[1] - c
+            if (fa < 0) != (fb < 0) and fa != fb:
+                t = fa / (fa - fb)
+                candidates.append((a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])))
+    if len(ring) >= 3:
+        half = min(box.xmax - box.xmin, box.ymax - box.ymin) / 2
+        cy = (box.ymin + box.ymax) / 2
+        cx = (box.xmin + box.xmax) / 2
+        # The ends of the box's medial axis (three distances equal) and its centre.
+        for q in ((box.xmin + half, cy), (box.xmax - half, cy), (cx, box.ymin + half), (cx, box.ymax - half)):
+            if _contains(ring, q, 0.0):
+                candidates.append(q)
+    return max(0.0, max(_depth(p, box) for p in candidates))
+
+
 def signed_box_distance(ring: Sequence[tuple[float, float]], box: Box) -> float:
     """The distance from a convex ring to a box, metres; negative when it enters the box: minus
-    how deep its deepest point lies inside (the deepest point of the overlap, a convex piece,
-    is one of its vertices or, when the ring covers it, the box's centre)."""
+    how deep its deepest point lies inside."""
     gap = box_distance(ring, box)
     if gap > 0:
         return gap
@@ -249,15 +288,28 @@ def signed_box_distance(ring: Sequence[tuple[float, float]], box: Box) -> float:
     inside = _box_clip(ring, box)
     if inside is None:
         return 0.0
-    candidates = list(inside.ring)
-    if len(inside.ring) >= 3:
-        candidates.append(
-            (
-                sum(x for x, _ in inside.ring) / len(inside.ring),
-                sum(y for _, y in inside.ring) / len(inside.ring),
-            )
-        )
-    return -max(0.0, max(_depth(p, box) for p in candidates))
+    return -_max_depth(inside.ring, box)
+
+
+def _clip_segment(
+    a: tuple[float, float], b: tuple[float, float], box: Box
+) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """The part of segment a-b inside the closed box (Liang-Barsky), or None."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    t0, t1 = 0.0, 1.0
+    for p, q in ((-dx, a[0] - box.xmin), (dx, box.xmax - a[0]), (-dy, a[1] - box.ymin), (dy, box.ymax - a[1])):
+        if p == 0:
+            if q < 0:
+                return None
+            continue
+        r = q / p
+        if p < 0:
+            t0 = max(t0, r)
+        else:
+            t1 = min(t1, r)
+        if t0 > t1:
+            return None
+    return (a[0] + t0 * dx, a[1] + t0 * dy), (a[0] + t1 * dx, a[1] + t1 * dy)
 
 
 def signed_segment_box_distance(a: tuple[float, float], b: tuple[float, float], box: Box) -> float:
@@ -265,13 +317,7 @@ def signed_segment_box_distance(a: tuple[float, float], b: tuple[float, float], 
     gap = segment_box_distance(a, b, box)
     if gap > 0:
         return gap
-    inside = _box_clip((a, b), box)
+    inside = _clip_segment(a, b, box)
     if inside is None:
         return 0.0
-    ends = inside.ring
-    # The depth along a segment is concave and piecewise linear: sample its inside part.
-    samples = [
-        (ends[0][0] + (ends[-1][0] - ends[0][0]) * k / 16, ends[0][1] + (ends[-1][1] - ends[0][1]) * k / 16)
-        for k in range(17)
-    ]
-    return -max(0.0, max(_depth(p, box) for p in samples))
+    return -_max_depth(inside, box)

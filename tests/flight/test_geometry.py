@@ -8,7 +8,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quicknav_mav.flight.polygons import ConvexPolygon, segment_box_distance
+from quicknav_mav.flight.polygons import (
+    ConvexPolygon,
+    segment_box_distance,
+    signed_box_distance,
+    signed_segment_box_distance,
+)
 from quicknav_mav.flight.turns import turn_at
 from quicknav_mav.geo.shapes import Box, Point2
 
@@ -154,3 +159,46 @@ def test_turn_geometry_sides_and_angles() -> None:
     back = turn_at(Point2(0, 0), Point2(10, 0), Point2(0, 0))
     assert back is not None and back.turn_rad == pytest.approx(math.pi)
     assert turn_at(Point2(0, 0), Point2(0, 0), Point2(1, 0)) is None
+
+
+def _sampled_depth(samples: list, box: Box) -> float:
+    return max(
+        (min(x - box.xmin, box.xmax - x, y - box.ymin, box.ymax - y) for x, y in samples), default=-math.inf
+    )
+
+
+@settings(max_examples=150, deadline=None)
+@given(a=st.tuples(coord, coord), b=st.tuples(coord, coord), cx=coord, cy=coord, w=st.floats(0.1, 40), h=st.floats(0.1, 40))
+def test_signed_segment_distance_is_minus_the_deepest_sampled_point(a, b, cx, cy, w, h) -> None:
+    """A leg straight through a zone is reported as deep as it goes (once it came out as -0:
+    as if it only touched the zone, which a clearance of 0 would have passed)."""
+    box = Box(cx, cy, cx + w, cy + h)
+    found = signed_segment_box_distance(a, b, box)
+    samples = [(a[0] + (b[0] - a[0]) * k / 4000, a[1] + (b[1] - a[1]) * k / 4000) for k in range(4001)]
+    depth = _sampled_depth(samples, box)
+    if depth > 1e-6:  # the segment enters the box
+        assert found <= -depth + 1e-9  # never shallower than a point on it
+        assert found >= -depth - 0.05  # and no deeper than the samples, within their spacing
+    if found > 0:
+        assert depth <= 0
+
+
+@settings(max_examples=80, deadline=None)
+@given(pts=points, cx=coord, cy=coord, w=st.floats(0.1, 40), h=st.floats(0.1, 40))
+def test_signed_polygon_distance_is_minus_the_deepest_sampled_point(pts, cx, cy, w, h) -> None:
+    poly = ConvexPolygon.hull_of(pts)
+    box = Box(cx, cy, cx + w, cy + h)
+    found = signed_box_distance(poly.ring, box)
+    ring = poly.ring
+    xs, ys = [x for x, _ in ring], [y for _, y in ring]
+    grid = [
+        (min(xs) + (max(xs) - min(xs)) * i / 60, min(ys) + (max(ys) - min(ys)) * j / 60)
+        for i in range(61)
+        for j in range(61)
+    ]
+    samples = [p for p in grid if poly.contains(Point2(*p), 1e-9)] + list(ring)
+    depth = _sampled_depth(samples, box)
+    if depth > 1e-6:
+        assert found <= -depth + 1e-9
+        spacing = math.hypot(max(xs) - min(xs), max(ys) - min(ys)) / 60
+        assert found >= -depth - spacing - 1e-9
