@@ -24,8 +24,24 @@ def report_lines(out: str) -> list[str]:
     source) and its lengths (on PX4 the first leg starts at the vehicle's own home)."""
     lines = out.splitlines()
     warnings = [line for line in lines if line.startswith("  warning [")]
-    legs = [line.rsplit(maxsplit=2)[0] for line in lines if line.startswith(("  1 ", "  3 ", "  7 ", "  8 "))]
+    legs = [_without_numbers(line) for line in lines if line.startswith(("  1 ", "  3 ", "  7 ", "  8 "))]
     return warnings + legs
+
+
+def _without_numbers(row: str) -> str:
+    """A leg row up to its new seqs: its lengths and flown clearance (and the lever) dropped."""
+    words = row.split()
+    while words and (words[-1] in ("grow", "hold", "radius", "none") or _number(words[-1])):
+        words.pop()
+    return " ".join(words)
+
+
+def _number(word: str) -> bool:
+    try:
+        float(word.replace(",", ""))
+    except ValueError:
+        return False
+    return True
 
 
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
@@ -34,7 +50,10 @@ def test_rewrite_prints_the_legs_and_warnings_convert_prints(flavour: str, tmp_p
     source = tmp_path / "example.waypoints"
     assert main(["convert", str(PLAN), "-o", str(source)]) == 0
     capsys.readouterr()
-    assert main(["convert", str(source), "--obstacles", str(OBSTACLES), "--clearance", "2"]) == 0
+    # rewrite --connect plans for the path the vehicle flies, with the parameters the mock serves
+    # (its firmware's defaults): convert is told the same vehicle.
+    vehicle = "copter" if flavour == "ardupilot" else "px4-mc"
+    assert main(["convert", str(source), "--obstacles", str(OBSTACLES), "--clearance", "2", "--vehicle", vehicle]) == 0
     converted = report_lines(capsys.readouterr().out)
     assert any("warning [camera-distance]" in line for line in converted) and len(converted) >= 5
 
