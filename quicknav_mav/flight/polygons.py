@@ -73,28 +73,8 @@ def _point_box(p: tuple[float, float], box: Box) -> float:
 
 
 def _segment_meets_box(a: tuple[float, float], b: tuple[float, float], box: Box) -> bool:
-    """True when segment a-b touches the closed box (Liang-Barsky clipping)."""
-    t0, t1 = 0.0, 1.0
-    dx = b[0] - a[0]
-    dy = b[1] - a[1]
-    for p, q in (
-        (-dx, a[0] - box.xmin),
-        (dx, box.xmax - a[0]),
-        (-dy, a[1] - box.ymin),
-        (dy, box.ymax - a[1]),
-    ):
-        if p == 0.0:
-            if q < 0.0:
-                return False
-            continue
-        t = q / p
-        if p < 0.0:
-            t0 = max(t0, t)
-        else:
-            t1 = min(t1, t)
-        if t0 > t1:
-            return False
-    return True
+    """True when segment a-b touches the closed box."""
+    return _clip_segment(a, b, box) is not None
 
 
 def segment_box_distance(a: tuple[float, float], b: tuple[float, float], box: Box) -> float:
