@@ -192,3 +192,36 @@ def test_policy_error_refuses_naming_the_leg() -> None:
         rewrite_flyable(plan, obstacles, flight=FlightOptions(params=plane, policy="error"), clearance_m=2.0)
     warned = rewrite_flyable(plan, obstacles, flight=FlightOptions(params=plane), clearance_m=2.0)
     assert warned.flight is not None and warned.flight.violations > 0
+
+
+def test_a_blocked_leg_through_a_zone_is_flown_as_deep_as_it_goes_never_as_touching_it() -> None:
+    """The leg from home to a positioned takeoff is not rewritten (blocked) and runs through the
+    middle of a 16 m box: its flown clearance is minus the depth it reaches, 8 m, so even a
+    clearance of 0 warns about it (measured as merely touching the zone, -0, it once passed as
+    clear)."""
+    from quicknav_mav.mission.model import Mission
+    from quicknav_mav.mission.obstacles import ObstacleSet, ObstacleSpec, PointShape
+    from tests.rewrite.flying import FRAME, HOME
+    from tests.rewrite.rows import home_item, wp
+
+    mission = Mission(
+        home=home_item(*HOME),
+        items=(
+            wp(*FRAME.to_geodetic(-134.9, 141.3), 10.0, command=22),  # NAV_TAKEOFF, 195 m north-west
+            wp(*FRAME.to_geodetic(-149.4, 140.9), 10.0),
+        ),
+    )
+    zone = ObstacleSpec(id="in-the-way", shape=PointShape(*FRAME.to_geodetic(-67.436, 70.673)), half_size_m=8.0)
+    params = VehicleParams(Vehicle.COPTER)
+    result = rewrite_flyable(
+        mission, ObstacleSet(obstacles=(zone,)), flight=FlightOptions(params=params), clearance_m=0.0
+    )
+    assert result.flight is not None
+    (into,) = [
+        (o, f) for o, f in zip(result.legs, result.flight.legs, strict=True) if (o.from_seq, o.to_seq) == (0, 1)
+    ]
+    outcome, flown = into
+    assert outcome.status is LegStatus.BLOCKED
+    assert flown is not None and not flown.ok and flown.zone_id == "in-the-way"
+    assert flown.min_clearance_m == pytest.approx(-8.0, abs=0.05)  # through the middle
+    assert any(w.code == "flown-clearance" and "leg 0 -> 1" in w.message for w in result.warnings)
