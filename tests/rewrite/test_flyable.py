@@ -15,10 +15,13 @@ from hypothesis import strategies as st
 from quicknav_mav.errors import FlightClearanceError
 from quicknav_mav.flight import Vehicle, VehicleParams
 from quicknav_mav.formats import read_flight_plan, read_obstacles
+from quicknav_mav.mission.model import Mission
+from quicknav_mav.mission.obstacles import ObstacleSet, ObstacleSpec, PointShape
 from quicknav_mav.rewrite import rewrite_mission
 from quicknav_mav.rewriting.flyable import FlightOptions, rewrite_flyable
 from quicknav_mav.rewriting.result import LegStatus
-from tests.rewrite.flying import box_distance, chains, envelope_clearance, fly, scene, scenes
+from tests.rewrite.flying import FRAME, HOME, box_distance, chains, envelope_clearance, fly, scene, scenes
+from tests.rewrite.rows import home_item, wp
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 TOL_M = 1e-6
@@ -199,11 +202,6 @@ def test_a_blocked_leg_through_a_zone_is_flown_as_deep_as_it_goes_never_as_touch
     middle of a 16 m box: its flown clearance is minus the depth it reaches, 8 m, so even a
     clearance of 0 warns about it (measured as merely touching the zone, -0, it once passed as
     clear)."""
-    from quicknav_mav.mission.model import Mission
-    from quicknav_mav.mission.obstacles import ObstacleSet, ObstacleSpec, PointShape
-    from tests.rewrite.flying import FRAME, HOME
-    from tests.rewrite.rows import home_item, wp
-
     mission = Mission(
         home=home_item(*HOME),
         items=(
