@@ -24,6 +24,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from datetime import UTC, datetime
+from functools import partial
 from typing import Any
 
 from ..errors import (
@@ -48,9 +49,11 @@ from ..mission.nearby import Area
 from ..mission.obstacles import ObstacleSet
 from ..rewrite import RewriteResult, rewrite_mission
 from ..rewriting.current_item import resume_at
+from ..rewriting.flyable import rewrite_flyable
 from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
 from .config import DEFAULT_FENCE_POLICY, DaemonSettings, fence_required
 from .fence import VehicleFence, breach_of, fence_rule_for
+from .flight import VehicleFlight
 from .hashing import mission_hash, plan_hash
 from .journal import PendingUpload, UploadJournal
 from .lifecycle import GuardLink, StopRequest
@@ -62,6 +65,7 @@ from .notify import (
     fence_breach_text,
     fence_unreadable_text,
     fence_warning_text,
+    flight_text,
     home_unknown_text,
     rewritten_text,
     summary,
@@ -127,6 +131,11 @@ class CheckRunner:
         """The vehicle's fence on this connection (read with every new list and every alarm)."""
         self._last_read: tuple[str, Mission | None] | None = None
         self._fence_refused = False
+        clock = client.clock
+        self.flight = VehicleFlight(
+            settings, client, lambda message: watcher.observe(message, clock.monotonic())
+        )
+        """The flight model's parameters, read from the vehicle once on this connection."""
 
     def run(self, check: Check) -> CheckReport:
         """Download, compare and, for a new list, rewrite and upload it.
@@ -218,16 +227,22 @@ class CheckRunner:
             # How its jumps and takeoffs are read: ArduPilot's, or both readings when not ArduPilot.
             "autopilot": ARDUPILOT if self.client.flavour is Flavour.ARDUPILOT else None,
         }
+        flight = self.flight.options()
+        rewrite: Callable[..., RewriteResult] = (
+            rewrite_mission if flight is None else partial(rewrite_flyable, flight=flight)
+        )
         sources = self.sources
         if sources is None or not sources.paths:
-            return rewrite_mission(mission, own, **options)
+            return rewrite(mission, own, **options)
         sources.at = datetime.now(UTC)  # the edge reads the wall clock: geozones active now
 
         def fetch(area: Area, duration_s: float) -> ObstacleSet:
             found = sources.fetch(area, duration_s)
             return found.merged_with(own) if own.obstacles else found
 
-        near = rewrite_near(mission, fetch, margin_m=self.settings.clearance + NEAR_MARGIN_M, **options)
+        near = rewrite_near(
+            mission, fetch, margin_m=self.settings.clearance + NEAR_MARGIN_M, rewrite=rewrite, **options
+        )
         for line in sources.summaries:
             log.info(
                 "%s", line.line(), extra={"event": "obstacles_read", "path": line.path, "kept": line.kept}
@@ -290,7 +305,7 @@ class CheckRunner:
                 ", ".join(map(str, rtls)) or "none",
                 extra={"event": "home_unknown", "unchecked_items": gaps, "rtl_items": rtls},
             )
-        for text in (unchecked, blocked_text(result), fence_warning_text(result)):
+        for text in (unchecked, blocked_text(result), fence_warning_text(result), flight_text(result)):
             if text is not None:
                 self.send_text(text)
         points, added = summary(result)
