@@ -22,19 +22,28 @@ import math
 
 from .shapes import PLAN_EPS_M
 
-__all__ = ["dist_point_segment", "hits_box", "intercepted_half_diagonals"]
+__all__ = ["box_interval", "dist_point_segment", "hits_box", "intercepted_half_diagonals"]
 
 BoxTuple = tuple[float, float, float, float]
 
 
 def hits_box(ax: float, ay: float, bx: float, by: float, box: BoxTuple, eps: float = PLAN_EPS_M) -> bool:
     """True when segment a-b meets the open box shrunk by ``eps`` metres (Liang-Barsky)."""
+    return box_interval(ax, ay, bx, by, box, eps) is not None
+
+
+def box_interval(
+    ax: float, ay: float, bx: float, by: float, box: BoxTuple, eps: float = PLAN_EPS_M
+) -> tuple[float, float] | None:
+    """The part of segment a-b (t in [0, 1]) inside the open box shrunk by ``eps`` metres, as
+    (t0, t1), or None when it stays out (Liang-Barsky). A segment of no length inside the box is
+    inside over the whole of [0, 1]."""
     xmin = box[0] + eps
     xmax = box[2] - eps
     ymin = box[1] + eps
     ymax = box[3] - eps
     if xmin >= xmax or ymin >= ymax:
-        return False
+        return None
     dx = bx - ax
     dy = by - ay
     # Each axis allows an open parameter interval (lo, hi); the segment is t in [0, 1].
@@ -42,7 +51,7 @@ def hits_box(ax: float, ay: float, bx: float, by: float, box: BoxTuple, eps: flo
     hi = math.inf
     if dx == 0.0:
         if not xmin < ax < xmax:
-            return False
+            return None
     else:
         t1 = (xmin - ax) / dx
         t2 = (xmax - ax) / dx
@@ -52,7 +61,7 @@ def hits_box(ax: float, ay: float, bx: float, by: float, box: BoxTuple, eps: flo
         hi = t2
     if dy == 0.0:
         if not ymin < ay < ymax:
-            return False
+            return None
     else:
         t1 = (ymin - ay) / dy
         t2 = (ymax - ay) / dy
@@ -62,7 +71,9 @@ def hits_box(ax: float, ay: float, bx: float, by: float, box: BoxTuple, eps: flo
             lo = t1
         if t2 < hi:
             hi = t2
-    return lo < hi and lo < 1.0 and hi > 0.0
+    if lo < hi and lo < 1.0 and hi > 0.0:
+        return max(lo, 0.0), min(hi, 1.0)
+    return None
 
 
 def intercepted_half_diagonals(ax: float, ay: float, bx: float, by: float, box: BoxTuple) -> list[int]:

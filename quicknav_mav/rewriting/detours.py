@@ -85,6 +85,8 @@ def plan_detours(
             continue
         if isinstance(slot, Refusal) and not taken:
             slot = insertion_slot(mission, leg, legs)  # the same refusal, naming the other legs
+        if planning.through_end_zone is not None:
+            slot = Refusal("climb-crosses", planning.through_end_zone)
         ids = planning.detection.detected
         if isinstance(slot, Refusal):
             warnings.append(

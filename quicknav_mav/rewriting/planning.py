@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_left
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..errors import WaypointInObstacleError
 from ..geo import LegPlan, Obstacle, Planner, Point2, make_planner
 from ..geo.boxes import GridIndex
 from ..geo.check import segment_enters_box
+from ..geo.segment import box_interval
 from ..geo.shapes import PLAN_EPS_M
 from ..mission.legs import Leg
 from ..mission.model import HOME_SEQ, Mission
@@ -113,6 +114,18 @@ class PlannerPool:
             )
         return self._pool[key]
 
+    def dips_into(self, index: int, a: Point2, b: Point2, alt_a: float, alt_b: float) -> bool:
+        """True when the straight climb or descent from a (at ``alt_a``) to b (at ``alt_b``,
+        metres above home) is inside zone ``index`` (grown by the clearance) at or below its
+        top somewhere: the altitude is linear along the leg, so the lowest point inside the
+        zone is where the leg enters or leaves it."""
+        interval = box_interval(a.x, a.y, b.x, b.y, self._grown[index].as_tuple())
+        if interval is None:
+            return False
+        height = self.zones[index].height_m
+        lowest = min(alt_a + t * (alt_b - alt_a) for t in interval)
+        return height is None or lowest <= height
+
     def containing(self, point: Point2) -> tuple[int, ...]:
         """Indices of the zones (grown by the clearance) whose interior holds ``point``.
 
@@ -142,10 +155,13 @@ class LegPlanning:
     altitude_m: float | None
     warnings: tuple[RewriteWarning, ...]
     touching: bool = False
+    through_end_zone: str | None = None
+    """Why the leg cannot be planned round: its climb or descent passes below the top of a zone
+    one of its ends flies above (a detour cannot start or end inside a zone's footprint)."""
 
     @property
     def blocked(self) -> bool:
-        return bool(self.detection.inserted)
+        return bool(self.detection.inserted) or self.through_end_zone is not None
 
 
 def plan_leg(
@@ -209,7 +225,29 @@ def plan_leg(
             )
         )
     skip = frozenset(excluded)
+    # The zones an end flies above, checked in 3D: a climb or descent through one of them below
+    # its top cannot be planned round (the detour would start or end inside it): blocked.
+    through = (
+        ()
+        if alt_start is None or alt_goal is None
+        else tuple(
+            pool.zones[i].id
+            for i in sorted(excluded)
+            if blocks(pool.zones[i].height_m, altitude) and pool.dips_into(i, start, goal, alt_start, alt_goal)
+        )
+    )
     detector = pool.get(pool.rank(altitude), skip, detour=False)
+    if through:
+        found = detector.plan_leg(start, goal).detected if detector is not None else ()
+        detection = replace(_straight(start, goal), detected=tuple(dict.fromkeys((*through, *found))))
+        reason = (
+            f"its climb or descent passes through the zone of obstacle(s) {', '.join(through)} below the top, "
+            "at an end that flies above them, where no detour can start or end; raise the lower end above "
+            "them or move the item out of their zone"
+        )
+        # The leg is named as crossing them: no "not checked" note besides.
+        kept = tuple(w for w in warnings if not (w.code == "climbs-over" and set(w.obstacle_ids) <= set(through)))
+        return LegPlanning(detection, None, altitude, kept, through_end_zone=reason)
     if detector is None:  # nothing tall enough here: no planner needed
         return LegPlanning(_straight(start, goal), None, altitude, tuple(warnings))
     detection = detector.plan_leg(start, goal)

@@ -29,7 +29,9 @@ from tests.rewrite.rows import do, home_item, wp
 HOSTILE = Path(__file__).resolve().parents[1] / "data" / "hostile"
 HOME = (-35.363261, 149.165230)
 FRAME = LocalFrame(*HOME)
-_NAMING = ("jump-not-rewritten", "shared-destination", "rtl-crosses", "block-crosses", "takeoff-crosses")
+_NAMING = (
+    "jump-not-rewritten", "shared-destination", "rtl-crosses", "block-crosses", "takeoff-crosses", "climb-crosses",
+)  # fmt: skip
 
 
 # -- the independent side: what the simulated flight crosses, and whether the report names it --
@@ -284,6 +286,29 @@ _OLD_FAILURE = (
 )
 
 
+# Found against plan_leg before its 3D check: the takeoff ends above a 15 m mast's zone, and the
+# next leg descends through it to 10 m on PX4 (which flies to the takeoff's position): shown clear.
+_CLIMB_FAILURE = (
+    Mission(
+        home=MissionItem(command=16, frame=0, x=-35.363261, y=149.16523, z=584.0),
+        items=(
+            MissionItem(command=22, frame=3, x=-35.36325198670697, y=149.16523, z=20.0),
+            wp(-35.363261, 149.16523, 10.0),
+            wp(-35.363261, 149.16523, 10.0),
+            MissionItem(command=22, frame=3, x=-35.363261, y=149.16523, z=20.0),
+            do(177, 1, -1),
+        ),
+    ),
+    ObstacleSet(
+        obstacles=(
+            ObstacleSpec(id="o0", shape=PointShape(-35.36323396012085, 149.16523), half_size_m=3.0, height_m=15.0),
+        ),
+        safe_margin_m=1.0,
+    ),
+)
+
+
+@example(*_CLIMB_FAILURE, None, "quicknav")
 @example(*_OLD_FAILURE, 3, "quicknav")
 @example(*_OLD_FAILURE, None, "quicknav")
 @settings(

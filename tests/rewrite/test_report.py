@@ -85,6 +85,24 @@ def test_a_climb_over_an_obstacle_is_warned_not_rewritten() -> None:
     assert result.inserted_count == 0
 
 
+@pytest.mark.parametrize(("end_alt", "crosses"), [(25.0, False), (21.0, True)])
+def test_a_descent_into_the_zone_an_end_flies_above_is_blocked_and_named(end_alt: float, crosses: bool) -> None:
+    # Leg 1 -> 2 flies from 5 m up to end_alt over a 20 m roof 20 m wide (plus its margin): it
+    # enters the roof's zone at 90 % of its length. Rising to 25 m it is then at 23 m, above the
+    # top: only the "not planned round" note. Rising to 21 m it is at 19.4 m, inside the zone:
+    # blocked and named, never shown clear.
+    m = mission(MissionItem(command=22, frame=3, x=0.0, y=0.0, z=5.0), at(0, 200, 5.0), at(0, 400, end_alt))
+    result = rewrite_mission(m, obstacles(mast("roof", 0, 400, half=20.0, height=20.0)))
+    leg = next(leg for leg in result.legs if (leg.from_seq, leg.to_seq) == (2, 3))
+    warned = {w.code for w in result.warnings if w.seq == 3}
+    if crosses:
+        assert leg.status is LegStatus.BLOCKED and leg.detected == ("roof",)
+        assert warned == {"climb-crosses"} and "1 leg(s) left crossing" in format_report(result).splitlines()[0]
+    else:
+        assert leg.status is LegStatus.CLEAR and warned == {"climbs-over"}
+    assert result.inserted_count == 0
+
+
 def test_a_jump_landing_inside_a_leg_still_flies_straight_to_its_destination() -> None:
     # DO_JUMP (seq 6) lands on the DO_CHANGE_SPEED (seq 2) of the blocked leg 1 -> 3: the
     # detour goes before seq 2, so the jump's leg 5 -> 3 is flown as before.
