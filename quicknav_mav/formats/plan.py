@@ -17,8 +17,12 @@ What is read and written (see ``plan_items`` and ``plan_fence`` for the details)
 * DO_JUMP ``params[0]`` (and every other seq reference, ``mission.validate.seq_references``) is
   a ``doJumpId`` in the file: on reading it is resolved among the SimpleItems, as
   QGroundControl does, to the target's seq; on writing every SimpleItem gets doJumpId = its seq
-  and references are written as doJumpIds. A reference into a ComplexItem has no ``.plan`` form
-  (QGroundControl reports "Could not find doJumpId") and is refused.
+  and references are written as doJumpIds; so does every expanded item of a ComplexItem (its
+  doJumpIds are renumbered to its seqs, on reading and writing), so that the ids are unique
+  across the plan however many items were inserted before a survey. A reference into a
+  ComplexItem has no ``.plan`` form (QGroundControl reports "Could not find doJumpId": its loader,
+  ``MissionController::_loadJsonMissionFileV2``, looks among top-level SimpleItems only) and is
+  refused.
 * Every key the product does not know is kept and re-emitted: top-level keys and the unknown keys
   of ``mission``, ``geoFence`` and ``rallyPoints`` in ``PlanSettings.extras`` (the sections under
   the keys ``"mission"``, ``"geoFence"``, ``"rallyPoints"``), item keys in ``MissionItem.extras``.
@@ -63,7 +67,13 @@ from ..mission.model import (
 from ..mission.validate import is_opaque_placeholder, seq_references
 from .documents import load_json
 from .plan_fence import dump_fence, dump_rally, parse_fence, parse_rally
-from .plan_items import dump_simple_item, expand_block, parse_complex_item, parse_simple_item
+from .plan_items import (
+    dump_simple_item,
+    expand_block,
+    parse_complex_item,
+    parse_simple_item,
+    with_item_ids,
+)
 from .plan_json import JsonObject, Where, json_number, ordered_object
 
 __all__ = ["UNSET_KEY", "dump_plan", "parse_plan"]
@@ -146,6 +156,7 @@ def _parse_items(values: list[Any], where: Where, allow_unsupported: bool) -> Mi
             items.append(item)
             origin.append(index)
         elif kind == "ComplexItem":
+            obj = with_item_ids(obj, Mission.seq_of(len(items)))
             block, expanded = parse_complex_item(obj, len(blocks), at, allow_unsupported=allow_unsupported)
             blocks.append(block)
             items.extend(expanded)
@@ -315,7 +326,8 @@ def _dump_items(mission: Mission) -> list[Any]:
                     field="block",
                 )
             seen_blocks.add(run.block)
-            out.append(_check_block(mission, run, mission.blocks[run.block]))
+            obj = _check_block(mission, run, mission.blocks[run.block])
+            out.append(with_item_ids(obj, Mission.seq_of(run.start)))
             continue
         item = mission.items[run.start]
         seq = Mission.seq_of(run.start)

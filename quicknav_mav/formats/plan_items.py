@@ -15,8 +15,10 @@ Layer: adapters (formats). Standard library, ``errors`` and ``mission`` only; no
   kept exactly.
 * ComplexItem ``survey`` (versions 4, 5) and ``CorridorScan`` (version 2): their
   ``TransectStyleComplexItem.Items`` are read as ordinary items with ``block`` set, and the
-  ComplexItem JSON is kept verbatim in a ``ComplexBlock`` and re-emitted unchanged. Seq
-  references inside a block are kept raw (QGroundControl regenerates those items anyway).
+  ComplexItem JSON is kept verbatim in a ``ComplexBlock`` and re-emitted unchanged, except that
+  the doJumpIds of its items are their seqs (``with_item_ids``, on reading and on writing), as
+  QGroundControl writes them. Seq references inside a block are kept raw (QGroundControl
+  regenerates those items anyway).
 * Other ComplexItems (``StructureScan``, unknown types) have no expanded items: refused with
   UnsupportedItemError, or with ``allow_unsupported`` kept as an opaque block marked by one
   placeholder item (see ``mission.validate``).
@@ -50,6 +52,7 @@ __all__ = [
     "expand_block",
     "parse_complex_item",
     "parse_simple_item",
+    "with_item_ids",
 ]
 
 _SIMPLE_KEYS = frozenset({"type", "command", "frame", "autoContinue", "params", "doJumpId", "coordinate"})
@@ -149,6 +152,23 @@ def dump_simple_item(item: MissionItem, jump_id: int, params: list[float | None]
         }
     )
     return ordered_object(known, item.extras.to_dict())
+
+
+def with_item_ids(obj: Mapping[str, Any], first_seq: int) -> Any:
+    """``obj`` (a ComplexItem) with the doJumpId of each of its expanded items set to that item's
+    seq, counting from ``first_seq``: QGroundControl writes every item's doJumpId as its sequence
+    number (``MissionItem::save``), complex items' own included, so ids stay unique across the
+    plan after items were inserted before the block. Anything not shaped like a transect item
+    list is left as it is (the reader reports it)."""
+    transect = obj.get("TransectStyleComplexItem")
+    inner = transect.get("Items") if isinstance(transect, dict) else None
+    if not isinstance(inner, list):
+        return obj
+    renumbered = [
+        {**value, "doJumpId": first_seq + index} if isinstance(value, dict) else value
+        for index, value in enumerate(inner)
+    ]
+    return {**obj, "TransectStyleComplexItem": {**transect, "Items": renumbered}}
 
 
 def expand_block(obj: Mapping[str, Any], block: int, where: Where) -> list[MissionItem]:

@@ -25,7 +25,7 @@ from typing import Any
 
 from hypothesis import strategies as st
 
-from quicknav_mav.formats.plan_items import dump_simple_item
+from quicknav_mav.formats.plan_items import dump_simple_item, with_item_ids
 from quicknav_mav.mission.model import (
     ComplexBlock,
     Extras,
@@ -344,8 +344,12 @@ def _plan_mission(draw: st.DrawFn) -> Mission:
             y=draw(longitudes()),
             z=draw(st.one_of(st.none(), params())),
         )
-    # A block's JSON is kept verbatim, so its inner doJumpIds may be stale after the jumps were
-    # inserted before it; the model items do not depend on them.
+    # A block's inner doJumpIds are its items' seqs (as QGroundControl writes them and the
+    # reader renumbers them), also after the jumps were inserted before it.
+    for number, block in enumerate(blocks):
+        first = next(i for i, item in enumerate(final) if item.block == number) + 1
+        text = json.dumps(with_item_ids(json.loads(block.json_text), first))
+        blocks[number] = ComplexBlock(kind=block.kind, json_text=text)
     return Mission(items=tuple(final), home=home, blocks=tuple(blocks))
 
 
