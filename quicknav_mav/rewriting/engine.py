@@ -37,6 +37,7 @@ from ..mission.validate import validate_mission
 from .altitude import home_altitude, relative_alt_m
 from .altitude_choice import check_altitude_choice
 from .detours import plan_detours, violations
+from .far_obstacles import drop_far_obstacles
 from .fence_check import FENCE_POLICIES, FENCE_RULES, resolve_rule
 from .fence_detour import FencedDetour, detour_inside_fence
 from .fence_guard import FenceGuard, fence_only_frame, fence_zones_of, make_guard
@@ -256,8 +257,12 @@ def rewrite_mission(
         _frame_for(mission, vehicle_home) if legs.legs and (obstacles.obstacles or zones_of_fence) else None
     )
     fence_notes: list[RewriteWarning] = []
+    if frame is not None and obstacles.obstacles:
+        # A region's obstacle file reaches far beyond one mission: what cannot touch it goes.
+        obstacles, fence_notes = drop_far_obstacles(obstacles, frame, legs.legs, clearance_m)
     if frame is not None and not obstacles.obstacles:
-        frame, fence_notes = fence_only_frame(frame, legs.legs)
+        frame, notes_of_fence = fence_only_frame(frame, legs.legs)
+        fence_notes += notes_of_fence
     guard = make_guard(zones_of_fence, frame, home, settings)
     home_notes = flow_warnings(legs) if obstacles.obstacles or zones_of_fence else []
     if frame is None or not obstacles.obstacles:
@@ -291,7 +296,7 @@ def rewrite_mission(
         pool=PlannerPool(zones, planner=planner, clearance_m=clearance_m),
         home_amsl=home_alt.amsl_m,
         altitude=altitude,
-        warnings=list(home_notes),
+        warnings=fence_notes + list(home_notes),
         guard=guard,
         form=waypoint_form(target) if target is not None else None,
         home=home,

@@ -45,7 +45,7 @@ from ..mission.obstacles import (
 )
 from .result import SafeZone
 
-__all__ = ["safe_zones", "top_above_home_m"]
+__all__ = ["anchors_of", "safe_zones", "top_above_home_m"]
 
 
 def top_above_home_m(spec: ObstacleSpec, home_amsl_m: float | None) -> float | None:
@@ -59,7 +59,7 @@ def top_above_home_m(spec: ObstacleSpec, home_amsl_m: float | None) -> float | N
     return top
 
 
-def _anchors(spec: ObstacleSpec) -> list[tuple[float, float]]:
+def anchors_of(spec: ObstacleSpec) -> list[tuple[float, float]]:
     """The WGS84 positions that define a shape (none for local shapes)."""
     shape = spec.shape
     if isinstance(shape, PointShape | CircleShape):
@@ -133,7 +133,7 @@ def safe_zones(
         ProjectionError: an obstacle lies beyond the frame's radius; the message names it.
     """
     specs = obstacles.obstacles
-    anchors = [_anchors(spec) for spec in specs]
+    anchors = [anchors_of(spec) for spec in specs]
     projected = frame.to_local_many([p for group in anchors for p in group])
     boxes: list[Box] = []
     footprints: list[tuple[tuple[float, float], ...]] = []

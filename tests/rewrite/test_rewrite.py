@@ -10,7 +10,7 @@ import pytest
 from quicknav_mav.errors import ConfigError, InvalidMissionError, ProjectionError, WaypointInObstacleError
 from quicknav_mav.geo.frame import LocalFrame
 from quicknav_mav.mission.model import ComplexBlock, FlightPlan, Mission, MissionItem, PlanSettings
-from quicknav_mav.mission.obstacles import LocalBoxShape, ObstacleSet, ObstacleSpec, PointShape
+from quicknav_mav.mission.obstacles import LocalBoxShape, ObstacleSet, ObstacleSpec, PointShape, PolygonShape
 from quicknav_mav.rewrite import LegStatus, rewrite_mission
 from tests.rewrite.checks import check_rewrite
 from tests.rewrite.rows import do, home_item, wp
@@ -256,7 +256,10 @@ def test_local_obstacles_and_fixed_metres():
 
 
 def test_far_obstacles_and_far_waypoints_are_refused_by_name():
-    far = ObstacleSpec(id="far", shape=PointShape(-36.5, 149.165230))
+    # Reaching from the route to 125 km away: the frame cannot hold it, and it is not far enough
+    # from the legs to be left out (tests/rewrite/test_far_obstacles.py), so it is refused.
+    near = FRAME.to_geodetic(0, 150)
+    far = ObstacleSpec(id="far", shape=PolygonShape((near, (-36.5, 149.165230), (-36.5, 149.17))))
     with pytest.raises(ProjectionError, match="obstacle 'far'"):
         rewrite_mission(mission(TAKEOFF, at(0, 200)), ObstacleSet(obstacles=(far,)))
     far_wp = wp(-36.5, 149.165230)
