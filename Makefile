@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test test-vehicles bench lint typecheck check clean install
+.PHONY: demo test test-vehicles bench lint typecheck check clean  install browser
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
@@ -42,6 +42,13 @@ typecheck: $(STAMP)
 	$(VENV)/bin/mypy
 
 check: lint typecheck test
+
+# Headless Chromium for the HTML report's browser test (tests/cli/test_html_report.py), from the
+# system's packages: Debian/Ubuntu `chromium`, as root or through sudo. CI runs this first.
+browser:
+	@command -v chromium >/dev/null || command -v chromium-browser >/dev/null || command -v google-chrome >/dev/null || \
+	  { if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	    $$SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q chromium; }
 
 # The quicknav-mav command on your PATH for good: a link to the one in .venv (PREFIX/bin).
 PREFIX ?= $(HOME)/.local

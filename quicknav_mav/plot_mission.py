@@ -24,12 +24,12 @@ from typing import Any
 
 from .errors import ConfigError, ProjectionError
 from .geo.boxes import merge_rects
-from .geo.frame import LocalFrame
+from .html_map import plot_frame
 from .mission.legs import LegKind
 from .mission.obstacles import PolygonShape
 from .rewriting.result import LegOutcome, LegStatus, RewriteResult
 
-__all__ = ["PLOT_FORMATS", "mission_figure", "render_mission_plot"]
+__all__ = ["PLOT_FORMATS", "mission_figure", "plot_frame", "render_mission_plot"]
 
 PLOT_FORMATS = {".png": "png", ".svg": "svg"}
 _MAX_LABELS = 80
@@ -113,17 +113,6 @@ _STYLE: dict[str, dict[str, Any]] = {
 }
 
 
-def _frame_of(result: RewriteResult) -> LocalFrame:
-    if result.frame is not None:
-        return result.frame
-    home = result.original.home_position
-    if home is not None:
-        return LocalFrame(home.lat_deg, home.lon_deg, origin_name="home")
-    for leg in result.legs:
-        return LocalFrame(leg.route[0][0], leg.route[0][1], origin_name=f"item {leg.from_seq}")
-    return LocalFrame(0.0, 0.0)
-
-
 def render_mission_plot(panels: Sequence[tuple[str, RewriteResult]], fmt: str) -> bytes:
     """One panel per (title, result), in a grid, as ``fmt`` ("png" or "svg") bytes.
 
@@ -158,7 +147,7 @@ class _Panel:
         self.ax = ax
         self.title = title
         self.result = result
-        self.frame = _frame_of(result)
+        self.frame = plot_frame(result)
         self.drawn: list[str] = []
 
     def local(self, lat: float, lon: float) -> XY:

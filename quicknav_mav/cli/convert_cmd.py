@@ -249,6 +249,11 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     extras.add_argument("--report", metavar="FILE", help="also write the report as JSON")
     extras.add_argument("--plot", metavar="FILE", help="draw the missions into a .png or .svg file")
     extras.add_argument(
+        "--html",
+        metavar="FILE",
+        help="write a self-contained HTML report (map, every leg, warnings; opens offline)",
+    )
+    extras.add_argument(
         "--geojson", metavar="FILE", help="write missions, obstacles, fences and routes as GeoJSON"
     )
     parser.set_defaults(handler=run)

@@ -30,6 +30,7 @@ from ..formats.geojson import (
     polygon_feature,
 )
 from ..formats.obstacle_sources import SourceSummary
+from ..html_report import HtmlEntry, render_html_report
 from ..mission.model import FlightPlan
 from ..mission.obstacles import ObstacleSet
 from ..plot import require_matplotlib
@@ -60,6 +61,7 @@ def _extras(args: argparse.Namespace) -> list[Named | None]:
         None if args.report is None else Named("--report", args.report),
         None if args.plot is None else Named("--plot", args.plot),
         None if args.geojson is None else Named("--geojson", args.geojson),
+        None if getattr(args, "html", None) is None else Named("--html", args.html),
         *(Named(flag, name) for flag, name in (("--fence-out", getattr(args, "fence_out", None)),
                                                 ("--rally-out", getattr(args, "rally_out", None))) if name),
     ]  # fmt: skip
@@ -200,7 +202,7 @@ def render_geojson(done: list[Converted]) -> str:
 
 
 def render_extras(args: argparse.Namespace, done: list[Converted]) -> list[tuple[Path, bytes]]:
-    """The report, GeoJSON and plot files asked for, rendered."""
+    """The report, GeoJSON, HTML and plot files asked for, rendered."""
     extra: list[tuple[Path, bytes]] = []
     if args.report is not None:
         reports = [
@@ -218,6 +220,18 @@ def render_extras(args: argparse.Namespace, done: list[Converted]) -> list[tuple
         extra.append((Path(args.report), dump_report_json(reports).encode()))
     if args.geojson is not None:
         extra.append((Path(args.geojson), render_geojson(done).encode()))
+    if getattr(args, "html", None) is not None:
+        entries = [
+            HtmlEntry(
+                str(d.source),
+                d.result,
+                output=str(d.output) if d.output else None,
+                notes=tuple(f"{d.output} does not keep {loss}" for loss in d.losses)
+                + tuple(f"obstacles: {s.line()}" for s in d.sources),
+            )
+            for d in done
+        ]
+        extra.append((Path(args.html), render_html_report(entries).encode("utf-8")))
     if args.plot is not None:
         fmt = PLOT_FORMATS[Path(args.plot).suffix.lower()]
         extra.append((Path(args.plot), render_mission_plot([(d.source.name, d.result) for d in done], fmt)))

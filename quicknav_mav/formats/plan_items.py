@@ -161,9 +161,9 @@ def with_item_ids(obj: Mapping[str, Any], first_seq: int) -> Any:
     plan after items were inserted before the block. Anything not shaped like a transect item
     list is left as it is (the reader reports it)."""
     transect = obj.get("TransectStyleComplexItem")
-    inner = transect.get("Items") if isinstance(transect, dict) else None
-    if not isinstance(inner, list):
+    if not isinstance(transect, dict) or not isinstance(transect.get("Items"), list):
         return obj
+    inner: list[Any] = transect["Items"]
     renumbered = [
         {**value, "doJumpId": first_seq + index} if isinstance(value, dict) else value
         for index, value in enumerate(inner)
