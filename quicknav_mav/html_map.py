@@ -26,7 +26,17 @@ from .mission.obstacles import PolygonShape
 from .rewriting.altitude import relative_alt_m
 from .rewriting.result import LegStatus, RewriteResult
 
-__all__ = ["COLOURS", "Map", "altitude_profile_svg", "detour_views", "mission_map", "plot_frame"]
+__all__ = [
+    "COLOURS",
+    "Map",
+    "altitude_profile_svg",
+    "detour_views",
+    "first_free",
+    "map_points",
+    "mission_map",
+    "plot_frame",
+    "profile_samples",
+]
 
 XY = tuple[float, float]
 View = tuple[float, float, float, float]  # xmin, ymin, xmax, ymax, metres
@@ -96,22 +106,19 @@ class Map:
         """``text`` beside ``xy`` where it covers no other label or mark, else left out."""
         x, y = self.px(xy)
         width, height = _CHAR_PX * len(text) + 2, _FONT_PX + 1
-        for dx, dy in ((5, -5), (5, height + 3), (-5 - width, -5), (-5 - width, height + 3)):
-            box = (x + dx, y + dy - height, x + dx + width, y + dy)
-            inside = (
-                box[0] >= _PAD
-                and box[1] >= _PAD
-                and box[2] <= self.width_px - _PAD
-                and box[3] <= self.height_px - _PAD
+        candidates = [
+            (x + dx, y + dy - height, x + dx + width, y + dy)
+            for dx, dy in ((5, -5), (5, height + 3), (-5 - width, -5), (-5 - width, height + 3))
+        ]
+        bounds = (_PAD, _PAD, self.width_px - _PAD, self.height_px - _PAD)
+        box = first_free(candidates, self.taken, bounds)
+        if box is not None:
+            weight = ' font-weight="bold"' if bold else ""
+            self.elements.append(
+                f'<text x="{box[0] + 1:.1f}" y="{box[3] - 2:.1f}" fill="{colour}"{weight} '
+                f'class="label">{escape(text)}</text>'
             )
-            if inside and not any(_overlap(box, other) for other in self.taken):
-                self.taken.append(box)
-                weight = ' font-weight="bold"' if bold else ""
-                self.elements.append(
-                    f'<text x="{box[0] + 1:.1f}" y="{box[3] - 2:.1f}" fill="{colour}"{weight} '
-                    f'class="label">{escape(text)}</text>'
-                )
-                return
+            return
         self.hidden += 1
 
     def svg(self, title: str) -> str:
@@ -144,8 +151,22 @@ def plot_frame(result: RewriteResult) -> LocalFrame:
     return LocalFrame(0.0, 0.0)
 
 
-def _overlap(a: tuple[float, float, float, float], b: tuple[float, float, float, float]) -> bool:
+Box4 = tuple[float, float, float, float]
+
+
+def _overlap(a: Box4, b: Box4) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def first_free(candidates: Sequence[Box4], taken: list[Box4], bounds: Box4) -> Box4 | None:
+    """The first candidate box inside ``bounds`` that overlaps nothing in ``taken`` (which then
+    holds it), or None: the greedy label placement of the HTML map and the matplotlib plot."""
+    for box in candidates:
+        inside = box[0] >= bounds[0] and box[1] >= bounds[1] and box[2] <= bounds[2] and box[3] <= bounds[3]
+        if inside and not any(_overlap(box, other) for other in taken):
+            taken.append(box)
+            return box
+    return None
 
 
 def _local(frame: LocalFrame, lat: float, lon: float) -> XY | None:
@@ -294,7 +315,8 @@ def _item_marks(result: RewriteResult, frame: LocalFrame) -> list[tuple[int, XY]
     return marks
 
 
-def _everything(result: RewriteResult, frame: LocalFrame) -> list[XY]:
+def map_points(result: RewriteResult, frame: LocalFrame) -> list[XY]:
+    """Every local point the map shows: the routes flown, the zones' corners, home."""
     points = [p for leg in result.legs for p in (_local(frame, lat, lon) for lat, lon in leg.route) if p]
     for zone in result.zones:
         points += [(zone.box.xmin, zone.box.ymin), (zone.box.xmax, zone.box.ymax)]
@@ -307,7 +329,7 @@ def _everything(result: RewriteResult, frame: LocalFrame) -> list[XY]:
 def mission_map(result: RewriteResult, title: str, width_px: float = 760.0) -> tuple[str, int]:
     """The whole mission as SVG, and how many labels were left out so that none overlap."""
     frame = plot_frame(result)
-    drawing = _draw(result, frame, _bounds(_everything(result, frame)), width_px, title)
+    drawing = _draw(result, frame, _bounds(map_points(result, frame)), width_px, title)
     return drawing.svg(title), drawing.hidden
 
 
@@ -315,7 +337,7 @@ def detour_views(result: RewriteResult, width_px: float = 360.0) -> list[tuple[s
     """(leg label, SVG) zoomed on each rewritten leg, when the mission is so much larger than
     the detour that the map alone would not show it (``_INSET_RATIO``); at most ``_MAX_INSETS``."""
     frame = plot_frame(result)
-    whole = _bounds(_everything(result, frame))
+    whole = _bounds(map_points(result, frame))
     insets: list[tuple[str, str]] = []
     for leg in result.legs:
         if not leg.inserted or len(insets) == _MAX_INSETS:
@@ -332,11 +354,9 @@ def detour_views(result: RewriteResult, width_px: float = 360.0) -> list[tuple[s
     return insets
 
 
-def altitude_profile_svg(result: RewriteResult, width_px: float = 760.0, height_px: float = 200.0) -> str:
-    """Altitude above home of each position the rewritten mission flies to, in sequence order
-    (jumps not followed), against distance flown; avoidance points as squares. Positions whose
-    altitude above home cannot be known (terrain frames, AMSL without a home altitude) are left
-    out and the line breaks there."""
+def profile_samples(result: RewriteResult) -> list[tuple[float, float | None, bool]]:
+    """(distance flown m, altitude above home m or None, is an avoidance point) for each position
+    the rewritten mission flies to, in sequence order (jumps not followed)."""
     mission = result.mission
     home = mission.home_position
     home_amsl = home.alt_m if home is not None and home.alt_frame is AltFrame.AMSL else None
@@ -352,6 +372,15 @@ def altitude_profile_svg(result: RewriteResult, width_px: float = 760.0, height_
             distance += geodesic_distance_m(*last, *here)
         last = here
         samples.append((distance, relative_alt_m(position, home_amsl), index + 1 in inserted))
+    return samples
+
+
+def altitude_profile_svg(result: RewriteResult, width_px: float = 760.0, height_px: float = 200.0) -> str:
+    """Altitude above home of each position the rewritten mission flies to, in sequence order
+    (jumps not followed), against distance flown; avoidance points as squares. Positions whose
+    altitude above home cannot be known (terrain frames, AMSL without a home altitude) are left
+    out and the line breaks there."""
+    samples = profile_samples(result)
     known = [(d, a, s) for d, a, s in samples if a is not None]
     left, right, top, bottom = 52.0, 14.0, 14.0, 30.0
     body = []

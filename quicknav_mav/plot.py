@@ -121,6 +121,8 @@ def write_route_plot(path: str | os.PathLike[str], panels: Sequence[RoutePanel])
     data = render_route_plot(panels, fmt)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name[:40]}.", suffix=".tmp", dir=target.parent)
     try:
+        # mkstemp makes 0600; every other output is 0644 when new and keeps a replaced file's mode.
+        os.fchmod(fd, target.stat().st_mode & 0o7777 if target.is_file() else 0o644)
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()

@@ -24,9 +24,10 @@ from typing import Any
 
 from .errors import ConfigError, ProjectionError
 from .geo.boxes import merge_rects
-from .html_map import plot_frame
+from .html_map import map_points, plot_frame
 from .mission.legs import LegKind
 from .mission.obstacles import PolygonShape
+from .plot_extras import MAX_INSETS, Label, Labels, add_map_furniture, draw_profile, inset_views
 from .rewriting.result import LegOutcome, LegStatus, RewriteResult
 
 __all__ = ["PLOT_FORMATS", "mission_figure", "plot_frame", "render_mission_plot"]
@@ -127,16 +128,37 @@ def render_mission_plot(panels: Sequence[tuple[str, RewriteResult]], fmt: str) -
 
 
 def mission_figure(panels: Sequence[tuple[str, RewriteResult]]) -> Any:
-    """The matplotlib ``Figure`` (Agg canvas) with one panel per (title, result)."""
+    """The matplotlib ``Figure`` (Agg canvas) with one panel per (title, result): the map (gid
+    ``map``), an inset per detour when the mission is much larger (``plot_extras``), and the
+    altitude profile below."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     columns = min(len(panels), 2) or 1
     rows = -(-len(panels) // columns) or 1
-    figure = Figure(figsize=(8.5 * columns, 8.5 * rows), layout="constrained")
+    figure = Figure(figsize=(8.5 * columns, 11.0 * rows), layout="constrained")
     FigureCanvasAgg(figure)
+    outer = figure.add_gridspec(rows, columns)
+    drawn: list[_Panel] = []
     for index, (title, result) in enumerate(panels):
-        _Panel(figure.add_subplot(rows, columns, index + 1), title, result).draw()
+        frame = plot_frame(result)
+        xs = [x for x, _ in map_points(result, frame)] or [0.0]
+        views = inset_views(result, frame, max(xs) - min(xs))
+        heights = [5.0, 1.7, 1.2] if views else [5.0, 1.2]
+        inner = outer[index // columns, index % columns].subgridspec(len(heights), 1, height_ratios=heights)
+        panel = _Panel(figure.add_subplot(inner[0]), title, result)
+        panel.draw()
+        drawn.append(panel)
+        if views:
+            row = inner[1].subgridspec(1, MAX_INSETS)
+            for k, (label, view) in enumerate(views):
+                inset = _Panel(figure.add_subplot(row[0, k]), title, result)
+                inset.draw_inset(label, view)
+                drawn.append(inset)
+        draw_profile(figure.add_subplot(inner[-1]), result)
+    figure.draw_without_rendering()  # the layout, so that labels are placed in final pixels
+    for panel in drawn:
+        panel.labels.place(panel.ax)
     return figure
 
 
@@ -149,6 +171,7 @@ class _Panel:
         self.result = result
         self.frame = plot_frame(result)
         self.drawn: list[str] = []
+        self.labels = Labels()
 
     def local(self, lat: float, lon: float) -> XY:
         try:
@@ -170,11 +193,25 @@ class _Panel:
         self.ax.plot([p[0] for p in points], [p[1] for p in points], zorder=zorder, **self._used(kind))
 
     def draw(self) -> None:
+        self.ax.set_gid("map")
         self._fence()
         self._zones()
         self._legs()
         self._items()
         self._finish()
+
+    def draw_inset(self, label: str, view: tuple[float, float, float, float]) -> None:
+        """The same marks, zoomed on one detour; no legend or furniture."""
+        self.ax.set_gid("inset")
+        self._fence()
+        self._zones()
+        self._legs()
+        self._items()
+        self.ax.set_xlim(view[0], view[2])
+        self.ax.set_ylim(view[1], view[3])
+        self.ax.set_aspect("equal", adjustable="box")
+        self.ax.set_title(f"detour on leg {label}", fontsize=7)
+        self.ax.tick_params(labelsize=6)
 
     def _fence(self) -> None:
         home = self.result.original.home_position
@@ -216,17 +253,8 @@ class _Panel:
                 label = zone.id if zone.height_m is None else f"{zone.id} ({zone.height_m:g} m)"
                 # Below the box's middle, on a white ground: its corners are where avoidance
                 # points go, and a detour may run along its top or bottom edge.
-                self.ax.annotate(
-                    label,
-                    ((box.xmin + box.xmax) / 2, box.ymin),
-                    fontsize=6.5,
-                    color="#1f3f5f",
-                    ha="center",
-                    va="top",
-                    xytext=(0, -3),
-                    textcoords="offset points",
-                    zorder=3.6,  # above the legs, below the avoidance points
-                    bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.6},
+                self.labels.labels.append(
+                    Label(((box.xmin + box.xmax) / 2, box.ymin), label, {"fontsize": 6.5, "color": "#1f3f5f"})
                 )
         if self.result.settings.planner == "quicknav" and len(zones) > 1:
             grown_boxes = [zone.box.grown(clearance).as_tuple() for zone in zones]
@@ -235,13 +263,8 @@ class _Panel:
                     self._patch("merged", _corners(*rect), 1.3)
                     if labels:
                         names = "+".join(zones[i].id for i in members)
-                        self.ax.annotate(
-                            f"merged {names}",
-                            (rect[0], rect[1]),
-                            fontsize=6,
-                            color="#6a3d9a",
-                            xytext=(0, -9),
-                            textcoords="offset points",
+                        self.labels.labels.append(
+                            Label((rect[0], rect[1]), f"merged {names}", {"fontsize": 6, "color": "#6a3d9a"})
                         )
 
     def _accuracy(self, footprint: Sequence[XY], box: Any, accuracy_m: float) -> None:
@@ -281,16 +304,11 @@ class _Panel:
         for point in leg.inserted:
             xy = self.local(point.lat_deg, point.lon_deg)
             self._line("avoidance", [xy], 4)
-            self.ax.annotate(
-                str(point.seq),
-                xy,
-                fontsize=7.5,
-                fontweight="bold",
-                color="#c51b7d",
-                xytext=(4, 4),
-                textcoords="offset points",
-                zorder=6,
-                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.7},
+            self.labels.marks.append(xy)
+            # Detours first: they are what the plot is about.
+            self.labels.labels.insert(
+                sum(1 for label in self.labels.labels if label.style.get("fontweight") == "bold"),
+                Label(xy, str(point.seq), {"fontsize": 7.5, "fontweight": "bold", "color": "#c51b7d"}),
             )
 
     def _arrow(self, kind: str, start: XY, end: XY) -> None:
@@ -328,11 +346,9 @@ class _Panel:
             points.append((new_seqs[index], self.local(position.lat_deg, position.lon_deg)))
         if points:
             self._line("item", [xy for _, xy in points], 4.5)
+        self.labels.marks += [xy for _, xy in points]
         if len(points) <= _MAX_LABELS:
-            for seq, xy in points:
-                self.ax.annotate(
-                    str(seq), xy, fontsize=7.5, xytext=(4, -10), textcoords="offset points", zorder=6
-                )
+            self.labels.labels += [Label(xy, str(seq), {"fontsize": 7.5}) for seq, xy in points]
 
     def _finish(self) -> None:
         from matplotlib.lines import Line2D
@@ -357,6 +373,7 @@ class _Panel:
             fontsize=9,
         )
         ax.grid(True, lw=0.3)
+        add_map_furniture(ax, self.frame)
         handles: list[Any] = []
         for kind in (k for k in _STYLE if k in self.drawn):  # mission marks first, as in _STYLE
             style = dict(_STYLE[kind])
