@@ -227,6 +227,7 @@ def render_extras(args: argparse.Namespace, done: list[Converted]) -> list[tuple
                 d.result,
                 output=str(d.output) if d.output else None,
                 notes=tuple(f"{d.output} does not keep {loss}" for loss in d.losses)
+                + tuple(note for note in (numbering_note(d),) if note)
                 + tuple(f"obstacles: {s.line()}" for s in d.sources),
             )
             for d in done
@@ -297,6 +298,18 @@ def _summary(done: list[Converted]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def numbering_note(item: Converted) -> str | None:
+    """For a .waypoints input without a home row (a PX4-style file), how the report's seqs map
+    to its rows: the model counts items from 1 after home, so item N is the file's row N - 1."""
+    mission = item.plan.mission
+    if item.source.suffix.lower() not in WAYPOINTS_SUFFIXES or mission.home is not None or not mission.items:
+        return None
+    return (
+        f"{item.source} has no home row: the seqs in this report count its items from 1, as "
+        "QGroundControl and ArduPilot number them after home, so item N is the file's row N - 1"
+    )
+
+
 def print_results(done: list[Converted]) -> None:
     """The report of every input on stdout, then (several inputs) the summary table."""
     for item in done:
@@ -308,6 +321,9 @@ def print_results(done: list[Converted]) -> None:
         )
         for loss in item.losses:
             sys.stdout.write(f"  warning [conversion]: {item.output} does not keep {loss}\n")
+        note = numbering_note(item)
+        if note is not None:
+            sys.stdout.write(f"  note [numbering]: {note}\n")
         for summary in item.sources:
             sys.stdout.write(f"  obstacles: {summary.line()}\n")
     if len(done) > 1:

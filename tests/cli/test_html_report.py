@@ -195,3 +195,25 @@ def test_html_flag_is_documented(flag: str, capsys: pytest.CaptureFixture[str]) 
         main(["convert", "--help"])
     assert flag in capsys.readouterr().out
     assert flag in (ROOT / "docs" / "usage.md").read_text()
+
+
+def test_a_waypoints_file_without_a_home_row_says_how_seqs_map_to_its_rows(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    frame = LocalFrame(*HOME)
+    rows = ["QGC WPL 110", f"0\t0\t3\t22\t0\t0\t0\t0\t{HOME[0]}\t{HOME[1]}\t10\t1"]
+    for seq, (x, y) in enumerate([(0, 200), (100, 200)], start=1):
+        lat, lon = frame.to_geodetic(x, y)
+        rows.append(f"{seq}\t0\t3\t16\t0\t0\t0\t0\t{lat:.7f}\t{lon:.7f}\t10\t1")
+    mission = tmp_path / "px4.waypoints"
+    mission.write_text("\n".join(rows) + "\n")
+    html = tmp_path / "r.html"
+    assert main(["convert", str(mission), "--html", str(html)]) == 0
+    note = "has no home row: the seqs in this report count its items from 1"
+    assert note in capsys.readouterr().out
+    assert any(note in item for item in Page(html.read_text()).items)
+    # A file with a home row is numbered as its rows are: no note.
+    assert main(["convert", str(FIGURE4), "-o", str(tmp_path / "f.waypoints")]) == 0
+    capsys.readouterr()
+    assert main(["convert", str(tmp_path / "f.waypoints")]) == 0
+    assert note not in capsys.readouterr().out
