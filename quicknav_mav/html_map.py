@@ -31,6 +31,7 @@ __all__ = [
     "Map",
     "altitude_profile_svg",
     "detour_views",
+    "Taken",
     "first_free",
     "map_points",
     "mission_map",
@@ -67,7 +68,7 @@ class Map:
     width_px: float
     elements: list[str] = field(default_factory=list)
     decor: list[str] = field(default_factory=list)
-    taken: list[tuple[float, float, float, float]] = field(default_factory=list)
+    taken: Taken = field(default_factory=lambda: Taken())
     hidden: int = 0
 
     @property
@@ -100,7 +101,7 @@ class Map:
             )
         else:
             self.elements.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{size:.1f}" fill="{colour}"/>')
-        self.taken.append((x - size, y - size, x + size, y + size))
+        self.taken.add((x - size, y - size, x + size, y + size))
 
     def label(self, xy: XY, text: str, colour: str, bold: bool = False) -> None:
         """``text`` beside ``xy`` where it covers no other label or mark, else left out."""
@@ -158,13 +159,38 @@ def _overlap(a: Box4, b: Box4) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
-def first_free(candidates: Sequence[Box4], taken: list[Box4], bounds: Box4) -> Box4 | None:
+class Taken:
+    """The boxes labels and marks cover, in a grid of ``_CELL_PX`` cells so that a lookup
+    looks only at its neighbours (thousands of labels place in linear time)."""
+
+    def __init__(self) -> None:
+        self.cells: dict[tuple[int, int], list[Box4]] = {}
+
+    def _cells(self, box: Box4) -> list[tuple[int, int]]:
+        return [
+            (i, j)
+            for i in range(math.floor(box[0] / _CELL_PX), math.floor(box[2] / _CELL_PX) + 1)
+            for j in range(math.floor(box[1] / _CELL_PX), math.floor(box[3] / _CELL_PX) + 1)
+        ]
+
+    def add(self, box: Box4) -> None:
+        for cell in self._cells(box):
+            self.cells.setdefault(cell, []).append(box)
+
+    def hits(self, box: Box4) -> bool:
+        return any(_overlap(box, other) for cell in self._cells(box) for other in self.cells.get(cell, ()))
+
+
+_CELL_PX = 48.0
+
+
+def first_free(candidates: Sequence[Box4], taken: Taken, bounds: Box4) -> Box4 | None:
     """The first candidate box inside ``bounds`` that overlaps nothing in ``taken`` (which then
     holds it), or None: the greedy label placement of the HTML map and the matplotlib plot."""
     for box in candidates:
         inside = box[0] >= bounds[0] and box[1] >= bounds[1] and box[2] <= bounds[2] and box[3] <= bounds[3]
-        if inside and not any(_overlap(box, other) for other in taken):
-            taken.append(box)
+        if inside and not taken.hits(box):
+            taken.add(box)
             return box
     return None
 
@@ -210,7 +236,8 @@ def _decorate(drawing: Map, frame: LocalFrame) -> None:
         f'<g class="north-arrow"><path d="M{nx:.1f},{ny:.1f} l-6,16 l6,-4 l6,4 z" fill="#000"/>'
         f'<text x="{nx:.1f}" y="{ny + 28:.1f}" text-anchor="middle" font-weight="bold">N</text></g>'
     )
-    drawing.taken += [(x0, y0 - 18, x1 + 10, drawing.height_px), (nx - 10, 0, drawing.width_px, ny + 32)]
+    drawing.taken.add((x0, y0 - 18, x1 + 10, drawing.height_px))
+    drawing.taken.add((nx - 10, 0, drawing.width_px, ny + 32))
     ticks = []
     for k in range(1, 4):
         x = xmin + (xmax - xmin) * k / 4
@@ -236,6 +263,14 @@ def _decorate(drawing: Map, frame: LocalFrame) -> None:
     drawing.decor.append(f'<g class="ticks">{frame_box}{"".join(ticks)}</g>')
 
 
+def _seen(view: View, points: Sequence[XY]) -> bool:
+    """Whether the bounding box of ``points`` meets ``view`` (an inset draws only what it shows)."""
+    if not points:
+        return False
+    xs, ys = [x for x, _ in points], [y for _, y in points]
+    return min(xs) <= view[2] and max(xs) >= view[0] and min(ys) <= view[3] and max(ys) >= view[1]
+
+
 def _draw(result: RewriteResult, frame: LocalFrame, view: View, width_px: float, title: str) -> Map:
     drawing = Map(view=view, width_px=width_px)
     home = result.original.home_position
@@ -252,7 +287,8 @@ def _draw(result: RewriteResult, frame: LocalFrame, view: View, width_px: float,
         if xy is not None and not (zone.around_home and home is None):
             (cx, cy), r = drawing.px(xy), shape.radius_m * drawing.scale
             drawing.elements.append(f'<circle cx="{cx:.1f}" cy="{cy:.1f}" r="{r:.1f}" {style}/>')
-    for safe in result.zones:
+    zones = [z for z in result.zones if _seen(view, [(z.box.xmin, z.box.ymin), (z.box.xmax, z.box.ymax)])]
+    for safe in zones:
         b = safe.box
         corners = [(b.xmin, b.ymin), (b.xmax, b.ymin), (b.xmax, b.ymax), (b.xmin, b.ymax)]
         drawing.path(
@@ -266,6 +302,10 @@ def _draw(result: RewriteResult, frame: LocalFrame, view: View, width_px: float,
             drawing.mark(((b.xmin + b.xmax) / 2, (b.ymin + b.ymax) / 2), "dot", COLOURS["obstacle"], 2.5)
     for leg in result.legs:
         ends = [p for p in (_local(frame, *leg.route[0]), _local(frame, *leg.route[-1])) if p]
+        if not _seen(
+            view, ends + [p for p in (_local(frame, q.lat_deg, q.lon_deg) for q in leg.inserted) if p]
+        ):
+            continue
         kind = {LegKind.JUMP: "jump", LegKind.RETURN: "rtl"}.get(leg.kind, "straight")
         dash = ' stroke-dasharray="6 4"' if kind == "straight" else ' stroke-dasharray="2 3"'
         drawing.path(
@@ -283,7 +323,7 @@ def _draw(result: RewriteResult, frame: LocalFrame, view: View, width_px: float,
     for _, xy in points:
         if xy is not None:
             drawing.mark(xy, "square", COLOURS["avoidance"])
-    items = _item_marks(result, frame)
+    items = [(seq, xy) for seq, xy in _item_marks(result, frame) if _seen(view, [xy])]
     for _, xy in items:
         drawing.mark(xy, "dot", COLOURS["item"], 3.0)
     if home is not None and (xy := _local(frame, home.lat_deg, home.lon_deg)) is not None:
@@ -295,7 +335,7 @@ def _draw(result: RewriteResult, frame: LocalFrame, view: View, width_px: float,
             drawing.label(xy, str(point.seq), COLOURS["avoidance"], bold=True)
     for seq, xy in items:
         drawing.label(xy, str(seq), COLOURS["item"])
-    for safe in result.zones:
+    for safe in zones:
         b = safe.box
         drawing.label(((b.xmin + b.xmax) / 2, b.ymin), safe.id, "#1f3f5f")
     return drawing

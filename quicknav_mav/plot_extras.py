@@ -17,7 +17,7 @@ from typing import Any
 
 from .errors import ProjectionError
 from .geo.frame import LocalFrame
-from .html_map import first_free, profile_samples
+from .html_map import Taken, first_free, profile_samples
 from .rewriting.result import RewriteResult
 
 __all__ = ["INSET_RATIO", "MAX_INSETS", "Label", "Labels", "add_map_furniture", "draw_profile", "inset_views"]
@@ -50,9 +50,9 @@ class Labels:
         to_px = ax.transData.transform
         window = ax.get_window_extent()
         bounds = (window.x0, window.y0, window.x1, window.y1)
-        taken: list[tuple[float, float, float, float]] = []
+        taken = Taken()
         for x, y in (to_px(xy) for xy in self.marks):
-            taken.append((x - 3, y - 3, x + 3, y + 3))
+            taken.add((x - 3, y - 3, x + 3, y + 3))
         per_point = figure.dpi / 72.0
         for label in self.labels:
             x, y = to_px(label.xy)
