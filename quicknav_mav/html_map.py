@@ -34,6 +34,7 @@ __all__ = [
     "Taken",
     "first_free",
     "map_points",
+    "nice_length",
     "mission_map",
     "plot_frame",
     "profile_samples",
@@ -211,7 +212,8 @@ def _bounds(points: Sequence[XY], margin_fraction: float = 0.06, minimum_m: floa
     return (cx - half, cy - half, cx + half, cy + half)
 
 
-def _nice(length_m: float) -> float:
+def nice_length(length_m: float) -> float:
+    """The largest 1, 2 or 5 times a power of ten not above ``length_m``: a scale bar's length."""
     power = 10.0 ** math.floor(math.log10(max(length_m, 1e-3)))
     return float(max(step * power for step in (1, 2, 5) if step * power <= length_m))
 
@@ -223,7 +225,7 @@ def _distance(metres: float) -> str:
 def _decorate(drawing: Map, frame: LocalFrame) -> None:
     """Scale bar, north arrow and latitude/longitude ticks."""
     xmin, ymin, xmax, ymax = drawing.view
-    bar = _nice((xmax - xmin) / 5)
+    bar = nice_length((xmax - xmin) / 5)
     x0, y0 = _PAD, drawing.height_px - 12
     x1 = x0 + bar * drawing.scale
     drawing.decor.append(

@@ -17,7 +17,7 @@ from typing import Any
 
 from .errors import ProjectionError
 from .geo.frame import LocalFrame
-from .html_map import Taken, first_free, profile_samples
+from .html_map import Taken, first_free, nice_length, profile_samples
 from .rewriting.result import RewriteResult
 
 __all__ = ["INSET_RATIO", "MAX_INSETS", "Label", "Labels", "add_map_furniture", "draw_profile", "inset_views"]
@@ -90,11 +90,6 @@ class Labels:
             )
 
 
-def _nice(length_m: float) -> float:
-    power = 10.0 ** math.floor(math.log10(max(length_m, 1e-3)))
-    return float(max(step * power for step in (1, 2, 5) if step * power <= length_m))
-
-
 def add_map_furniture(ax: Any, frame: LocalFrame) -> None:
     """Scale bar (bottom left), north arrow (top right), longitude on top and latitude on the
     right (along the frame's axes through its origin; the frame is azimuthal equidistant, so
@@ -104,7 +99,7 @@ def add_map_furniture(ax: Any, frame: LocalFrame) -> None:
     from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar  # type: ignore[import-untyped]
 
     xmin, xmax = ax.get_xlim()
-    bar = _nice((xmax - xmin) / 5)
+    bar = nice_length((xmax - xmin) / 5)
     label = f"{bar / 1000:g} km" if bar >= 1000 else f"{bar:g} m"
     scale = AnchoredSizeBar(ax.transData, bar, label, "lower left", pad=0.4, frameon=False, size_vertical=0)
     scale.set_gid("scale-bar")
