@@ -30,6 +30,7 @@ from ..formats.geojson import (
     polygon_feature,
 )
 from ..formats.obstacle_sources import SourceSummary
+from ..html_report import HtmlEntry, render_html_report
 from ..mission.model import FlightPlan
 from ..mission.obstacles import ObstacleSet
 from ..plot import require_matplotlib
@@ -60,6 +61,7 @@ def _extras(args: argparse.Namespace) -> list[Named | None]:
         None if args.report is None else Named("--report", args.report),
         None if args.plot is None else Named("--plot", args.plot),
         None if args.geojson is None else Named("--geojson", args.geojson),
+        None if getattr(args, "html", None) is None else Named("--html", args.html),
         *(Named(flag, name) for flag, name in (("--fence-out", getattr(args, "fence_out", None)),
                                                 ("--rally-out", getattr(args, "rally_out", None))) if name),
     ]  # fmt: skip
@@ -200,7 +202,7 @@ def render_geojson(done: list[Converted]) -> str:
 
 
 def render_extras(args: argparse.Namespace, done: list[Converted]) -> list[tuple[Path, bytes]]:
-    """The report, GeoJSON and plot files asked for, rendered."""
+    """The report, GeoJSON, HTML and plot files asked for, rendered."""
     extra: list[tuple[Path, bytes]] = []
     if args.report is not None:
         reports = [
@@ -218,6 +220,19 @@ def render_extras(args: argparse.Namespace, done: list[Converted]) -> list[tuple
         extra.append((Path(args.report), dump_report_json(reports).encode()))
     if args.geojson is not None:
         extra.append((Path(args.geojson), render_geojson(done).encode()))
+    if getattr(args, "html", None) is not None:
+        entries = [
+            HtmlEntry(
+                str(d.source),
+                d.result,
+                output=str(d.output) if d.output else None,
+                notes=tuple(f"{d.output} does not keep {loss}" for loss in d.losses)
+                + tuple(note for note in (numbering_note(d),) if note)
+                + tuple(f"obstacles: {s.line()}" for s in d.sources),
+            )
+            for d in done
+        ]
+        extra.append((Path(args.html), render_html_report(entries).encode("utf-8")))
     if args.plot is not None:
         fmt = PLOT_FORMATS[Path(args.plot).suffix.lower()]
         extra.append((Path(args.plot), render_mission_plot([(d.source.name, d.result) for d in done], fmt)))
@@ -283,6 +298,18 @@ def _summary(done: list[Converted]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def numbering_note(item: Converted) -> str | None:
+    """For a .waypoints input without a home row (a PX4-style file), how the report's seqs map
+    to its rows: the model counts items from 1 after home, so item N is the file's row N - 1."""
+    mission = item.plan.mission
+    if item.source.suffix.lower() not in WAYPOINTS_SUFFIXES or mission.home is not None or not mission.items:
+        return None
+    return (
+        f"{item.source} has no home row: the seqs in this report count its items from 1, as "
+        "QGroundControl and ArduPilot number them after home, so item N is the file's row N - 1"
+    )
+
+
 def print_results(done: list[Converted]) -> None:
     """The report of every input on stdout, then (several inputs) the summary table."""
     for item in done:
@@ -294,6 +321,9 @@ def print_results(done: list[Converted]) -> None:
         )
         for loss in item.losses:
             sys.stdout.write(f"  warning [conversion]: {item.output} does not keep {loss}\n")
+        note = numbering_note(item)
+        if note is not None:
+            sys.stdout.write(f"  note [numbering]: {note}\n")
         for summary in item.sources:
             sys.stdout.write(f"  obstacles: {summary.line()}\n")
     if len(done) > 1:
