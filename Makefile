@@ -22,7 +22,7 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(PY) -m tools.demo
 
-test: $(STAMP)
+test: $(STAMP) browser
 	$(PY) -m pytest -n 2
 
 # The protocol, daemon and CLI tests again with the mock autopilot playing ArduPlane / PX4 fixed
@@ -44,11 +44,13 @@ typecheck: $(STAMP)
 check: lint typecheck test
 
 # Headless Chromium for the HTML report's browser test (tests/cli/test_html_report.py), from the
-# system's packages: Debian/Ubuntu `chromium`, as root or through sudo. CI runs this first.
+# system's packages: Debian/Ubuntu `chromium`, as root or through sudo without a password. `make
+# test` asks for it; where it cannot be installed, that one test says so and the rest still run.
 browser:
 	@command -v chromium >/dev/null || command -v chromium-browser >/dev/null || command -v google-chrome >/dev/null || \
-	  { if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
-	    $$SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q chromium; }
+	  { if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO="sudo -n"; fi; \
+	    { $$SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q chromium; } || \
+	    echo "make browser: could not install chromium (apt as root needed); the HTML report's browser test will fail"; }
 
 # The quicknav-mav command on your PATH for good: a link to the one in .venv (PREFIX/bin).
 PREFIX ?= $(HOME)/.local
