@@ -63,12 +63,14 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from quicknav_mav.errors import LinkTimeout, QuicknavError
+from quicknav_mav.firmware import Target
+from quicknav_mav.firmware import Vehicle as Build
 from quicknav_mav.mavlink.client import MissionClient
 from quicknav_mav.mavlink.link import RealClock
 from quicknav_mav.mavlink.link_peer import DOWNLOAD_WINDOW
 from quicknav_mav.mavlink.link_udp import UdpLink
 from quicknav_mav.mavlink.protocol import TransferConfig
-from quicknav_mav.mavlink.verify import VerifyPolicy, compare_missions
+from quicknav_mav.mavlink.verify import VerifyPolicy, compare_missions, expected_read_back
 from quicknav_mav.mavlink.wire_items import Flavour, mission_from_wire, mission_to_wire
 from quicknav_mav.mission.model import Mission, MissionType
 from quicknav_mav.testing.reliability import make_mission
@@ -214,13 +216,17 @@ def run_level(
 
     new, old = make_mission(items), make_mission(items, offset=7)
     wire_new = mission_to_wire(new, flavour, target_system=1, target_component=1)
-    policy = VerifyPolicy.for_flavour(flavour)
+    # What the vehicle keeps of it (the mock stores as its firmware does, e.g. ArduCopter drops
+    # a waypoint's param2): every client's download is compared with that.
+    target = Target(Build.default_for(flavour.value))
+    kept = expected_read_back(wire_new, target, flavour, MissionType.MISSION)
+    policy = VerifyPolicy.for_target(target, flavour, MissionType.MISSION)
     base = TransferConfig(timeout_s=timeout_s, item_timeout_s=timeout_s) if loss else TransferConfig()
     assert base.download_window is None  # the client picks the flavour's window itself
     patient = max(needed_retries(loss, items), DEFAULT_RETRIES)
 
     def check(got: Mission) -> None:
-        differences = compare_missions(new, got, policy)
+        differences = compare_missions(kept, got, policy)
         if differences:
             raise RuntimeError(f"the list read back differs: {differences[0]}")
 

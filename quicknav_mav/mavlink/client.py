@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from functools import cache
 
 from ..errors import (
     LinkTimeout,
@@ -422,9 +423,13 @@ class MissionClient:
                 current=1,
             )
             wire = (seq0, *wire[1:])
-        expected = expected_read_back(wire, target, flavour, mission_type)
+        # What the read-back must be: worked out only when something is read back (``verify``,
+        # or ArduPilot's lost final ACK), as it costs about as much as the upload itself.
+        expected = _lazy(lambda: expected_read_back(wire, target, flavour, mission_type))
         try:
-            attempts, opaque_id, read_back = self._upload_verified(wire, expected, flavour, verify=verify)
+            attempts, opaque_id, read_back = self._upload_verified(
+                wire, expected, mission_type, flavour, verify=verify
+            )
         except MissionResultError as exc:
             if exc.result == MissionResult.DENIED and exc.item is None:
                 # Refused at MISSION_COUNT: no autopilot changes anything before it takes a COUNT.
@@ -449,7 +454,13 @@ class MissionClient:
         return original.home or mission.home
 
     def _upload_verified(
-        self, wire: tuple[MissionItemInt, ...], expected: Mission, flavour: Flavour, *, verify: bool
+        self,
+        wire: tuple[MissionItemInt, ...],
+        expected: Callable[[], Mission],
+        mission_type: MissionType,
+        flavour: Flavour,
+        *,
+        verify: bool,
     ) -> tuple[int, int, Mission | None]:
         """Upload (and read back) until it works: (attempts used, opaque id, read-back).
 
@@ -462,7 +473,7 @@ class MissionClient:
             try:
                 machine = UploadMachine(
                     wire,
-                    int(expected.mission_type),
+                    int(mission_type),
                     config=upload_config(self.config, flavour),
                     **self._targets(),
                 )
@@ -473,7 +484,7 @@ class MissionClient:
                     if read_back is None:
                         raise
                     return attempt, 0, read_back
-                read_back = self._verify(expected, flavour) if verify else None
+                read_back = self._verify(expected(), flavour) if verify else None
                 return attempt, machine.opaque_id, read_back
             except MissionResultError as exc:
                 log.info("upload attempt %d of %d: %s", attempt, self.attempts, exc)
@@ -499,7 +510,7 @@ class MissionClient:
                     # (or 5 s): when ours was lost, our own download is what keeps it busy.
                     # Say it again (anyone else's ACK is ignored) and retry soon.
                     acked_again = True
-                    self.connection.send(self._download_ack(expected.mission_type))
+                    self.connection.send(self._download_ack(mission_type))
                     self.autopilot.settle(self.config.timeout_s)
                     continue
                 self.autopilot.settle(self.busy_wait_s if busy else self.config.timeout_s)
@@ -517,7 +528,7 @@ class MissionClient:
         self._run(machine, machine.start(self.clock.monotonic()), "upload")
 
     def _read_back_after_lost_ack(
-        self, machine: UploadMachine, error: TransferTimeout, expected: Mission, flavour: Flavour
+        self, machine: UploadMachine, error: TransferTimeout, expected: Callable[[], Mission], flavour: Flavour
     ) -> Mission | None:
         """After ArduPilot's final ACK was lost: the read-back, if it shows the upload complete.
 
@@ -530,7 +541,7 @@ class MissionClient:
             return None
         log.info("%s; reading the list back to see whether the upload completed", error)
         try:
-            return self._verify(expected, flavour)
+            return self._verify(expected(), flavour)
         except RemoteProtocolError as exc:
             log.info("the upload did not complete: %s", exc)
             return None
@@ -565,9 +576,10 @@ class MissionClient:
             original, flavour, target_system=self.target_system, target_component=self.target_component,
             current_seq=self._current_seq(original),
         )  # fmt: skip
-        expected = expected_read_back(wire, self.target, flavour, original.mission_type)
+        target = self.target
+        expected = _lazy(lambda: expected_read_back(wire, target, flavour, original.mission_type))
         try:
-            self._upload_verified(wire, expected, flavour, verify=True)
+            self._upload_verified(wire, expected, original.mission_type, flavour, verify=True)
             return with_note(
                 error, f"the original {kind} list ({count} items) was uploaded again and verified"
             )
@@ -577,3 +589,8 @@ class MissionClient:
             f"{error}; restoring the original {kind} list failed too ({restore_error}); the vehicle's "
             f"{kind} list is in an unknown state: check it before flying"
         )
+
+
+def _lazy(make: Callable[[], Mission]) -> Callable[[], Mission]:
+    """``make``, called at most once, on first use."""
+    return cache(make)

@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields
 from enum import IntEnum
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from ..mission.model import MissionType
 
@@ -45,7 +45,10 @@ __all__ = [
     "positional_builder",
 ]
 
-_M = TypeVar("_M", bound="Message")
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+_M = TypeVar("_M", bound="DataclassInstance")
 
 INT32_UNSET = 2**31 - 1
 """INT32_MAX: MISSION_ITEM_INT's "unset" value for x/y (the float fields use NaN)."""

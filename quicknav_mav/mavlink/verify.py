@@ -36,15 +36,21 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from ..errors import InvalidMissionError
-from ..firmware import Firmware, Target, WireItem
+from ..firmware import Firmware, Target
 from ..firmware import model as firmware
-from ..firmware.item import ITEM_FIELDS
 from ..mission.model import Frame, Mission, MissionItem, MissionType, command_name, is_global_frame
 from .messages import MissionItemInt
-from .wire_items import Flavour, mission_from_wire, mission_to_wire, quantized_fields
+from .wire_items import (
+    Flavour,
+    mission_from_wire,
+    mission_to_wire,
+    quantized_fields,
+    wire_item_of,
+    with_item_fields,
+)
 
 __all__ = ["VerifyPolicy", "compare_missions", "expected_read_back", "preflight", "stored_mission"]
 
@@ -154,10 +160,6 @@ def compare_missions(sent: Mission, read_back: Mission, policy: VerifyPolicy) ->
     return out
 
 
-def _wire_item(message: MissionItemInt) -> WireItem:
-    return WireItem(**{name: getattr(message, name) for name in ITEM_FIELDS})
-
-
 def _first_item_seq(flavour: Flavour, mission_type: MissionType) -> int:
     """The wire seq of ``items[0]``: 1 after ArduPilot's home, else 0."""
     return 1 if (flavour.home_on_wire and mission_type == MissionType.MISSION) else 0
@@ -167,13 +169,8 @@ def expected_read_back(
     wire: Sequence[MissionItemInt], target: Target, flavour: Flavour, mission_type: MissionType
 ) -> Mission:
     """What a download returns after ``wire`` was uploaded to ``target``, per the firmware model."""
-    kept = [
-        replace(message, **{
-            name: getattr(firmware.stored(_wire_item(message), target, int(mission_type)), name)
-            for name in ITEM_FIELDS
-        })  # fmt: skip
-        for message in wire
-    ]
+    kind = int(mission_type)
+    kept = [with_item_fields(message, firmware.stored(wire_item_of(message), target, kind)) for message in wire]
     return mission_from_wire(kept, flavour, mission_type)
 
 
@@ -196,7 +193,7 @@ def preflight(
     grouped: dict[tuple[str, str, str], list[tuple[int, float, float]]] = defaultdict(list)
     for index, message in enumerate(wire[first:]):
         seq = Mission.seq_of(index)
-        item = _wire_item(message)
+        item = wire_item_of(message)
         refused = firmware.refusal(item, target, int(mission_type))
         name = command_name(item.command)
         if refused is not None:

@@ -1,7 +1,7 @@
 """Mission model <-> MISSION_ITEM_INT wire items, and the per-autopilot numbering (the flavour).
 
-Layer: adapters (mavlink). Pure: imports the standard library, ``errors``, ``mission.model`` and
-``mavlink.messages``; never pymavlink, never I/O. ``codec.py`` re-exports the public names.
+Layer: adapters (mavlink). Pure: imports the standard library, ``errors``, ``mission.model``,
+``firmware.item`` and ``mavlink.messages``; never pymavlink, never I/O. ``codec.py`` re-exports the public names.
 
 Decided once here, nowhere else:
 
@@ -33,6 +33,7 @@ from collections.abc import Sequence
 from enum import Enum
 
 from ..errors import InvalidMissionError
+from ..firmware.item import ITEM_FIELDS, WireItem
 from ..mission.model import (
     Command,
     Frame,
@@ -53,6 +54,8 @@ __all__ = [
     "quantize_item",
     "quantized_fields",
     "shortest_f32",
+    "wire_item_of",
+    "with_item_fields",
 ]
 
 _INT32_MIN = -(2**31)
@@ -238,6 +241,31 @@ _new_wire_item = positional_builder(
      "param1", "param2", "param3", "param4", "x", "y", "z", "mission_type", "legacy", "src_system",
      "src_component", "mavlink_version"),
 )  # fmt: skip
+
+
+def with_item_fields(message: MissionItemInt, item: WireItem) -> MissionItemInt:
+    """``message`` (seq, targets, mission type kept) with the item fields of ``item``.
+
+    What a firmware returns for ``message`` when ``item`` is what it stores (the verification's
+    expected read-back, one per item of every upload).
+    """
+    return _new_wire_item(
+        message.target_system, message.target_component, message.seq, item.frame, item.command,
+        item.current, item.autocontinue, item.param1, item.param2, item.param3, item.param4,
+        item.x, item.y, item.z, message.mission_type, message.legacy, message.src_system,
+        message.src_component, message.mavlink_version,
+    )  # fmt: skip
+
+
+def wire_item_of(message: MissionItemInt) -> WireItem:
+    """The item fields of ``message`` as the firmware model's ``WireItem``."""
+    return _new_item(
+        message.frame, message.command, message.current, message.autocontinue, message.param1,
+        message.param2, message.param3, message.param4, message.x, message.y, message.z,
+    )  # fmt: skip
+
+
+_new_item = positional_builder(WireItem, ITEM_FIELDS)
 
 
 def item_from_wire(wire: MissionItemInt) -> MissionItem:
