@@ -250,6 +250,7 @@ class MissionClient:
     def _run(self, machine: Machine, start: Step, phase: str) -> None:
         autopilot = self.autopilot
         early: list[Message] = []
+        trusted: list[FramePeek] = []
 
         def react(peek: FramePeek) -> Message | None:
             # The item or request the vehicle just sent is answered before it is decoded: the
@@ -257,6 +258,7 @@ class MissionClient:
             # overlap with its handling of the answer.
             if not autopilot.peek_accepts(peek):
                 return None
+            trusted.append(peek)  # its message is accepted already (``accept`` would agree)
             reply = machine.early_reply(peek.kind, peek.seq, peek.mission_type)
             if reply is not None:
                 early.append(reply)
@@ -269,7 +271,7 @@ class MissionClient:
         if poll is not None:
             idle_window_s, poll.window_s = poll.window_s, self.config.busy_poll_s
         try:
-            step = self._drive(machine, start, phase, react, early)
+            step = self._drive(machine, start, phase, react, early, trusted)
         finally:
             if poll is not None:
                 poll.window_s = idle_window_s  # heartbeat and idle waits sleep as before
@@ -279,9 +281,19 @@ class MissionClient:
             raise with_note(step.error, hint) if hint else step.error
 
     def _drive(
-        self, machine: Machine, start: Step, phase: str, react: Reaction, early: list[Message]
+        self,
+        machine: Machine,
+        start: Step,
+        phase: str,
+        react: Reaction,
+        early: list[Message],
+        trusted: list[FramePeek],
     ) -> Step:
-        """Feed ``machine`` what arrives until its step is done; the last step."""
+        """Feed ``machine`` what arrives until its step is done; the last step.
+
+        ``early``: the answer ``react`` sent before decoding, if any; ``trusted``: the peek
+        ``react`` accepted, if any (a peeked datagram is one message: accepted already).
+        """
         autopilot = self.autopilot
         step = self._apply(start, phase)
         while not step.done:
@@ -297,8 +309,10 @@ class MissionClient:
             except LinkTimeout:
                 continue  # the deadline check above fires the timeout
             sent = early.pop() if early else None
+            accepted = bool(trusted)
+            trusted.clear()
             for message in batch:
-                if autopilot.accept(message):
+                if accepted or autopilot.accept(message):
                     step = machine.handle(message, self.clock.monotonic())
                     if sent is not None and not (step.send and step.send[0] is sent):
                         self._unconfirmed(sent)

@@ -38,7 +38,7 @@ from pymavlink.dialects.v20 import ardupilotmega as dialect
 
 from ..errors import LocalProtocolError
 from .codec_messages import FAST_DECODERS, V1_BASE_LEN, fast_encode, from_pymavlink, to_pymavlink
-from .frames import V1_MARKER, V2_MARKER, FramePeek, crc16_mcrf4xx, find_marker, frame_length, peek_frame
+from .frames import V1_MARKER, V2_MARKER, FramePeek, crc16_mcrf4xx, find_marker, frame_length, peek_payload
 from .messages import Message
 from .wire_items import (
     Flavour,
@@ -74,6 +74,7 @@ _V2 = V2_MARKER
 _V2_HEADER = struct.Struct("<BBBBBBBHB")  # marker, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _V1_HEADER = struct.Struct("<BBBBBB")  # marker, len, seq, sys, comp, msgid
 _CRC = struct.Struct("<H")
+_NO_PEEK: tuple[FramePeek, int, bytes] = (FramePeek(Message, 0, 0, 0, 0, 0, 0), -1, b"")
 
 
 @dataclass(slots=True)
@@ -110,6 +111,7 @@ class MavCodec:
         # The next frame, encoded ahead (``prepare``): (message, frame seq, MAVLink 1?, bytes).
         self._ready: tuple[Message, int, bool, bytes] | None = None
         self._peeked: bytes | None = None  # the datagram ``peek`` last checked the CRC of
+        self._peeked_payload: tuple[FramePeek, int, bytes] = _NO_PEEK  # what it read of it
         self.stats = ParseStats()
 
     @property
@@ -161,6 +163,9 @@ class MavCodec:
         holds the time it is made). A message that cannot be encoded is left for ``encode`` to
         refuse.
         """
+        ready = self._ready
+        if ready is not None and ready[0] is message and ready[1] == self._mav.seq and ready[2] == self._mavlink1:
+            return  # encoded already (the driver asks again after a wait that timed out)
         if self._mav.signing.sign_outgoing:
             return
         try:
@@ -214,9 +219,27 @@ class MavCodec:
         """
         if self._mav.signing.secret_key is not None or self._buf:
             return None
-        peek = peek_frame(data)
-        self._peeked = None if peek is None else data  # ``feed`` need not check its CRC again
-        return peek
+        peeked = peek_payload(data)
+        if peeked is None:
+            self._peeked = None
+            return None
+        self._peeked = data  # ``feed`` need not check its CRC again
+        self._peeked_payload = peeked
+        return peeked[0]
+
+    def decode_peeked(self, data: bytes) -> Message | None:
+        """The message of a datagram ``peek`` has just read, from what the peek read (its checked
+        CRC, its padded payload): the same message ``feed`` would return for these bytes, without
+        reading them again. None unless ``data`` is the very object ``peek`` was last given and
+        accepted (then decode with ``feed`` as usual)."""
+        if data is not self._peeked or self._buf:
+            return None
+        self._peeked = None
+        peek, msgid, payload = self._peeked_payload
+        version = 2 if data[0] == _V2 else 1
+        message: Message = FAST_DECODERS[msgid][2](payload, peek.src_system, peek.src_component, version)
+        self.stats.messages += 1
+        return message
 
     def feed(self, data: bytes) -> list[Message]:
         """Scan ``data`` (appended to what is left from earlier calls) for complete frames.

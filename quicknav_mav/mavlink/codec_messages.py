@@ -399,12 +399,13 @@ FAST_DECODERS: dict[int, FastDecoder] = {
 }
 """Fast decoders by message id, for unsigned frames (signed ones go through pymavlink)."""
 
-PEEK_LAYOUTS: dict[int, tuple[type[Message], int, int, int, int]] = {
-    _ID_ITEM_INT: (MissionItemInt, _CRC_ITEM_INT, 28, 32, 37),
-    _ID_REQUEST_INT: (MissionRequest, _CRC_REQUEST_INT, 0, 2, 4),
-    _ID_REQUEST: (MissionRequest, _CRC_REQUEST, 0, 2, 4),
+PEEK_LAYOUTS: dict[int, tuple[type[Message], int, int, int, int, int]] = {
+    _ID_ITEM_INT: (MissionItemInt, _CRC_ITEM_INT, 28, 32, 37, _ITEM_INT.size),
+    _ID_REQUEST_INT: (MissionRequest, _CRC_REQUEST_INT, 0, 2, 4, _REQUEST.size),
+    _ID_REQUEST: (MissionRequest, _CRC_REQUEST, 0, 2, 4, _REQUEST.size),
 }
 """For ``frames.peek_frame``: message id -> (the class it decodes to, CRC_EXTRA, payload offsets
-of seq (uint16), target_system (target_component follows) and mission_type). The legacy float
+of seq (uint16), target_system (target_component follows) and mission_type, and the payload's
+full length, extensions included, which the fast decoder unpacks). The legacy float
 MISSION_ITEM is left out: its decode can refuse a value (``float_to_wire_int``), and a peeked
 frame must always decode."""

@@ -132,18 +132,22 @@ class MavConnection:
         codec = self.codec
         while True:
             chunk = self.link.recv(wait)
-            tapped = False
             if react is not None:
                 peek = codec.peek(chunk)
-                reply = None if peek is None else react(peek)
-                if reply is not None:
+                if peek is not None:
+                    # One good unsigned transfer frame: answered from the peek, then decoded
+                    # from what the peek read (the bytes are not scanned a second time).
+                    reply = react(peek)
                     if self.tap is not None:
                         self.tap.record(chunk, outgoing=False)  # the request before its answer
-                        tapped = True
-                    self.send(reply)
+                    if reply is not None:
+                        self.send(reply)
+                    message = codec.decode_peeked(chunk)
+                    if message is not None:  # always, for the bytes ``peek`` just accepted
+                        return [message]
             frames = codec.feed_frames(chunk)
             if frames:
-                tap = None if tapped else self.tap
+                tap = self.tap
                 for _, frame in frames:
                     if frame[0] == _V2 and frame[2] & _SIGNED:  # ``signing.is_signed_frame``, inline
                         self.signed_received += 1

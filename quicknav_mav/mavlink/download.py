@@ -162,8 +162,10 @@ class DownloadMachine(Machine):
         following = self._next_seq
         if following >= count or len(pending) - 1 >= self._window:
             return None
-        self._early = self._request(following)
-        return self._early
+        early = self._early
+        if early is None or early.seq != following:
+            early = self._early = self._request(following)
+        return early
 
     def _ack(self, result: int) -> MissionAck:
         return MissionAck(result=result, mission_type=self.mission_type, **self._targets())
@@ -237,7 +239,7 @@ class DownloadMachine(Machine):
         if done == self.count:
             return self._finish(send=(self._ack(MissionResult.ACCEPTED),), progress=(done, self.count))
         send = self._fill_window(now)
-        return Step(send=send, deadline=self.deadline, progress=(done, self.count))
+        return self._sending(send, (done, self.count))
 
     def _saw_a_copy(self) -> None:
         """A copy of an item we have: this link delays or duplicates, so it may reorder."""

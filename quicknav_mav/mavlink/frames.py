@@ -29,6 +29,7 @@ __all__ = [
     "find_marker",
     "frame_length",
     "peek_frame",
+    "peek_payload",
 ]
 
 V1_MARKER = 0xFE
@@ -38,15 +39,33 @@ _SIGNATURE_LEN = 13
 _REVERSED = bytes(int(f"{i:08b}"[::-1], 2) for i in range(256))  # each byte's bits reversed
 
 
+def _crc16_hqx(data: bytes | bytearray, crc_extra: int) -> int:
+    # CRC-16/MCRF4XX is CRC-CCITT (``binascii.crc_hqx``, polynomial 0x1021) with reflected input
+    # and output and initial value 0xFFFF (its own reflection): reversing the bits of every input
+    # byte, and then of the 16-bit result, turns one into the other, at C speed.
+    crc = binascii.crc_hqx(data.translate(_REVERSED) + _REVERSED[crc_extra : crc_extra + 1], 0xFFFF)
+    return (_REVERSED[crc & 0xFF] << 8) | _REVERSED[crc >> 8]
+
+
+try:  # pymavlink 2.4.41 and later install fastcrc (and use it for the same checksum)
+    from fastcrc import crc16 as _fastcrc16
+except ImportError:  # pragma: no cover - an older pymavlink without it
+    _mcrf4xx = None
+else:
+    _mcrf4xx = _fastcrc16.mcrf4xx
+_EXTRA = [bytes((value,)) for value in range(256)]
+
+
 def crc16_mcrf4xx(data: bytes | bytearray, crc_extra: int) -> int:
     """MAVLink's X.25 checksum (CRC-16/MCRF4XX) of ``data`` followed by the CRC_EXTRA byte.
 
-    CRC-16/MCRF4XX is CRC-CCITT (``binascii.crc_hqx``, polynomial 0x1021) with reflected input
-    and output and initial value 0xFFFF (its own reflection): reversing the bits of every input
-    byte, and then of the 16-bit result, turns one into the other, at C speed.
+    fastcrc's table-driven C (a third of the time of the ``binascii`` route, which is the
+    fallback: both give the same value, ``tests/mavlink/test_codec_fast.py``).
     """
-    crc = binascii.crc_hqx(data.translate(_REVERSED) + _REVERSED[crc_extra : crc_extra + 1], 0xFFFF)
-    return (_REVERSED[crc & 0xFF] << 8) | _REVERSED[crc >> 8]
+    if _mcrf4xx is None:  # pragma: no cover - an older pymavlink without fastcrc
+        return _crc16_hqx(data, crc_extra)
+    crc: int = _mcrf4xx(bytes(data) + _EXTRA[crc_extra])
+    return crc
 
 
 def frame_length(buf: bytes | bytearray, start: int) -> int | None:
@@ -103,32 +122,41 @@ def peek_frame(data: bytes) -> FramePeek | None:
     None for anything else (several frames, a partial or corrupt one, a signed one, another
     message): the caller then simply decodes as usual.
     """
+    peeked = peek_payload(data)
+    return None if peeked is None else peeked[0]
+
+
+def peek_payload(data: bytes) -> tuple[FramePeek, int, bytes] | None:
+    """``peek_frame``'s peek, with the frame's message id and its payload zero-padded to the
+    full length of the message (what the codec's fast decoder unpacks), for decoding the same
+    bytes without reading them twice."""
     size = len(data)
     if size < 8:
         return None
     first = data[0]
     if first == V2_MARKER:
-        length = data[1]
-        if data[2] or size != 12 + length:
+        if data[2] or size != 12 + data[1]:
             return None
-        layout = PEEK_LAYOUTS.get(data[7] | (data[8] << 8) | (data[9] << 16))
+        msgid = data[7] | (data[8] << 8) | (data[9] << 16)
         header, src_system, src_component = 10, data[5], data[6]
     elif first == V1_MARKER:
-        length = data[1]
-        if size != 8 + length:
+        if size != 8 + data[1]:
             return None
-        layout = PEEK_LAYOUTS.get(data[5])
+        msgid = data[5]
         header, src_system, src_component = 6, data[3], data[4]
     else:
         return None
+    layout = PEEK_LAYOUTS.get(msgid)
     if layout is None:
         return None
-    kind, crc_extra, seq_at, target_at, type_at = layout
+    kind, crc_extra, seq_at, target_at, type_at, full = layout
     if crc16_mcrf4xx(data[1 : size - 2], crc_extra) != data[size - 2] | (data[size - 1] << 8):
         return None
     # MAVLink 2 trims trailing zero bytes and MAVLink 1 has no extensions: a missing byte is 0.
-    payload = data[header : size - 2] + bytes(type_at + 1)
-    return FramePeek(
+    payload = data[header : size - 2]
+    if len(payload) < full:
+        payload += bytes(full - len(payload))
+    peek = FramePeek(
         kind,
         src_system,
         src_component,
@@ -137,3 +165,4 @@ def peek_frame(data: bytes) -> FramePeek | None:
         payload[seq_at] | (payload[seq_at + 1] << 8),
         payload[type_at],
     )
+    return peek, msgid, payload

@@ -28,6 +28,7 @@ library, ``errors`` and ``link``.
 from __future__ import annotations
 
 import errno
+import select
 import socket
 from collections.abc import Callable
 from typing import Any
@@ -77,7 +78,9 @@ class UdpLink:
         self._closed = False
         self.label = label
         self.unaddressed_drops = 0
-        self._polling = False  # the socket is non-blocking for busy polling
+        sock.setblocking(False)  # waits are ``poll`` calls of our own (``_wait``)
+        self._poller = select.poll()
+        self._poller.register(sock, select.POLLIN)
         self.busy_poll = BusyPoll()
         """Polling before ``recv`` sleeps (``link.BusyPoll``); off until a transfer client sets it."""
 
@@ -182,7 +185,7 @@ class UdpLink:
                 self._sock.sendto(data, address)
             except (BlockingIOError, InterruptedError, TimeoutError):
                 # A full send buffer loses the datagram, exactly as the network may (the
-                # socket's timeout is the last recv's, so a send never waits long).
+                # socket is non-blocking: a send never waits).
                 self.unaddressed_drops += 1
             except OSError as exc:
                 if self._closed:
@@ -195,39 +198,41 @@ class UdpLink:
         return self._wait(timeout_s)
 
     def _wait(self, timeout_s: float) -> bytes:
-        """The next non-empty datagram, sleeping in the kernel for at most ``timeout_s``."""
-        sock = self._sock
-        self._polling = False
+        """The next non-empty datagram, sleeping in the kernel for at most ``timeout_s``.
+
+        The socket is non-blocking: a datagram that is already there (the usual case in a
+        transfer, where the answer often arrives while the last message is decoded) costs one
+        ``recvfrom``; otherwise one ``poll`` sleeps until data or the timeout, then ``recvfrom``.
+        (A socket timeout would cost a ``settimeout`` and a ``poll`` before every ``recvfrom``,
+        and a ``poll`` before every ``sendto``.)
+        """
         while True:
-            if self._closed:
-                raise LinkClosed(f"{self.label}: recv on a closed link")
-            try:
-                # A socket timeout waits in C (poll, then recvfrom) instead of a select() call
-                # from Python first: measured 1.5 instead of 1.9 us per datagram.
-                sock.settimeout(max(timeout_s, 0.0))
-                data, address = sock.recvfrom(_MAX_DATAGRAM)
-            except (TimeoutError, BlockingIOError):
-                if self._closed:
-                    raise LinkClosed(f"{self.label}: closed while receiving") from None
-                raise LinkTimeout(f"{self.label}: nothing received in {timeout_s:g} s") from None
-            except ConnectionRefusedError:
-                continue  # an ICMP "port unreachable" from an earlier send; not data
-            except (OSError, ValueError) as exc:
-                raise self._failed(exc) from exc
-            self._heard_from(address, data)
-            if data:
+            data = self._read()
+            if data is not None:
                 return data
+            if timeout_s > 0.0:
+                try:
+                    ready = self._poller.poll(timeout_s * 1000.0)  # milliseconds, rounded up
+                except (OSError, ValueError) as exc:
+                    raise self._failed(exc) from exc
+                if ready:
+                    continue  # read what woke us (an ICMP error or a stray wake-up: wait again)
+            if self._closed:
+                raise LinkClosed(f"{self.label}: closed while receiving")
+            raise LinkTimeout(f"{self.label}: nothing received in {timeout_s:g} s")
 
     def _take(self) -> bytes | None:
-        """A datagram already waiting on the (non-blocking) socket, or None (busy polling)."""
+        """A datagram already waiting, or None: one look of busy polling (``link.BusyPoll``)."""
+        return self._read()
+
+    def _read(self) -> bytes | None:
+        """A datagram already waiting on the (non-blocking) socket, or None."""
         if self._closed:
             raise LinkClosed(f"{self.label}: recv on a closed link")
-        if not self._polling:  # with a timeout, recvfrom would poll() for that long first
-            self._sock.settimeout(0.0)
-            self._polling = True
         try:
             data, address = self._sock.recvfrom(_MAX_DATAGRAM)
         except (BlockingIOError, ConnectionRefusedError):
+            # ConnectionRefused: an ICMP "port unreachable" from an earlier send; not data
             return None
         except (OSError, ValueError) as exc:
             raise self._failed(exc) from exc

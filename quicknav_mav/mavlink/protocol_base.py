@@ -32,7 +32,7 @@ from enum import Enum
 
 from ..errors import LocalProtocolError, MissionResultError, ProtocolError, UploadRejected
 from ..mission.model import MissionType
-from .messages import Message, MissionResult
+from .messages import Message, MissionResult, positional_builder
 
 __all__ = [
     "Machine",
@@ -184,6 +184,11 @@ class State(Enum):
     DONE = "done"
     FAILED = "failed"
 
+    # Members are singletons compared by identity: hashing by identity too (rather than Enum's
+    # own ``hash(self._name_)``, a Python call) keeps the machines' transition-table lookups,
+    # several per message, in C.
+    __hash__ = object.__hash__
+
 
 @dataclass(frozen=True, slots=True)
 class Step:
@@ -202,6 +207,11 @@ class Step:
     progress: tuple[int, int] | None = None
     done: bool = False
     error: ProtocolError | None = None
+
+
+# The machines return a ``Step`` for every message; built positionally (``positional_builder``),
+# as the keyword ``__init__`` of a frozen dataclass costs twice as much.
+_new_step = positional_builder(Step, ("send", "deadline", "progress", "done", "error"))
 
 
 RESULT_TEXT: dict[int, str] = {
@@ -317,7 +327,11 @@ class Machine:
         raise NotImplementedError
 
     def _wait(self, progress: tuple[int, int] | None = None) -> Step:
-        return Step(deadline=self.deadline, progress=progress)
+        return _new_step((), self.deadline, progress, False, None)
+
+    def _sending(self, send: tuple[Message, ...], progress: tuple[int, int] | None = None) -> Step:
+        """Send these, then wait until ``deadline`` (the usual step of a transfer under way)."""
+        return _new_step(send, self.deadline, progress, False, None)
 
     def _retry(self, now: float, timeout_s: float) -> bool:
         """Count one retry and move the deadline; False when the retries are spent."""

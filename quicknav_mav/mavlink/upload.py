@@ -103,6 +103,8 @@ class UploadMachine(Machine):
             if item.mission_type != mission_type:
                 raise LocalProtocolError(f"wire item {index} is of another mission type")
         self.items = tuple(items)
+        self.total = len(self.items)
+        """How many items the list has."""
         self.target_system = target_system
         self.target_component = target_component
         self.next_seq = 0  # the next seq not yet sent
@@ -119,10 +121,6 @@ class UploadMachine(Machine):
         self._clean = False  # that answer was the first sending of its item (Karn's rule)
         self._repeats = 0  # repeats of that answer so far
         self._repeat_at: float | None = None
-
-    @property
-    def total(self) -> int:
-        return len(self.items)
 
     @property
     def all_sent(self) -> bool:
@@ -168,7 +166,7 @@ class UploadMachine(Machine):
         self._answered, self._answered_at, self._clean, self._repeats = seq, now, first, 0
         self._arm_repeat(now)
         progress = (self.next_seq, self.total) if first else None
-        return Step(send=(self.items[seq],), deadline=self.deadline, progress=progress)
+        return self._sending((self.items[seq],), progress)
 
     def _arm_repeat(self, now: float) -> None:
         timeout_at = self.timeout_at

@@ -20,6 +20,7 @@ from quicknav_mav.errors import LocalProtocolError
 from quicknav_mav.mavlink import codec as codec_module
 from quicknav_mav.mavlink.codec import MavCodec, crc16_mcrf4xx
 from quicknav_mav.mavlink.codec_messages import FAST_DECODERS, fast_encode
+from quicknav_mav.mavlink.frames import _crc16_hqx
 from quicknav_mav.mavlink.messages import (
     Message,
     MissionAck,
@@ -81,6 +82,8 @@ def same(a: Message, b: Message) -> bool:
 @given(data=st.binary(max_size=300), extra=u8)
 def test_crc_is_pymavlinks_x25(data: bytes, extra: int) -> None:
     assert crc16_mcrf4xx(data, extra) == x25crc_slow(data + bytes([extra])).crc
+    # The binascii route, used where fastcrc is missing, and a bytearray (the scanner's buffer).
+    assert _crc16_hqx(data, extra) == crc16_mcrf4xx(bytearray(data), extra) == crc16_mcrf4xx(data, extra)
 
 
 @settings(max_examples=300, deadline=None)

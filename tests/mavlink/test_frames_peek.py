@@ -152,6 +152,23 @@ def test_peek_accepts_exactly_what_the_fast_path_decodes_as_one_transfer_message
     assert [frame for _, frame in frames] == [data]
     assert peeked_fields(frames[0][0]) == peek
     assert codec.stats.bad_frames == 0 and codec.stats.skipped_bytes == 0
+    # Decoded from what the peek read (the client's receive path): the very same message.
+    reader = MavCodec(9, 9)
+    assert reader.peek(data) == peek
+    assert reader.decode_peeked(data) == frames[0][0]
+    assert reader.stats.messages == 1
+    assert reader.decode_peeked(data) is None  # once: the next datagram must be peeked itself
+
+
+def test_only_the_datagram_just_peeked_is_decoded_from_its_peek() -> None:
+    codec = MavCodec(9, 9)
+    assert codec.decode_peeked(V1_ITEM) is None  # nothing peeked yet
+    assert codec.peek(V1_ITEM) is not None
+    copy = bytes(bytearray(V1_ITEM))
+    assert copy == V1_ITEM and copy is not V1_ITEM
+    assert codec.decode_peeked(copy) is None  # the same bytes in another object: decoded as usual
+    assert codec.peek(TRIMMED + TRIMMED) is None  # a datagram that is not one frame
+    assert codec.decode_peeked(V1_ITEM) is None  # the earlier peek no longer counts
 
 
 def test_the_examples_are_what_they_claim() -> None:
