@@ -136,6 +136,8 @@ class CheckRunner:
             settings, client, lambda message: watcher.observe(message, clock.monotonic())
         )
         """The flight model's parameters, read from the vehicle once on this connection."""
+        self._began = (0.0, dict(client.phase_s))  # a check's start, and the transfer time so far
+        self._plan_s = 0.0
 
     def run(self, check: Check) -> CheckReport:
         """Download, compare and, for a new list, rewrite and upload it.
@@ -143,6 +145,7 @@ class CheckRunner:
         Raises:
             LinkError: the link failed (the service re-opens it); never for a forced stop.
         """
+        self._began = (self.client.clock.monotonic(), dict(self.client.phase_s))
         try:
             mission, fence = self._download(check)
         except (MissionResultError, RemoteProtocolError) as exc:
@@ -280,6 +283,7 @@ class CheckRunner:
             return CheckReport(Outcome.NO_FENCE, items_before=before)
         policy = self.settings.fence_policy or DEFAULT_FENCE_POLICY
         home = self._vehicle_home(mission)
+        planning = self.client.clock.monotonic()
         try:
             result = self._rewrite(mission, fence, policy, home)
         except FenceBreachError as exc:
@@ -293,6 +297,7 @@ class CheckRunner:
                 extra={"event": "rewrite_impossible", "item": _item(exc), "error": type(exc).__name__},
             )
             return CheckReport(Outcome.IMPOSSIBLE, items_before=before)
+        self._plan_s = self.client.clock.monotonic() - planning
         for warning in result.warnings:
             log.warning("%s", warning.message, extra={"event": "rewrite_warning", "code": warning.code})
         unchecked = home_unknown_text(result) if mission.home_position is None and home is None else None
@@ -432,9 +437,27 @@ class CheckRunner:
                 "added_m": round(report.added_m, 1),
                 "attempts": uploaded.attempts,
                 "opaque_id": uploaded.opaque_id,
+                **self._split(),
             },
         )
         return with_outcome(report, Outcome.UPLOADED)
+
+    def _split(self) -> dict[str, float]:
+        """Where this check's time went, seconds: the downloads (mission and fence), the rewrite,
+        the upload, the read-back, and all of it since the check began."""
+        began, before = self._began
+        spent = self.client.phase_s
+
+        def phase(name: str) -> float:
+            return round(spent.get(name, 0.0) - before.get(name, 0.0), 3)
+
+        return {
+            "download_s": phase("download"),
+            "plan_s": round(self._plan_s, 3),
+            "upload_s": phase("upload"),
+            "read_back_s": phase("verify"),
+            "total_s": round(self.client.clock.monotonic() - began, 3),
+        }
 
     def _uploading(self, rewritten: Mission, original: Mission) -> UploadReport:
         # Written down before the first MISSION_COUNT: a kill from here on leaves a record.

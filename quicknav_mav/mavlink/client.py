@@ -164,6 +164,9 @@ class MissionClient:
         self._verify_policy = verify_policy
         self.retries = 0
         self.last_download_opaque_id = 0
+        self.phase_s: dict[str, float] = {}
+        """Seconds of the clock spent in transfers so far, by phase ("download", "upload",
+        "verify": the read-back, "clear"): the daemon logs the split of each rewrite from it."""
         """The plan id in the MISSION_COUNT of the last successful download (PX4's CRC32 of the
         plan, ``MISSION_CURRENT.mission_id``'s value; 0 when the autopilot sends none)."""
         self.early_answers = 0
@@ -270,11 +273,14 @@ class MissionClient:
         idle_window_s = 0.0
         if poll is not None:
             idle_window_s, poll.window_s = poll.window_s, self.config.busy_poll_s
+        began = self.clock.monotonic()
         try:
             step = self._drive(machine, start, phase, react, early, trusted)
         finally:
             if poll is not None:
                 poll.window_s = idle_window_s  # heartbeat and idle waits sleep as before
+            spent = self.clock.monotonic() - began
+            self.phase_s[phase] = self.phase_s.get(phase, 0.0) + spent
         self.retries += machine.total_retries
         if step.error is not None:
             hint = self.autopilot.signing_hint() if isinstance(step.error, TransferTimeout) else ""

@@ -36,3 +36,19 @@ def test_the_rewrite_uploads_verified_first_time(
         assert len(rig.mock.completed) == 1
         # and nothing more to do: the next checks find the list already rewritten
         assert outcomes.count(Outcome.UPLOADED) == 1
+
+
+def test_the_uploaded_record_splits_the_time_of_the_rewrite(caplog: pytest.LogCaptureFixture) -> None:
+    """download, plan, upload and read-back, in seconds of the daemon's clock, within the total."""
+    caplog.set_level(logging.INFO, logger="quicknav_mav")
+    with fake_rig(flavour="ardupilot", vehicle="copter", mission=CROSSING) as rig:
+        daemon = rig.daemon()
+        rig.at_time(8.0, rig.stop.request)
+        daemon.run()
+    (uploaded,) = [r for r in caplog.records if getattr(r, "event", None) == "uploaded"]
+    split = {key: getattr(uploaded, key) for key in ("download_s", "plan_s", "upload_s", "read_back_s")}
+    total = uploaded.total_s  # type: ignore[attr-defined]
+    assert all(value >= 0.0 for value in split.values()), split
+    # (the rig's memory link answers without the fake clock moving; the benchmark
+    # ``python -m benchmarks --only onboard`` shows them in real time)
+    assert sum(split.values()) <= total + 0.004, (split, total)  # each rounded to 1 ms
