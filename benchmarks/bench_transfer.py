@@ -62,6 +62,7 @@ from dataclasses import dataclass, field, replace
 from multiprocessing.connection import Connection
 from typing import Any
 
+from benchmarks.footprint import busy_load
 from quicknav_mav.errors import LinkTimeout, QuicknavError
 from quicknav_mav.firmware import Target
 from quicknav_mav.firmware import Vehicle as Build
@@ -387,7 +388,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="run the vehicle on the last CPU and both clients on the others, as on separate boards",
     )
+    parser.add_argument(
+        "--load",
+        type=int,
+        default=0,
+        metavar="N",
+        help="keep N CPU-bound processes running meanwhile (started and stopped by the benchmark)",
+    )
     args, _ = parser.parse_known_args(argv)
+    with busy_load(args.load):
+        if args.load:
+            print(f"--load {args.load}: {args.load} CPU-bound background processes")
+        return _run(args, argv)
+
+
+def _run(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
     vehicle_cpus = _pin() if args.pin else None
     logging.getLogger("quicknav_mav").setLevel(logging.ERROR)  # retries are expected at loss
     levels = [float(x) for x in (args.loss or ("0,0.05,0.2" if args.full else "0,0.05")).split(",")]

@@ -45,13 +45,14 @@ class InstantVehicle:
         codec = MavCodec(1, 1)
         system, component = client
         to = {"target_system": system, "target_component": component}
-        self._items = [codec.encode(replace(item, **to)) for item in stored]
+        self._items = [codec.encode(replace(item, target_system=system, target_component=component)) for item in stored]
         self._count = codec.encode(MissionCount(count=len(stored), **to))
         self._requests: list[bytes] = []
         self._to = to
         self._codec = codec
         self._ack = codec.encode(MissionAck(result=MissionResult.ACCEPTED, **to))
         self._upload_count = 0
+        self._expected = 0  # the seq of the upload item it asked for last
         self._queue: deque[bytes] = deque()
         self._closed = False
         self.frames_in = 0
@@ -63,11 +64,12 @@ class InstantVehicle:
         self._queue.clear()
         self._closed = False
         self._upload_count = 0
+        self._expected = 0
         self.frames_in = 0
 
     def _request(self, seq: int) -> bytes:
         while len(self._requests) <= seq:
-            self._requests.append(self._codec.encode(MissionRequest(seq=len(self._requests), **self._to)))
+            self._requests.append(self._codec.encode(MissionRequest(seq=len(self._requests), target_system=self._to["target_system"], target_component=self._to["target_component"])))
         return self._requests[seq]
 
     @property
@@ -87,9 +89,13 @@ class InstantVehicle:
         payload = payload + bytes(40)  # MAVLink 2 trims trailing zeros
         if msgid == _COUNT:
             self._upload_count = payload[0] | (payload[1] << 8)
+            self._expected = 0
             self._queue.append(self._request(0) if self._upload_count else self._ack)
         elif msgid == _ITEM_INT:
             seq = payload[28] | (payload[29] << 8)
+            if seq != self._expected:
+                return  # a repeat of an item it has (the client's timer fired): PX4 ignores it
+            self._expected = seq + 1
             self._queue.append(self._request(seq + 1) if seq + 1 < self._upload_count else self._ack)
         elif msgid == _LIST:
             self._queue.append(self._count)
