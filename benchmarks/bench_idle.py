@@ -97,13 +97,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--warmup", type=float, default=15.0)
     parser.add_argument("--items", type=int, default=700, help="items of the mission on the vehicle")
     parser.add_argument("--obstacles", type=int, default=1000)
+    parser.add_argument(
+        "--poll-interval", type=float, default=None, metavar="S", help="the daemon's --poll-interval (default its own)"
+    )
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="a daemon config key (repeatable)"
+    )
     args, _ = parser.parse_known_args(argv)
+    flags = [] if args.poll_interval is None else ["--poll-interval", f"{args.poll_interval:g}"]
+    shown = flags + [f"--set {pair}" for pair in args.set]
     print(f"command: python -m benchmarks --only idle --seconds {args.seconds:g} --warmup {args.warmup:g} "
-          f"--items {args.items} --obstacles {args.obstacles}")  # fmt: skip
+          f"--items {args.items} --obstacles {args.obstacles} {' '.join(shown)}".rstrip())  # fmt: skip
     with tempfile.TemporaryDirectory(prefix="qn-idle-") as tmp:
         directory = Path(tmp)
         mission, obstacles = write_site(directory, args.items, args.obstacles)
-        mock, daemon = start_pair(directory, mission, obstacles, capacity=4 * args.items)
+        if args.set:
+            config = directory / "daemon.yaml"
+            config.write_text("".join(f"{pair.replace('=', ': ', 1)}\n" for pair in args.set))
+            flags += ["--config", str(config)]
+        mock, daemon = start_pair(directory, mission, obstacles, capacity=4 * args.items, daemon_flags=flags)
         try:
             time.sleep(args.warmup)
             if daemon.poll() is not None:

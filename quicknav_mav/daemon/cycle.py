@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from dataclasses import replace
 from datetime import UTC, datetime
 from functools import partial
 from typing import Any
@@ -73,7 +74,7 @@ from .notify import (
 )
 from .outcome import CheckReport, Outcome, with_outcome
 from .recovery import recover_unfinished, restore_after_cut
-from .watcher import Check, MissionWatcher
+from .watcher import Check, MissionWatcher, Reason
 
 __all__ = ["CheckReport", "CheckRunner", "Outcome"]
 
@@ -147,7 +148,7 @@ class CheckRunner:
         """
         self._began = (self.client.clock.monotonic(), dict(self.client.phase_s))
         try:
-            mission, fence = self._download(check)
+            mission, fence = self._download_for(check)
         except (MissionResultError, RemoteProtocolError) as exc:
             self.watcher.retry()
             # DENIED to a read is the autopilot busy with someone else's transfer (a ground
@@ -184,6 +185,21 @@ class CheckRunner:
         # on ArduPilot a wider fence is seen only that way.
         self._fence_refused = report.outcome in (Outcome.FENCE_BREACH, Outcome.NO_FENCE)
         return report
+
+    def _download_for(self, check: Check) -> tuple[Mission, Mission | None]:
+        """``_download``; for the timed poll alone without busy polling. The poll usually
+        finds the list it read last time, and nobody waits for it: polling the socket for each
+        item's answer would spend more CPU than the whole download otherwise costs (measured
+        against the mock with 752 items every 5 s: 2.3 % of a core instead of 1.4 %;
+        docs/performance.md). Alarms and uploads keep the configured ``busy_poll``."""
+        config = self.client.config
+        if check.reasons != {Reason.POLL} or not config.busy_poll_s:
+            return self._download(check)
+        self.client.config = replace(config, busy_poll_s=0.0)
+        try:
+            return self._download(check)
+        finally:
+            self.client.config = config
 
     def _download(self, check: Check) -> tuple[Mission, Mission | None]:
         mission = self.client.download(MissionType.MISSION)
