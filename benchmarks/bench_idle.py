@@ -25,7 +25,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from benchmarks.footprint import cli, load, sample
+from benchmarks.footprint import cli, load, sample, stop
 from benchmarks.workloads import lawnmower, scattered_obstacles
 from quicknav_mav.formats.waypoints import dump_waypoints
 from quicknav_mav.mission.obstacles import ObstacleSet, PointShape
@@ -78,17 +78,6 @@ def start_pair(
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log,
         )  # fmt: skip
     return mock, daemon
-
-
-def stop(*processes: subprocess.Popen[bytes]) -> None:
-    for process in processes:
-        process.terminate()
-    for process in processes:
-        try:
-            process.wait(10)
-        except subprocess.TimeoutExpired:  # pragma: no cover - a stuck child
-            process.kill()
-            process.wait()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -36,8 +36,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmarks.bench_idle import free_udp_port, obstacle_yaml, stop
-from benchmarks.footprint import cli, load, sample
+from benchmarks.bench_idle import free_udp_port, obstacle_yaml
+from benchmarks.footprint import cli, load, sample, stop
 from benchmarks.workloads import lawnmower, scattered_obstacles
 from quicknav_mav.mavlink.client import MissionClient
 from quicknav_mav.mavlink.link import RealClock

@@ -1,5 +1,9 @@
 """Upload plus download of 1,000 mission items over loopback UDP: our client against MAVSDK.
 
+Settings for a busy companion computer (docs/performance.md): ``--load N`` keeps N CPU-bound
+processes running meanwhile (started and stopped by the benchmark), and ``taskset -c 0 python
+-m benchmarks --only transfer ...`` gives both clients and the vehicle one CPU.
+
 Run: ``python -m benchmarks --only transfer``: PX4 and ArduPilot, 7 rounds without loss and 1 at
 5 % loss, about 2-3 minutes on a 2-core machine. ``--full``: the complete sweep, 0, 5 and 20 %
 loss, 7 rounds without loss and 3 per loss level, about 15 minutes. ``--quick``: PX4 only, 3

@@ -31,14 +31,19 @@ def busy_load(processes: int, *, limit_s: float = 900.0) -> Iterator[list[subpro
     try:
         yield started
     finally:
-        for process in started:
-            process.terminate()
-        for process in started:
-            try:
-                process.wait(5)
-            except subprocess.TimeoutExpired:  # pragma: no cover - a stuck child
-                process.kill()
-                process.wait()
+        stop(*started)
+
+
+def stop(*processes: subprocess.Popen[bytes]) -> None:
+    """Terminate child processes and wait for them (killed if one hangs for 10 s)."""
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        try:
+            process.wait(10)
+        except subprocess.TimeoutExpired:  # pragma: no cover - a stuck child
+            process.kill()
+            process.wait()
 
 
 def cli() -> list[str]:
