@@ -1,5 +1,9 @@
 """Upload plus download of 1,000 mission items over loopback UDP: our client against MAVSDK.
 
+Settings for a busy companion computer (docs/performance.md): ``--load N`` keeps N CPU-bound
+processes running meanwhile (started and stopped by the benchmark), and ``taskset -c 0 python
+-m benchmarks --only transfer ...`` gives both clients and the vehicle one CPU.
+
 Run: ``python -m benchmarks --only transfer``: PX4 and ArduPilot, 7 rounds without loss and 1 at
 5 % loss, about 2-3 minutes on a 2-core machine. ``--full``: the complete sweep, 0, 5 and 20 %
 loss, 7 rounds without loss and 3 per loss level, about 15 minutes. ``--quick``: PX4 only, 3
@@ -62,13 +66,16 @@ from dataclasses import dataclass, field, replace
 from multiprocessing.connection import Connection
 from typing import Any
 
+from benchmarks.footprint import busy_load
 from quicknav_mav.errors import LinkTimeout, QuicknavError
+from quicknav_mav.firmware import Target
+from quicknav_mav.firmware import Vehicle as Build
 from quicknav_mav.mavlink.client import MissionClient
 from quicknav_mav.mavlink.link import RealClock
 from quicknav_mav.mavlink.link_peer import DOWNLOAD_WINDOW
 from quicknav_mav.mavlink.link_udp import UdpLink
 from quicknav_mav.mavlink.protocol import TransferConfig
-from quicknav_mav.mavlink.verify import VerifyPolicy, compare_missions
+from quicknav_mav.mavlink.verify import VerifyPolicy, compare_missions, expected_read_back
 from quicknav_mav.mavlink.wire_items import Flavour, mission_from_wire, mission_to_wire
 from quicknav_mav.mission.model import Mission, MissionType
 from quicknav_mav.testing.reliability import make_mission
@@ -214,13 +221,17 @@ def run_level(
 
     new, old = make_mission(items), make_mission(items, offset=7)
     wire_new = mission_to_wire(new, flavour, target_system=1, target_component=1)
-    policy = VerifyPolicy.for_flavour(flavour)
+    # What the vehicle keeps of it (the mock stores as its firmware does, e.g. ArduCopter drops
+    # a waypoint's param2): every client's download is compared with that.
+    target = Target(Build.default_for(flavour.value))
+    kept = expected_read_back(wire_new, target, flavour, MissionType.MISSION)
+    policy = VerifyPolicy.for_target(target, flavour, MissionType.MISSION)
     base = TransferConfig(timeout_s=timeout_s, item_timeout_s=timeout_s) if loss else TransferConfig()
     assert base.download_window is None  # the client picks the flavour's window itself
     patient = max(needed_retries(loss, items), DEFAULT_RETRIES)
 
     def check(got: Mission) -> None:
-        differences = compare_missions(new, got, policy)
+        differences = compare_missions(kept, got, policy)
         if differences:
             raise RuntimeError(f"the list read back differs: {differences[0]}")
 
@@ -381,7 +392,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="run the vehicle on the last CPU and both clients on the others, as on separate boards",
     )
+    parser.add_argument(
+        "--load",
+        type=int,
+        default=0,
+        metavar="N",
+        help="keep N CPU-bound processes running meanwhile (started and stopped by the benchmark)",
+    )
     args, _ = parser.parse_known_args(argv)
+    with busy_load(args.load):
+        if args.load:
+            print(f"--load {args.load}: {args.load} CPU-bound background processes")
+        return _run(args, argv)
+
+
+def _run(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
     vehicle_cpus = _pin() if args.pin else None
     logging.getLogger("quicknav_mav").setLevel(logging.ERROR)  # retries are expected at loss
     levels = [float(x) for x in (args.loss or ("0,0.05,0.2" if args.full else "0,0.05")).split(",")]
