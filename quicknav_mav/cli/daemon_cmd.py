@@ -21,7 +21,7 @@ from dataclasses import replace
 from datetime import UTC, datetime
 from typing import Any
 
-from ..daemon.config import FLAVOURS, DaemonSettings, load_settings
+from ..daemon.config import FLAVOURS, FLIGHT_LEVERS, FLIGHT_POLICIES, DaemonSettings, load_settings
 from ..daemon.journal import JOURNAL_NAME
 from ..daemon.lifecycle import StopRequest
 from ..daemon.service import Daemon
@@ -36,7 +36,6 @@ from ..mavlink.signing import SigningConfig, load_signing_config
 from ..mavlink.tlog import TlogWriter
 from ..mission.nearby import Area
 from ..mission.obstacles import ObstacleSet, block_classes
-from ..rewriting.flyable import FLIGHT_LEVERS, FLIGHT_POLICIES
 from .file_guard import Named, check_files
 from .mavlink_options import add_fence_options, add_signing_options, stop_signals
 from .shared_options import add_altitude_options, add_block_class_option, add_id_option, add_planner_option

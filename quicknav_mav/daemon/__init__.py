@@ -7,11 +7,31 @@
 * ``lifecycle``: stop requests and the guarded link; ``backoff``, ``hashing``, ``notify``.
 """
 
-from .config import DaemonSettings, load_settings
-from .cycle import Outcome
-from .lifecycle import StopRequest
-from .service import Daemon, DaemonStats
-from .watcher import Check, MissionWatcher, Reason
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .config import DaemonSettings, load_settings
+    from .cycle import Outcome
+    from .lifecycle import StopRequest
+    from .service import Daemon, DaemonStats
+    from .watcher import Check, MissionWatcher, Reason
+
+# Loaded when first used: ``daemon.config`` alone (for --help and the settings) must not bring
+# in the planner, the MAVLink client and pyproj.
+_WHERE = {
+    "Check": "watcher", "Daemon": "service", "DaemonSettings": "config", "DaemonStats": "service",
+    "MissionWatcher": "watcher", "Outcome": "cycle", "Reason": "watcher", "StopRequest": "lifecycle",
+    "load_settings": "config",
+}  # fmt: skip
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+
 
 __all__ = [
     "Check",

@@ -76,7 +76,6 @@ from ..formats.documents import brief, load_yaml
 from ..formats.files import read_text
 from ..formats.limits import MAX_CONFIG_BYTES
 from ..mission.obstacles import block_classes
-from ..rewriting.flyable import FLIGHT_LEVERS, FLIGHT_POLICIES
 
 __all__ = [
     "FENCE_POLICIES",
@@ -96,6 +95,9 @@ not load the planner stack."""
 FENCE_RULES = ("auto", "all", "any")
 """``rewrite.FENCE_RULES``; ``auto`` is ``all`` on ArduPilot and ``any`` on PX4."""
 DEFAULT_FENCE_POLICY = "error"
+FLIGHT_LEVERS = ("auto", "grow", "fields", "none")
+FLIGHT_POLICIES = ("warn", "error")
+"""``rewriting.flyable``'s (a test keeps them equal), here for the same reason."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -205,3 +205,17 @@ def test_mock_autopilot_tlog_records_every_port(tmp_path: Path, procs) -> None:
     kinds = _frames_in(tlog)
     assert kinds.count(MissionCount) >= 2 and MissionItemInt in kinds  # the upload and its read-back
     assert not out.exists()
+
+
+def test_the_daemon_config_loads_light_and_keeps_the_flight_choices_of_the_rewriter() -> None:
+    import subprocess
+    import sys
+
+    from quicknav_mav.daemon import config
+    from quicknav_mav.rewriting import flyable
+
+    assert (config.FLIGHT_LEVERS, config.FLIGHT_POLICIES) == (flyable.FLIGHT_LEVERS, flyable.FLIGHT_POLICIES)
+    # The settings alone bring in neither the daemon's loop nor the planner stack.
+    code = "import sys, quicknav_mav.daemon.config; print(sorted(m for m in sys.modules if m in {'pyproj', 'quicknav_mav.daemon.service', 'quicknav_mav.rewriting.engine'}))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
