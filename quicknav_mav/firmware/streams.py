@@ -14,6 +14,10 @@ Layer: core (firmware). Standard library and ``vehicle``; no I/O, no clock.
   (``MavlinkMissionManager::send``, a 1 Hz ``_slow_rate_limiter``); it has no stream of that
   name, so SET_MESSAGE_INTERVAL for it fails (``MavlinkReceiver::set_message_interval`` finds no
   stream), and REQUEST_DATA_STREAM is ignored ("deprecated, please use SET_MESSAGE_INTERVAL").
+* GLOBAL_POSITION_INT follows the same rules on ArduPilot in the POSITION group (``SRn_POSITION``:
+  ``AP_MAV_DEFAULT_STREAM_RATE_POSITION`` 0 on Copter, 1 Hz on Plane and Rover). PX4 streams it
+  at 5 Hz on a normal link (``Mavlink::configure_streams_to_default``, MAVLINK_MODE_NORMAL) and
+  takes SET_MESSAGE_INTERVAL for it (a real stream).
 """
 
 from __future__ import annotations
@@ -21,17 +25,24 @@ from __future__ import annotations
 from .vehicle import Firmware, Vehicle
 
 __all__ = [
+    "GLOBAL_POSITION_INT_ID",
     "MAV_DATA_STREAM_ALL",
     "MAV_DATA_STREAM_EXTENDED_STATUS",
+    "MAV_DATA_STREAM_POSITION",
     "MISSION_CURRENT_ID",
+    "default_position_interval_ms",
     "default_mission_current_interval_ms",
     "interval_from_data_stream",
     "interval_from_set_message_interval",
+    "position_interval_from_data_stream",
+    "position_interval_from_set_message_interval",
 ]
 
 MISSION_CURRENT_ID = 42
+GLOBAL_POSITION_INT_ID = 33
 MAV_DATA_STREAM_ALL = 0
 MAV_DATA_STREAM_EXTENDED_STATUS = 2
+MAV_DATA_STREAM_POSITION = 6
 _MAX_INTERVAL_MS = 60000
 
 
@@ -77,3 +88,36 @@ def interval_from_data_stream(vehicle: Vehicle, stream_id: int, rate_hz: int, st
     if rate <= 0:
         return 0
     return min(1000 // rate, _MAX_INTERVAL_MS)
+
+
+def default_position_interval_ms(vehicle: Vehicle) -> int:
+    """GLOBAL_POSITION_INT's interval on a port nobody asked anything of; 0 means not sent."""
+    if vehicle.firmware is Firmware.PX4:
+        return 200  # configure_stream_local("GLOBAL_POSITION_INT", 5.0f)
+    return 0 if vehicle is Vehicle.COPTER else 1000
+
+
+def position_interval_from_set_message_interval(vehicle: Vehicle, interval_us: float) -> int | None:
+    """GLOBAL_POSITION_INT's new interval (ms, 0 = off) after MAV_CMD_SET_MESSAGE_INTERVAL.
+
+    The same arithmetic as ``interval_from_set_message_interval`` (0 restores the default, -1
+    stops), on both firmwares: PX4 has a stream of that name.
+    """
+    requested = int(interval_us)
+    if requested == 0:
+        return default_position_interval_ms(vehicle)
+    if requested == -1:
+        return 0
+    if requested < 1000:
+        return 1
+    return min(requested // 1000, _MAX_INTERVAL_MS)
+
+
+def position_interval_from_data_stream(vehicle: Vehicle, stream_id: int, rate_hz: int, start_stop: int) -> int | None:
+    """GLOBAL_POSITION_INT's interval after REQUEST_DATA_STREAM (POSITION or ALL), or None."""
+    if vehicle.firmware is not Firmware.ARDUPILOT:
+        return None
+    if stream_id not in (MAV_DATA_STREAM_ALL, MAV_DATA_STREAM_POSITION) or start_stop not in (0, 1):
+        return None
+    rate = rate_hz if start_stop == 1 else 0
+    return 0 if rate <= 0 else min(1000 // rate, _MAX_INTERVAL_MS)
