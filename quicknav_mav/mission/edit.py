@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from .model import HOME_SEQ, Mission, MissionItem
 from .validate import seq_references
 
-__all__ = ["SeqMap", "insert_items", "renumber_references"]
+__all__ = ["SeqMap", "insert_items", "remove_items", "renumber_references"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,3 +111,41 @@ def _fresh(item: MissionItem) -> MissionItem:
     if item.block is not None:
         changes["block"] = None
     return item.with_changes(**changes) if changes else item
+
+
+def remove_items(mission: Mission, seqs: frozenset[int] | set[int]) -> Mission:
+    """Remove the items at ``seqs``, renumbering every seq reference (the inverse of
+    ``insert_items`` for the items it inserted).
+
+    Raises:
+        ValueError: a seq outside ``1..len(mission)``, an item inside a complex block, or a
+            reference (a DO_JUMP target...) that points at a removed item.
+    """
+    count = len(mission.items)
+    for seq in seqs:
+        if not 1 <= seq <= count:
+            raise ValueError(f"cannot remove seq {seq}: the mission has seqs 1..{count}")
+        if mission.item_at(seq).block is not None:
+            raise ValueError(f"cannot remove seq {seq}: it belongs to a complex item, whose items are never edited")
+    new_of: dict[int, int] = {HOME_SEQ: HOME_SEQ}
+    kept = 0
+    for seq in range(1, count + 1):
+        if seq not in seqs:
+            kept += 1
+            new_of[seq] = kept
+    items: list[MissionItem] = []
+    for index, item in enumerate(mission.items):
+        if index + 1 in seqs:
+            continue
+        changes: dict[str, float] = {}
+        for name in seq_references(item):
+            value = getattr(item, name)
+            if value is None or value != int(value) or not 1 <= int(value) <= count:
+                continue
+            target = new_of.get(int(value))
+            if target is None:
+                raise ValueError(f"item {index + 1} refers to seq {int(value)}, which is being removed")
+            if target != int(value):
+                changes[name] = float(target)
+        items.append(item.with_changes(**changes) if changes else item)
+    return mission.with_items(tuple(items))

@@ -36,6 +36,11 @@ hold. The rules, each with its source (``docs/rewrite.md``, "Legs", says more):
   first positioned item has an unknown start. So does an item the program never reaches in
   sequence: it flies only when the mission is set there (MISSION_SET_CURRENT).
 
+In flight (``start``: a ``FlightStart``, the vehicle's position and the item it flies to) the
+program is explored from there instead of from home: the first leg joins the vehicle to that
+item, the items before it count as flown (none is reported unreached), and they are explored
+again only where a jump or a landing sequence leads back to them.
+
 Slots: inserting items in front of seq k is flown by every path that steps from item k - 1 to
 item k in sequence, and by no path that jumps to k (a jump keeps pointing at the item it
 targeted). ``passes`` records, per leg, the slots its paths step through.
@@ -66,6 +71,7 @@ from .validate import is_opaque_placeholder
 __all__ = [
     "ARDUPILOT",
     "PX4",
+    "FlightStart",
     "FlowLeg",
     "FlowNote",
     "Here",
@@ -114,6 +120,23 @@ class Here:
 
     def __hash__(self) -> int:
         return hash(self.key)
+
+
+@dataclass(frozen=True, slots=True)
+class FlightStart:
+    """A flying vehicle: where it is and the item it flies to (its MISSION_CURRENT).
+
+    Attributes:
+        seq: the item the vehicle heads for, in the model's numbering (home is 0).
+        position: where the vehicle is (its altitude in the frame the legs compare: relative).
+    """
+
+    seq: int
+    position: Position
+
+    def __post_init__(self) -> None:
+        if self.seq < 1:
+            raise ValueError(f"a flying vehicle heads for an item at seq 1 or later, not {self.seq}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,16 +190,20 @@ class _Walk:
 
 
 class _Explorer:
-    def __init__(self, mission: Mission, home: Position | None, autopilot: int | None) -> None:
+    def __init__(
+        self, mission: Mission, home: Position | None, autopilot: int | None, start: FlightStart | None = None
+    ) -> None:
         self.mission = mission
         self.home = home
         self.autopilot = autopilot
+        self.start = start
         self.items = mission.items
         self.positions = [item.position for item in mission.items]
         self.kinds = [
             scan_kind(item, position) for item, position in zip(mission.items, self.positions, strict=True)
         ]
-        self.unreached_from = 0
+        # In flight the items before the vehicle's target are flown: none of them is "unreached".
+        self.unreached_from = 0 if start is None else min(start.seq, len(mission.items) + 1) - 1
         self.jumps: dict[int, tuple[int | None, bool, bool]] = {}
         for index, kind in enumerate(self.kinds):
             if kind is ScanKind.JUMP:
@@ -271,6 +298,11 @@ class _Explorer:
         queue: deque[tuple[tuple[str, int], Here | None, str]] = deque(
             [(("after", HOME_SEQ), home_here, HOME_UNKNOWN_START)]
         )
+        if self.start is not None:
+            # The vehicle flies on from where it is to its target, stepping into slot ``seq`` as
+            # a list that continued from the item before would (``advance_current_nav_cmd``).
+            before = self.start.seq - 1
+            queue = deque([(("after", before), Here(before, self.start.position), "")])
         for index, item in enumerate(self.items):
             if item.command == Command.DO_LAND_START:
                 seq = Mission.seq_of(index)
@@ -413,19 +445,31 @@ class _Explorer:
         return [*states, (after, Here(seq, position), "")]
 
 
-def explore(mission: Mission, *, home: Position | None = None, autopilot: int | None = None) -> MissionFlow:
+def explore(
+    mission: Mission,
+    *,
+    home: Position | None = None,
+    autopilot: int | None = None,
+    start: FlightStart | None = None,
+) -> MissionFlow:
     """Every leg ``mission`` can fly, by the rules of the module docstring.
 
     Args:
         home: the vehicle's home when the mission has none (the mission's own wins).
         autopilot: MAV_AUTOPILOT of the vehicle, if known (3: ArduPilot, where a -1 repeat
             count jumps forever); otherwise a -1 jump may also fall through.
+        start: a flying vehicle's position and target: the legs it can still fly from there.
 
     Raises:
         InvalidMissionError: a DO_JUMP targets a missing item, a jump's target or repeat
             count is not a whole number, or the jumps make too many paths to explore.
     """
-    return _Explorer(mission, mission.home_position or home, autopilot).run()
+    if start is not None and start.seq > len(mission.items):
+        raise InvalidMissionError(
+            f"the vehicle flies to item {start.seq}, but the mission has {len(mission.items)} items",
+            item=start.seq,
+        )
+    return _Explorer(mission, mission.home_position or home, autopilot, start).run()
 
 
 @dataclass(frozen=True, slots=True)

@@ -38,6 +38,7 @@ from .flow import (
     HOME_UNKNOWN_RTL,
     HOME_UNKNOWN_START,
     PX4,
+    FlightStart,
     FlowLeg,
     FlowNote,
     SlotUsers,
@@ -49,6 +50,7 @@ from .model import HOME_SEQ, Mission, MissionItem, Position
 __all__ = [
     "ARDUPILOT",
     "PX4",
+    "FlightStart",
     "HOME_UNKNOWN_RTL",
     "HOME_UNKNOWN_START",
     "Leg",
@@ -137,6 +139,14 @@ class Legs:
     notes: tuple[FlowNote, ...] = ()
     slots: SlotUsers = field(default_factory=SlotUsers)
     autopilot: int | None = None
+    start: FlightStart | None = None
+    """A flying vehicle's position and target: the legs are those it can still fly, and no
+    slot before its target may take items (that would move the item it flies to)."""
+
+    @property
+    def first_slot(self) -> int:
+        """The first slot that may take inserted items (the vehicle's target in flight)."""
+        return 1 if self.start is None else self.start.seq
 
 
 def jump_target_seq(mission: Mission, seq: int) -> int:
@@ -187,7 +197,13 @@ def _order(leg: Leg) -> tuple[int, int, int, int, tuple[int, ...]]:
     return (anchor, rank, leg.from_seq, leg.to_seq, leg.jumps)
 
 
-def find_legs(mission: Mission, *, home: Position | None = None, autopilot: int | None = None) -> Legs:
+def find_legs(
+    mission: Mission,
+    *,
+    home: Position | None = None,
+    autopilot: int | None = None,
+    start: FlightStart | None = None,
+) -> Legs:
     """Every leg ``mission`` can fly, in mission order (jump and return legs where their item
     is), and every leg that cannot be checked.
 
@@ -197,12 +213,14 @@ def find_legs(mission: Mission, *, home: Position | None = None, autopilot: int 
             there. The mission's own home wins when it has one.
         autopilot: MAV_AUTOPILOT of the vehicle, if known: 3 (ArduPilot) makes a repeat count
             of -1 jump forever; otherwise (PX4, unknown) a -1 jump may also fall through.
+        start: a flying vehicle (``mission.flow.FlightStart``): only the legs it can still fly,
+            the first from where it is to the item it flies to.
 
     Raises:
         InvalidMissionError: a DO_JUMP targets a missing item, or a jump's target or repeat
-            count is not a whole number.
+            count is not a whole number; ``start`` beyond the mission.
     """
-    flow = explore(mission, home=home, autopilot=autopilot)
+    flow = explore(mission, home=home, autopilot=autopilot, start=start)
     legs = sorted(
         (_leg(mission, leg) for leg in flow.legs if leg.start is not None and leg.end is not None), key=_order
     )
@@ -216,4 +234,5 @@ def find_legs(mission: Mission, *, home: Position | None = None, autopilot: int 
         notes=flow.notes,
         slots=SlotUsers.of(flow.legs),
         autopilot=autopilot,
+        start=start,
     )

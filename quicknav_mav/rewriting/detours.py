@@ -158,7 +158,7 @@ def violations(
         _key(p.leg, p.leg.from_seq, p.leg.to_seq) for p in planned if p.slot is None and p.planning.blocked
     }
     found: dict[int, str] = {}
-    for leg in find_legs(rewritten, home=home, autopilot=legs.autopilot).legs:
+    for leg in find_legs(rewritten, home=home, autopilot=legs.autopilot, start=legs.start).legs:
         ids = blocked(leg)
         if not ids:
             continue

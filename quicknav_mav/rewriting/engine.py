@@ -30,7 +30,7 @@ from ..firmware import Target, WaypointForm, waypoint_form
 from ..geo import PLANNERS, Point2
 from ..geo.frame import LocalFrame
 from ..mission.edit import SeqMap, insert_items
-from ..mission.legs import Leg, find_legs
+from ..mission.legs import FlightStart, Leg, find_legs
 from ..mission.model import FlightPlan, Mission, MissionItem, Position
 from ..mission.obstacles import ObstacleSet
 from ..mission.validate import validate_mission
@@ -167,6 +167,7 @@ def rewrite_mission(
     autopilot: int | None = None,
     max_descent_m: float | None = None,
     leg_margins_m: Mapping[LegKey, float] | None = None,
+    flight_start: FlightStart | None = None,
 ) -> RewriteResult:
     """Rewrite a mission so that every leg it can rewrite flies around the obstacles.
 
@@ -208,6 +209,9 @@ def rewrite_mission(
         leg_margins_m: per input leg ``(from_seq, to_seq, kind)``, metres more growth for its
             detour (``flyable``: room for the corners the firmware cuts). Only a blocked leg's
             detour uses it; the check of the result is against the clearance alone.
+        flight_start: the vehicle is flying (``rewriting.inflight`` passes it): only the legs
+            it can still fly from its position are planned, and nothing is inserted before
+            the item it flies to.
 
     Returns:
         The rewritten mission (and plan) with one outcome per leg and the warnings.
@@ -236,7 +240,7 @@ def rewrite_mission(
     if autopilot is None and target is not None and target.vehicle.value != "generic":
         autopilot = 3 if target.firmware.value == "ardupilot" else 12  # the firmware it is written for
     autopilot = autopilot if autopilot is not None else (plan.settings.firmware_type if plan else None)
-    legs = find_legs(mission, home=home, autopilot=autopilot)
+    legs = find_legs(mission, home=home, autopilot=autopilot, start=flight_start)
     start_speed, speed_source = default_speed(plan.settings if plan else None, speed_m_s)
     settings = RewriteSettings(
         planner=planner,

@@ -12,7 +12,9 @@ through. A leg's avoidance points may go into slot k when
 * every path through k starts where this leg starts (the same position): no other leg, a
   jump's other outcome, a landing sequence or an unknown start, flies the detour planned for
   this one;
-* k is not inside a survey or corridor scan (a ComplexItem's items are never edited).
+* k is not inside a survey or corridor scan (a ComplexItem's items are never edited);
+* in flight, k is not before the item the vehicle flies to (``Legs.first_slot``): items
+  inserted there would move that item and every jump counter the firmware keeps by index.
 
 Of the slots that qualify, the one latest on the leg's way is taken: just before the
 destination, so after the DO/CONDITION block of the leg's start (ArduPilot runs those while
@@ -106,6 +108,15 @@ def insertion_slot(mission: Mission, leg: Leg, legs: Legs, *, explain: bool = Tr
         )
     refusals: list[Refusal] = []
     for slot in _preference(leg):
+        if slot < legs.first_slot:
+            refusals.append(
+                Refusal(
+                    "flown-part",
+                    f"avoidance points before item {slot} would go into the part of the mission already flown, in "
+                    f"front of the item the vehicle flies to ({legs.first_slot}), and move it",
+                )
+            )
+            continue
         if _inside_block(mission, slot):
             block = mission.blocks[mission.item_at(slot).block or 0]
             refusals.append(
