@@ -363,8 +363,10 @@ class MissionClient:
         that is armed (flying, ``--allow-armed``): PX4 flies to the flagged item
         (``mavlink_mission.cpp``, ``handle_mission_item_both``), so never seq 0 there, but the
         item ``mission`` flags (``rewriting.current_item.resume_at``: the item it flew to when
-        downloaded, or the first avoidance point before it), else none, and PX4 keeps its index
-        (``MissionBase::updateMavlinkMission``). ArduPilot ignores the flag."""
+        downloaded, or the first avoidance point before it; the in-flight re-planner's target,
+        ``daemon.inflight``), else none, and PX4 keeps its index
+        (``MissionBase::updateMavlinkMission``). ArduPilot ignores the flag. The one place the
+        flag is decided: an upload and its restore both ask here."""
         heartbeat = self.heartbeat
         armed = heartbeat is not None and bool(heartbeat.base_mode & _SAFETY_ARMED)
         if self.flavour is not Flavour.PX4 or not armed or mission.mission_type != MissionType.MISSION:
@@ -372,7 +374,12 @@ class MissionClient:
         return next((index for index, item in enumerate(mission.items) if item.current), None)
 
     def upload(
-        self, mission: Mission, *, verify: bool = True, original: Mission | None = None
+        self,
+        mission: Mission,
+        *,
+        verify: bool = True,
+        original: Mission | None = None,
+        after_accept: Callable[[], None] | None = None,
     ) -> UploadReport:
         """Upload ``mission``, verify it by reading it back, and restore the original on failure.
 
@@ -382,6 +389,8 @@ class MissionClient:
             original: the list the vehicle holds now, when the caller has just downloaded it
                 (the daemon has): the read before uploading is skipped, and this is the list
                 kept for a restore. None reads it from the vehicle first.
+            after_accept: called as soon as the vehicle accepted an upload (and a restore),
+                before the read-back (the in-flight re-planner sends DO_SET_MISSION_CURRENT there).
 
         Raises:
             InvalidMissionError: an item the wire cannot carry (nothing was sent).
@@ -424,14 +433,16 @@ class MissionClient:
             wire = (seq0, *wire[1:])
         expected = expected_read_back(wire, target, flavour, mission_type)
         try:
-            attempts, opaque_id, read_back = self._upload_verified(wire, expected, flavour, verify=verify)
+            attempts, opaque_id, read_back = self._upload_verified(
+                wire, expected, flavour, verify=verify, after_accept=after_accept
+            )
         except MissionResultError as exc:
             if exc.result == MissionResult.DENIED and exc.item is None:
                 # Refused at MISSION_COUNT: no autopilot changes anything before it takes a COUNT.
                 raise with_note(exc, "nothing was changed; retry when the other transfer is over") from exc
-            raise self._recover(original, exc, flavour) from exc
+            raise self._recover(original, exc, flavour, after_accept) from exc
         except RemoteProtocolError as exc:
-            raise self._recover(original, exc, flavour) from exc
+            raise self._recover(original, exc, flavour, after_accept) from exc
         return UploadReport(
             mission_type=mission_type, items=len(mission.items), attempts=attempts,
             verified=read_back is not None,
@@ -449,7 +460,13 @@ class MissionClient:
         return original.home or mission.home
 
     def _upload_verified(
-        self, wire: tuple[MissionItemInt, ...], expected: Mission, flavour: Flavour, *, verify: bool
+        self,
+        wire: tuple[MissionItemInt, ...],
+        expected: Mission,
+        flavour: Flavour,
+        *,
+        verify: bool,
+        after_accept: Callable[[], None] | None = None,
     ) -> tuple[int, int, Mission | None]:
         """Upload (and read back) until it works: (attempts used, opaque id, read-back).
 
@@ -472,7 +489,11 @@ class MissionClient:
                     read_back = self._read_back_after_lost_ack(machine, exc, expected, flavour)
                     if read_back is None:
                         raise
+                    if after_accept is not None:
+                        after_accept()
                     return attempt, 0, read_back
+                if after_accept is not None:
+                    after_accept()
                 read_back = self._verify(expected, flavour) if verify else None
                 return attempt, machine.opaque_id, read_back
             except MissionResultError as exc:
@@ -551,7 +572,13 @@ class MissionClient:
             )
         return read_back
 
-    def _recover(self, original: Mission, error: ProtocolError, flavour: Flavour) -> ProtocolError:
+    def _recover(
+        self,
+        original: Mission,
+        error: ProtocolError,
+        flavour: Flavour,
+        after_accept: Callable[[], None] | None = None,
+    ) -> ProtocolError:
         """After the last failed attempt: find out what the vehicle has, restore the original."""
         kind = original.mission_type.name
         count = len(original.items)
@@ -567,7 +594,7 @@ class MissionClient:
         )  # fmt: skip
         expected = expected_read_back(wire, self.target, flavour, original.mission_type)
         try:
-            self._upload_verified(wire, expected, flavour, verify=True)
+            self._upload_verified(wire, expected, flavour, verify=True, after_accept=after_accept)
             return with_note(
                 error, f"the original {kind} list ({count} items) was uploaded again and verified"
             )

@@ -1,0 +1,74 @@
+"""``send_command``: a COMMAND_LONG to the autopilot, repeated until it answers.
+
+Layer: adapters (mavlink). Drives the client's connection and clock; no sockets of its own.
+
+The command protocol (``mavlink.io/en/services/command.html``): the sender repeats a command
+whose COMMAND_ACK did not come, with ``confirmation`` counting the repeats; the commands this
+sends (MAV_CMD_DO_SET_MISSION_CURRENT, MAV_CMD_DO_SET_MODE) do the same thing twice, so a lost
+ACK costs nothing but the repeat. Messages other than the ACK that arrive meanwhile are handed
+to ``observe`` (the daemon keeps its vehicle state from them).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+
+from ..errors import LinkTimeout
+from .client import MissionClient
+from .messages import CommandAck, CommandLong, Message
+
+__all__ = ["send_command"]
+
+log = logging.getLogger(__name__)
+
+
+def send_command(
+    client: MissionClient,
+    command: int,
+    params: Sequence[float],
+    *,
+    wait_s: float = 0.5,
+    attempts: int = 3,
+    observe: Callable[[Message], None] | None = None,
+) -> int | None:
+    """Send ``command`` until its COMMAND_ACK comes; its MAV_RESULT, or None if none came.
+
+    Args:
+        client: the client on the vehicle's link (its target ids and trust pin are used).
+        params: param1..param7 (missing ones are 0).
+        wait_s: how long each attempt waits for the ACK, seconds.
+        attempts: how many times it is sent.
+        observe: gets every other accepted message meanwhile.
+
+    Raises:
+        LinkError: the link failed.
+    """
+    padded = [float(p) for p in params][:7] + [0.0] * max(7 - len(params), 0)
+    values = (padded[0], padded[1], padded[2], padded[3], padded[4], padded[5], padded[6])
+    clock = client.clock
+    for attempt in range(attempts):
+        client.connection.send(
+            CommandLong(
+                target_system=client.target_system,
+                target_component=client.target_component,
+                command=command,
+                params=values,
+                confirmation=attempt,
+            )
+        )
+        deadline = clock.monotonic() + wait_s
+        while (remaining := deadline - clock.monotonic()) > 0:
+            try:
+                batch = client.connection.recv(remaining)
+            except LinkTimeout:
+                break
+            for message in batch:
+                if not client.autopilot.accept(message):
+                    continue
+                if isinstance(message, CommandAck) and message.command == command:
+                    return message.result
+                if observe is not None:
+                    observe(message)
+    log.info("no COMMAND_ACK for command %d after %d attempts", command, attempts)
+    return None
