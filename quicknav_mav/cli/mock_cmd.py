@@ -12,6 +12,8 @@ Examples::
     quicknav-mav mock-autopilot --listen udpout:127.0.0.1:14550 --flavour px4 --mission site.plan
     quicknav-mav mock-autopilot --listen udpin:0.0.0.0:14550 --listen udpin:0.0.0.0:14551 \\
         --drop 0.2 --duplicate 0.05 --reorder 0.05 --seed 7 --fail write-request-error-ack:3:NO_SPACE
+    quicknav-mav mock-autopilot --listen udpin:127.0.0.1:14550 --mission m.plan --fly --speed 8 \\
+        --speedup 10 --track out/track.csv
 """
 
 from __future__ import annotations
@@ -35,9 +37,11 @@ from ..mavlink.tlog import TlogWriter
 from ..mission.model import Mission, MissionType
 from ..testing.autopilot import MockAutopilot
 from ..testing.autopilot_failures import FailureMode, parse_failure
+from ..testing.autopilot_flight import FlightSettings
 from ..testing.autopilot_items import Flavour, Timeouts
 from ..testing.autopilot_params import parse_param_overrides
 from ..testing.autopilot_runner import AutopilotThread
+from ..testing.autopilot_track import write_track
 from ..testing.faults import Faults, FaultyLink
 from .file_guard import Named, check_files, link_files
 from .mavlink_options import add_signing_options, signing_config, stop_signals
@@ -126,10 +130,40 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     parser.add_argument(
         "--tlog", metavar="FILE", help="record every frame on every port to a .tlog (one file for all ports)"
     )
+    flying = parser.add_argument_group("flight (docs/inflight.md)")
+    flying.add_argument(
+        "--fly", action="store_true",
+        help="arm, switch to the mission mode and fly the mission at once (without it the vehicle "
+        "flies when armed and started: MAV_CMD_COMPONENT_ARM_DISARM, DO_SET_MODE, MISSION_START)",
+    )  # fmt: skip
+    flying.add_argument(
+        "--speed", type=float, default=None, metavar="M_S", help="ground speed, m/s (default 10)"
+    )
+    flying.add_argument(
+        "--speedup", type=float, default=None, metavar="N",
+        help="simulated seconds per real second (default 1): the vehicle flies N times faster",
+    )  # fmt: skip
+    flying.add_argument(
+        "--track", metavar="FILE", help="write the flown track at exit: FILE.csv (or any suffix) or FILE.tlog"
+    )
     add_signing_options(
         parser, link_id_help="signing link id of the first port; port i uses N + i (default 0)"
     )
     parser.set_defaults(handler=run)
+
+
+def _flight(args: argparse.Namespace) -> FlightSettings | None:
+    """The flight settings, when any flight flag was given (a mock without them never moves)."""
+    if not (args.fly or args.speed is not None or args.speedup is not None or args.track):
+        return None
+    for name, value in (("--speed", args.speed), ("--speedup", args.speedup)):
+        if value is not None and not (math.isfinite(value) and 0 < value <= 1000):
+            raise ConfigError(f"{name} must be a number above 0 and at most 1000, not {value}", field=name)
+    return FlightSettings(
+        fly=args.fly,
+        speed_m_s=args.speed if args.speed is not None else 10.0,
+        speedup=args.speedup if args.speedup is not None else 1.0,
+    )
 
 
 def _faults(args: argparse.Namespace) -> Faults:
@@ -254,7 +288,8 @@ def run(args: argparse.Namespace) -> int:
         for flag, name in (("--mission", "mission"), ("--fence", "fence"))
         if getattr(args, name)
     ]
-    check_files(inputs=[*mission_files, *link_inputs], outputs=link_outputs)
+    track = [Named("--track", args.track)] if args.track else []
+    check_files(inputs=[*mission_files, *link_inputs], outputs=[*link_outputs, *track])
     faults = _faults(args)
     timeouts = _timeouts(args)
     try:
@@ -266,6 +301,7 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise ConfigError(str(exc), field="--param") from None
     preloads = _preloads(args)
+    flight = _flight(args)
     vehicle = _vehicle(args)
     flavour = vehicle.firmware.value
     home, heading = _home(args.home)
@@ -295,6 +331,7 @@ def run(args: argparse.Namespace) -> int:
             system_id=args.sysid, heartbeat_period_s=args.heartbeat, armed=args.armed, signing=signing,
             routing=args.routing, mavlink1=args.mavlink1, home_set=args.home_set, vehicle=vehicle, home=home,
             parameters=parameters,
+            flight=flight,
         )  # fmt: skip
         for preload in preloads:
             _load(mock, preload, args)
@@ -332,6 +369,9 @@ def run(args: argparse.Namespace) -> int:
     if runner.error is not None:
         raise runner.error
     _summary(mock, links)
+    if args.track and mock.flight is not None:
+        write_track(args.track, mock.flight.track, system_id=args.sysid)
+        log.info("track: %d samples written to %s", len(mock.flight.track), args.track)
     return 0
 
 
@@ -340,6 +380,8 @@ def _describe_options(args: argparse.Namespace, signing: SigningConfig | None) -
     words = []
     if args.armed:
         words.append("armed")
+    if args.fly:
+        words.append(f"flying at {args.speed or 10.0:g} m/s x{args.speedup or 1.0:g}")
     if not args.home_set:
         words.append("no home")
     if not args.routing:

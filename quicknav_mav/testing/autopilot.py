@@ -28,6 +28,9 @@ It behaves like a flight controller with one telemetry port per link:
   station on one port hears the companion's HEARTBEAT and STATUSTEXT from another. Messages
   addressed to the autopilot itself are not forwarded. ``routing=False`` turns this off.
 * Optional MAVLink 2 signing per port, and MAVLink 1 only ports (``autopilot_ports``).
+* With ``flight`` it flies (``autopilot_flight``): arming, modes, the mission as its firmware
+  runs it (uploads in flight included), GLOBAL_POSITION_INT per port as the firmware streams
+  it, MISSION_ITEM_REACHED, and the mode in HEARTBEAT.custom_mode.
 
 Drive it with ``feed(link_index, data)`` for received bytes and ``tick()`` when the clock
 reaches ``next_wakeup()``; ``autopilot_runner`` does both for real links and for the fake clock.
@@ -60,6 +63,7 @@ from ..mavlink.verify import stored_mission
 from ..mission.model import Mission, MissionType
 from .autopilot_ardupilot import DEFAULT_HOME, ArduPilotEngine
 from .autopilot_failures import Failure, parse_failure
+from .autopilot_flight import FlightSettings, MockFlight
 from .autopilot_items import (
     AckOut,
     CountOut,
@@ -84,7 +88,7 @@ from .autopilot_px4 import Px4Engine
 from .autopilot_routing import Router
 from .autopilot_status import CAPABILITIES, autopilot_version, heartbeat, home_position, mission_current
 from .autopilot_storage import MISSION, Engine
-from .autopilot_streams import MissionCurrentStreams
+from .autopilot_streams import MissionCurrentStreams, PositionStreams
 
 __all__ = ["CAPABILITIES", "DEFAULT_VEHICLES", "MockAutopilot", "wire_item_of", "wire_message_of"]
 
@@ -109,6 +113,7 @@ MSG_AUTOPILOT_VERSION = 148
 MSG_HOME_POSITION = 242
 MSG_HEARTBEAT = 0
 MSG_MISSION_CURRENT = 42
+MSG_GLOBAL_POSITION_INT = 33
 _KNOWN_MESSAGES = frozenset({MSG_HEARTBEAT, MSG_MISSION_CURRENT, MSG_AUTOPILOT_VERSION, MSG_HOME_POSITION})
 """The REQUEST_MESSAGE ids the mock can send; ArduPilot knows many more (``mavlink_id_to_ap_message_id``)."""
 MAV_COMP_ID_MISSIONPLANNER = 190
@@ -148,6 +153,8 @@ class MockAutopilot:
             HOME_POSITION; a preloaded mission's home replaces it.
         parameters: NAME -> value over the vehicle's firmware defaults (``--param NAME=VALUE``),
             served as its firmware answers PARAM_REQUEST_* (``autopilot_params``).
+        flight: fly (``autopilot_flight.FlightSettings``: speed, time acceleration, ``fly`` to
+            take off at once); None: the vehicle never moves, as before.
     """
 
     def __init__(
@@ -176,6 +183,7 @@ class MockAutopilot:
         version: tuple[int, int] | None = None,
         home: WireItem | None = None,
         parameters: Mapping[str, float] | None = None,
+        flight: FlightSettings | None = None,
     ) -> None:
         if vehicle is None:
             self.flavour = Flavour(flavour or Flavour.ARDUPILOT)
@@ -228,6 +236,13 @@ class MockAutopilot:
         for preload in (mission, fence, rally):
             if preload is not None:
                 self.load(preload)
+        self.positions = PositionStreams(self.vehicle, len(self.ports), clock.monotonic())
+        """GLOBAL_POSITION_INT's interval on each port (sent only by a flying mock)."""
+        self.flight: MockFlight | None = None
+        """The flight (``autopilot_flight``), if this mock flies."""
+        if flight is not None:
+            self.flight = MockFlight(self.vehicle, self.flavour, self.engine, flight, clock.monotonic())
+            self.flight.armed = self.flight.armed or armed
 
     # ---- state ------------------------------------------------------------------------------
 
@@ -259,13 +274,15 @@ class MockAutopilot:
     @property
     def armed(self) -> bool:
         """True while armed (HEARTBEAT base_mode has MAV_MODE_FLAG_SAFETY_ARMED)."""
-        return self._armed
+        return self.flight.armed if self.flight is not None else self._armed
 
     def arm(self, armed: bool = True) -> None:
         """Arm (or, with False, disarm); the next HEARTBEAT on every link says so."""
-        if armed != self._armed:
+        if armed != self.armed:
             log.info("%s", "armed" if armed else "disarmed")
         self._armed = armed
+        if self.flight is not None:
+            self.flight.arm(armed)
 
     def disarm(self) -> None:
         """Disarm; the next HEARTBEAT on every link says so."""
@@ -348,6 +365,8 @@ class MockAutopilot:
     def next_wakeup(self) -> float:
         """When ``tick()`` next has something to do (clock seconds)."""
         times = [self._next_heartbeat, self.engine.next_deadline(), self.streams.next_wakeup()]
+        if self.flight is not None:
+            times += [self.flight.next_wakeup(), self.positions.next_wakeup()]
         return min(t for t in times if t is not None)
 
     def tick(self) -> None:
@@ -361,6 +380,22 @@ class MockAutopilot:
         for index in self.streams.due(now):
             self.ports.send_on(index, mission_current(self.engine, self.flavour))
         self._emit(self.engine.poll(now))
+        if self.flight is not None:
+            self._fly(now)
+
+    def _fly(self, now: float) -> None:
+        flight = self.flight
+        assert flight is not None
+        flight.step(now)
+        outbox, flight.outbox = flight.outbox, []
+        for message in outbox:
+            for index in range(len(self.ports)):
+                self.ports.send_on(index, message)
+        due = self.positions.due(now)
+        if due:
+            position = flight.position_message(int(now * 1000))
+            for index in due:
+                self.ports.send_on(index, position)
 
     def feed(self, link_index: int, data: bytes) -> None:
         """Handle bytes received on ``links[link_index]`` (any framing, bad bytes included)."""
@@ -398,10 +433,14 @@ class MockAutopilot:
             self._mission_set_current(peer, int_field(message, "seq"))
             return
         if isinstance(message, OtherMessage) and message.name == "REQUEST_DATA_STREAM":
-            self.streams.request_data_stream(
-                peer.link, int_field(message, "req_stream_id"), int_field(message, "req_message_rate"),
-                int_field(message, "start_stop"), self.clock.monotonic(),
-            )  # fmt: skip
+            for streams in (self.streams, self.positions):
+                streams.request_data_stream(
+                    peer.link, int_field(message, "req_stream_id"), int_field(message, "req_message_rate"),
+                    int_field(message, "start_stop"), self.clock.monotonic(),
+                )  # fmt: skip
+            return
+        if isinstance(message, OtherMessage) and message.name == "SET_MODE" and self.flight is not None:
+            self.flight.set_mode(int_field(message, "custom_mode"))  # no answer but the next HEARTBEAT
             return
         event = event_of(peer, message)
         if event is not None:
@@ -424,6 +463,13 @@ class MockAutopilot:
         before: list[Message] = []
         after: list[Message] = []
         param1 = cmd.params[0]
+        flown = self.flight.command(cmd.command, cmd.params) if self.flight is not None else None
+        if flown is not None:
+            self.ports.send(
+                peer,
+                CommandAck(command=cmd.command, result=flown, target_system=peer.sysid, target_component=peer.compid),
+            )
+            return
         wanted = float_to_uint(param1)
         px4 = self.flavour is Flavour.PX4
         if cmd.command == CMD_GET_HOME_POSITION:
@@ -452,9 +498,8 @@ class MockAutopilot:
                 # send_message(MSG_CURRENT_WAYPOINT): deferred, so after the COMMAND_ACK
                 after.append(mission_current(self.engine, self.flavour))
         elif cmd.command == CMD_SET_MESSAGE_INTERVAL:
-            accepted = self.streams.set_message_interval(
-                peer.link, wanted, cmd.params[1], self.clock.monotonic()
-            )
+            streams = self.positions if wanted == MSG_GLOBAL_POSITION_INT else self.streams
+            accepted = streams.set_message_interval(peer.link, wanted, cmd.params[1], self.clock.monotonic())
             result = MAV_RESULT_ACCEPTED if accepted else MAV_RESULT_FAILED
         for reply in before:
             self.ports.send(peer, reply)
@@ -496,6 +541,8 @@ class MockAutopilot:
 
     def _ardupilot_set_current(self, seq: int) -> bool:
         """AP_Mission::set_current_cmd while stopped: 0 means 1, then the next NAV command."""
+        if self.flight is not None:
+            return self.flight.set_current(seq)  # AP_Mission::set_current_cmd, running or not
         items = self.engine.items(MISSION)
         if len(items) <= 1:
             return False  # only home: "_cmd_total == 1"
@@ -524,6 +571,8 @@ class MockAutopilot:
         if seq >= count:
             self.ports.send(peer, StatusText(severity=4, text="Mission set current: not in list"))
             return False
+        if self.flight is not None:
+            self.flight.set_current(seq)  # the navigator retargets at once in Mission mode
         self.engine.current_seq = seq
         for index in range(len(self.ports)):
             self.ports.send_on(index, mission_current(self.engine, self.flavour))
@@ -532,7 +581,8 @@ class MockAutopilot:
     # ---- outbound -----------------------------------------------------------------------------
 
     def _heartbeat(self) -> Message:
-        return heartbeat(self.flavour, armed=self._armed, vehicle=self.vehicle)
+        custom_mode = self.flight.custom_mode if self.flight is not None else 0
+        return heartbeat(self.flavour, armed=self.armed, vehicle=self.vehicle, custom_mode=custom_mode)
 
     def _emit(self, events: list[Outgoing]) -> None:
         for event in events:

@@ -12,6 +12,8 @@ and a "transfer in progress" flag are shared by all links.
   id. The id comes back in the final MISSION_ACK, in MISSION_COUNT on download and in
   MISSION_CURRENT (``mission_id``, ``fence_id``, ``rally_points_id``).
 * No home item: seq 0 is the first item. Downloads mark ``current`` on the mission's current seq.
+  The item uploaded with ``current = 1`` becomes the current one; with none flagged the old
+  index stays, clamped to the new length (``mission_base.cpp``, ``updateMavlinkMission``).
 * A MISSION_COUNT while another upload runs (on any link) gets MAV_MISSION_ERROR ("Busy"); a
   repeated COUNT before item 0 arrived just re-sends request 0. A wrong-seq item is ignored
   silently; the expected one is re-requested every ``item_retry_s``. After ``upload_timeout_s``

@@ -48,15 +48,16 @@ MISSION_STATE_UNKNOWN, MISSION_STATE_NO_MISSION, MISSION_STATE_NOT_STARTED, MISS
 UINT16_MAX = 0xFFFF
 
 
-def heartbeat(flavour: Flavour, *, armed: bool, vehicle: Vehicle | None = None) -> Heartbeat:
-    """The autopilot's HEARTBEAT (armed: SAFETY_ARMED set and MAV_STATE_ACTIVE)."""
+def heartbeat(flavour: Flavour, *, armed: bool, vehicle: Vehicle | None = None, custom_mode: int = 0) -> Heartbeat:
+    """The autopilot's HEARTBEAT (armed: SAFETY_ARMED set and MAV_STATE_ACTIVE; the flight mode
+    in ``custom_mode``, ``firmware.modes``)."""
     autopilot = MavAutopilot.ARDUPILOTMEGA if flavour is Flavour.ARDUPILOT else MavAutopilot.PX4
     base_mode = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED
     return Heartbeat(
         type=MAV_TYPE_QUADROTOR if vehicle is None else vehicle.mav_type,
         autopilot=int(autopilot),
         base_mode=base_mode | (MAV_MODE_FLAG_SAFETY_ARMED if armed else 0),
-        custom_mode=0,
+        custom_mode=custom_mode,
         system_status=MAV_STATE_ACTIVE if armed else MAV_STATE_STANDBY,
     )
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from ..firmware import Vehicle, streams
 
-__all__ = ["MissionCurrentStreams"]
+__all__ = ["MissionCurrentStreams", "PositionStreams"]
 
 
 @dataclass(slots=True)
@@ -34,9 +34,18 @@ class MissionCurrentStreams:
     _due: list[float] = field(init=False)
 
     def __post_init__(self) -> None:
-        default = streams.default_mission_current_interval_ms(self.vehicle)
+        default = self._default_ms()
         self.intervals_ms = [default] * self.ports
         self._due = [self.now] * self.ports
+
+    def _default_ms(self) -> int:
+        return streams.default_mission_current_interval_ms(self.vehicle)
+
+    def _from_interval(self, message_id: int, interval_us: float) -> int | None:
+        return streams.interval_from_set_message_interval(self.vehicle, message_id, interval_us)
+
+    def _from_data_stream(self, stream_id: int, rate_hz: int, start_stop: int) -> int | None:
+        return streams.interval_from_data_stream(self.vehicle, stream_id, rate_hz, start_stop)
 
     def set_interval(self, port: int, interval_ms: int, now: float) -> None:
         """Send every ``interval_ms`` from now on (0: stop)."""
@@ -59,7 +68,7 @@ class MissionCurrentStreams:
 
     def set_message_interval(self, port: int, message_id: int, interval_us: float, now: float) -> bool:
         """MAV_CMD_SET_MESSAGE_INTERVAL on ``port``: True if the firmware accepts it."""
-        interval_ms = streams.interval_from_set_message_interval(self.vehicle, message_id, interval_us)
+        interval_ms = self._from_interval(message_id, interval_us)
         if interval_ms is None:
             return False
         self.set_interval(port, interval_ms, now)
@@ -67,6 +76,22 @@ class MissionCurrentStreams:
 
     def request_data_stream(self, port: int, stream_id: int, rate_hz: int, start_stop: int, now: float) -> None:
         """REQUEST_DATA_STREAM on ``port`` (no answer, as on the firmware)."""
-        interval_ms = streams.interval_from_data_stream(self.vehicle, stream_id, rate_hz, start_stop)
+        interval_ms = self._from_data_stream(stream_id, rate_hz, start_stop)
         if interval_ms is not None:
             self.set_interval(port, interval_ms, now)
+
+
+@dataclass(slots=True)
+class PositionStreams(MissionCurrentStreams):
+    """GLOBAL_POSITION_INT's interval and next due time per port (the flying mock's position)."""
+
+    def _default_ms(self) -> int:
+        return streams.default_position_interval_ms(self.vehicle)
+
+    def _from_interval(self, message_id: int, interval_us: float) -> int | None:
+        if message_id != streams.GLOBAL_POSITION_INT_ID:
+            return None
+        return streams.position_interval_from_set_message_interval(self.vehicle, interval_us)
+
+    def _from_data_stream(self, stream_id: int, rate_hz: int, start_stop: int) -> int | None:
+        return streams.position_interval_from_data_stream(self.vehicle, stream_id, rate_hz, start_stop)
