@@ -21,12 +21,15 @@ from dataclasses import replace
 from datetime import UTC, datetime
 from typing import Any
 
-from ..daemon.config import FLAVOURS, DaemonSettings, load_settings
 from ..daemon.journal import JOURNAL_NAME
+from ..daemon.config import FLAVOURS, IN_FLIGHT_ACTIONS, PLANNERS, DaemonSettings, load_settings
+from ..daemon.feed_socket import FeedSocket
 from ..daemon.lifecycle import StopRequest
 from ..daemon.service import Daemon
 from ..daemon.systemd import ServiceNotifier, SystemdNotifier
 from ..formats import read_obstacles
+from ..formats.files import LineLog
+from ..formats.flight_record import dump_record_line
 from ..formats.obstacle_sources import ObstacleSources
 from ..mavlink.connection import PacketTap
 from ..mavlink.link import Link, RealClock
@@ -52,6 +55,7 @@ _FLAG_KEYS = (
     "allow_armed", "once", "dry_run", "sysid", "compid", "target_system", "flavour", "signing_key",
     "signing_passphrase_file", "require_signing", "signing_state", "link_id", "once_timeout", "state_dir",
     "tlog", "block_class",
+    "in_flight", "in_flight_action", "obstacle_feed", "flight_record", "position_rate",
 )  # fmt: skip
 
 
@@ -107,7 +111,28 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     )
     p.add_argument("--config", metavar="FILE", help="YAML config file (see deploy/daemon.yaml)")
     p.add_argument(
-        "--allow-armed", action="store_true", default=None, help="also rewrite while the vehicle is armed"
+        "--allow-armed", action="store_true", default=None,
+        help="the older name of --in-flight (a flying vehicle's mission is re-planned from where it is, never "
+        "rewritten whole)",
+    )  # fmt: skip
+    flight = p.add_argument_group("in flight (docs/inflight.md)")
+    flight.add_argument(
+        "--in-flight", action="store_true", default=None,
+        help="re-plan what a flying vehicle has not flown yet when obstacles change or a mission arrives in flight",
+    )  # fmt: skip
+    flight.add_argument(
+        "--in-flight-action", choices=IN_FLIGHT_ACTIONS, default=None,
+        help="when the new obstacles cannot be avoided in flight: warn (default: STATUSTEXT only), loiter, rtl",
+    )  # fmt: skip
+    flight.add_argument(
+        "--obstacle-feed", metavar="URL",
+        help="live obstacle feed: udp:127.0.0.1:14600 or unix:/run/quicknav/feed.sock (JSON add/move/remove)",
+    )  # fmt: skip
+    flight.add_argument(
+        "--flight-record", metavar="FILE", help="append the flight (track, obstacles, re-plans) as JSON lines"
+    )
+    flight.add_argument(
+        "--position-rate", type=float, metavar="HZ", help="GLOBAL_POSITION_INT rate asked in flight (default 4)"
     )
     p.add_argument("--once", action="store_true", default=None, help="handle the current mission, then exit")
     p.add_argument(
@@ -214,6 +239,20 @@ def build_daemon(
             "signing without --signing-state: the timestamp restarts from the clock after a reboot",
             extra={"event": "signing_state_missing"},
         )
+    if settings.allow_armed and not settings.in_flight:
+        log.warning(
+            "allow_armed now means in_flight: a flying vehicle's mission is re-planned from where it is (only "
+            "what it has not flown), never rewritten whole; see docs/inflight.md",
+            extra={"event": "allow_armed_is_in_flight"},
+        )
+    feed = FeedSocket(settings.obstacle_feed) if settings.obstacle_feed else None
+    record = None
+    if settings.flight_record:
+        lines = LineLog(settings.flight_record)
+
+        def record(event: dict[str, object]) -> None:
+            lines.write_line(dump_record_line(event))
+
     return Daemon(
         settings,
         obstacles,
@@ -223,6 +262,8 @@ def build_daemon(
         stop=stop,
         sources=sources,
         notifier=notifier,
+        feed=feed,
+        record=record,
     )
 
 

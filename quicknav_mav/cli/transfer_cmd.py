@@ -142,7 +142,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     rewrite.add_argument("--dry-run", action="store_true", help="download and rewrite, but do not upload")
     rewrite.add_argument(
         "--allow-armed", action="store_true",
-        help="also upload while the vehicle is armed (refused by default, as the daemon refuses)",
+        help="accepted for older scripts; an armed vehicle is still refused (re-plan in flight with daemon --in-flight)",
     )  # fmt: skip
     rewrite.set_defaults(handler=run_rewrite)
 
@@ -527,18 +527,30 @@ def run_rewrite(args: argparse.Namespace) -> int:
 
 
 def _refuse_armed(client: MissionClient, args: argparse.Namespace) -> None:
-    """The daemon's rule: an armed vehicle's mission is not rewritten unless --allow-armed.
+    """The daemon's rule: an armed vehicle's mission is never rewritten whole.
+
+    A whole rewrite uploaded to a flying vehicle moves the item it flies to (and PX4 restarts
+    from the item flagged current); only the daemon's in-flight re-plan (``daemon --in-flight``,
+    docs/inflight.md) changes a flying vehicle's mission, from where it is. ``--allow-armed`` is
+    still accepted; for an armed vehicle it gets this answer too.
 
     Raises:
         ConfigError: the vehicle's last HEARTBEAT says armed (status 2, nothing uploaded).
     """
     heartbeat = client.heartbeat
-    if args.dry_run or args.allow_armed:
+    if args.dry_run:
         return  # a dry run uploads nothing, as the daemon's dry run goes on while armed
     if heartbeat is not None and heartbeat.base_mode & MAV_MODE_FLAG_SAFETY_ARMED:
+        if args.allow_armed:
+            raise ConfigError(
+                "the vehicle is armed: nothing uploaded, its mission is unchanged; rewrite --connect no longer "
+                "uploads to an armed vehicle: a flying vehicle's mission is re-planned from where it is by the "
+                "daemon (quicknav-mav daemon --in-flight, docs/inflight.md)",
+                field="--allow-armed",
+            )
         raise ConfigError(
             "the vehicle is armed: nothing uploaded, its mission is unchanged (the daemon refuses too); "
-            "disarm it, or pass --allow-armed",
+            "disarm it, or re-plan in flight with quicknav-mav daemon --in-flight",
             field="--allow-armed",
         )
 

@@ -27,7 +27,12 @@ flight_policy           warn        ``warn`` or ``error``: a leg whose flown pat
 poll_interval           5           period of the fallback download-and-compare, s
 mission_current_rate    2           MISSION_CURRENT rate asked of the autopilot on our port, Hz (0: ask nothing)
 idle                    0.5         quiet time on the mission protocol before reading, s
-allow_armed             false       also rewrite while the vehicle is armed
+allow_armed             false       an older name of in_flight (kept; it no longer rewrites a flying vehicle's whole mission)
+in_flight               false       re-plan what a flying vehicle has not flown yet (docs/inflight.md)
+in_flight_action        warn        when in flight the new obstacles cannot be avoided: ``warn``, ``loiter`` or ``rtl``
+obstacle_feed           (none)      the live obstacle feed's socket: ``udp:127.0.0.1:14600`` or ``unix:/run/quicknav/feed.sock``
+flight_record           (none)      JSON-lines file of the flight (track, obstacles, every re-plan) for ``flight-report``
+position_rate           4           GLOBAL_POSITION_INT rate asked of the autopilot in flight mode, Hz
 once                    false       handle the current mission, then exit
 dry_run                 false       say what would be uploaded; upload nothing
 sysid                   1           our MAVLink system id (a companion shares the vehicle's)
@@ -81,6 +86,7 @@ from ..rewriting.flyable import FLIGHT_LEVERS, FLIGHT_POLICIES
 __all__ = [
     "FENCE_POLICIES",
     "FENCE_RULES",
+    "IN_FLIGHT_ACTIONS",
     "DaemonSettings",
     "fence_required",
     "load_settings",
@@ -127,6 +133,12 @@ class DaemonSettings:
     """Hz asked with MAV_CMD_SET_MESSAGE_INTERVAL (or REQUEST_DATA_STREAM); 0 asks nothing."""
     idle: float = 0.5
     allow_armed: bool = False
+    """Accepted for older config files: means ``in_flight`` (``replans_in_flight``)."""
+    in_flight: bool = False
+    in_flight_action: str = "warn"
+    obstacle_feed: str | None = None
+    flight_record: str | None = None
+    position_rate: float = 4.0
     once: bool = False
     dry_run: bool = False
     sysid: int = 1
@@ -149,10 +161,17 @@ class DaemonSettings:
     link_id: int = 0
     tlog: str | None = None
 
+    @property
+    def replans_in_flight(self) -> bool:
+        """True when a flying vehicle's mission is re-planned (``in_flight``, or ``allow_armed``)."""
+        return self.in_flight or self.allow_armed
+
+
+IN_FLIGHT_ACTIONS = ("warn", "loiter", "rtl")
 
 _KEYS = tuple(f.name for f in fields(DaemonSettings))
-_PATH_KEYS = {"signing_key", "signing_passphrase_file", "signing_state", "state_dir", "tlog", "params"}
-_BOOL_KEYS = {"obstacles_from_fence", "allow_armed", "once", "dry_run", "require_signing"}
+_PATH_KEYS = {"signing_key", "signing_passphrase_file", "signing_state", "state_dir", "tlog", "params", "flight_record"}
+_BOOL_KEYS = {"obstacles_from_fence", "allow_armed", "in_flight", "once", "dry_run", "require_signing"}
 _INT_RANGES = {
     "sysid": (1, 255),
     "compid": (1, 255),
@@ -172,6 +191,7 @@ RANGES = {
     "idle": (0.0, 60.0),
     "busy_poll": (0.0, 0.1),
     "mission_current_rate": (0.0, 50.0),
+    "position_rate": (0.1, 50.0),
 }
 """Each number setting's allowed range (inclusive), in its unit (s or m). A protocol timeout of
 1e-9 s or a poll interval of a microsecond would make the daemon spin or never finish a
@@ -325,6 +345,20 @@ def _checked(key: str, value: Any, source: str | None) -> Any:  # noqa: PLR0911,
             if isinstance(value, bool):  # YAML 1.1 reads an unquoted off/no/on/yes as a boolean
                 name = f"{key} {str(value).lower()} (YAML reads off, no, on and yes as booleans)"
             raise _error(f"{name}: choose one of {', '.join(choices)}", key, source)
+    if key == "in_flight_action":
+        if value not in IN_FLIGHT_ACTIONS:
+            raise _error(f"{name}: choose one of {', '.join(IN_FLIGHT_ACTIONS)}", key, source)
+        return value
+    if key == "obstacle_feed":
+        from .feed_socket import parse_feed_url
+
+        if not isinstance(value, str):
+            raise _error(f"{key} must be udp:HOST:PORT or unix:PATH", key, source)
+        try:
+            parse_feed_url(value)
+        except ConfigError as exc:
+            raise _error(exc.message, key, source) from None
+        return value
     if key == "flavour":
         if value not in FLAVOURS:
             raise _error(f"{name}: choose one of {', '.join(FLAVOURS)}", key, source)

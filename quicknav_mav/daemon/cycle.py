@@ -16,13 +16,16 @@ and (with ``--once``) the exit status. The safety rules live here:
   which restores the original on failure); the list this check downloaded is the original
   (``upload(original=...)``), so the vehicle is not read twice;
 * on a forced stop in the middle of the upload the transfer is cut, and the mission read at the
-  start of the check is put back (verified) before the daemon exits.
+  start of the check is put back (verified) before the daemon exits;
+* in flight (``in_flight``) only what the vehicle has not flown yet is re-planned, by
+  ``daemon.inflight``; a half-uploaded list found while armed is left alone (CRITICAL).
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from dataclasses import replace
 from datetime import UTC, datetime
 from functools import partial
 from typing import Any
@@ -45,7 +48,7 @@ from ..mavlink.messages import MissionResult, StatusText
 from ..mavlink.wire_items import Flavour
 from ..mission.legs import ARDUPILOT
 from ..mission.model import Mission, MissionType, Position
-from ..mission.nearby import Area
+from ..mission.nearby import Area, area_around
 from ..mission.obstacles import ObstacleSet
 from ..rewrite import RewriteResult, rewrite_mission
 from ..rewriting.current_item import resume_at
@@ -55,6 +58,7 @@ from .config import DEFAULT_FENCE_POLICY, DaemonSettings, fence_required
 from .fence import VehicleFence, breach_of, fence_rule_for
 from .flight import VehicleFlight
 from .hashing import mission_hash, plan_hash
+from .inflight import InFlightReplanner
 from .journal import PendingUpload, UploadJournal
 from .lifecycle import GuardLink, StopRequest
 from .notify import (
@@ -99,6 +103,7 @@ class CheckRunner:
         sources: obstacle files read near each mission (``formats.obstacle_sources``), the
             same way ``convert`` reads them, with geozones active now (and for the flight).
         journal: where an upload under way is written down (``daemon.journal``).
+        inflight: the in-flight re-planner (``daemon.inflight``), when ``in_flight`` is on.
     """
 
     def __init__(
@@ -114,8 +119,11 @@ class CheckRunner:
         *,
         sources: ObstacleSources | None = None,
         journal: UploadJournal | None = None,
+        inflight: InFlightReplanner | None = None,
     ) -> None:
         self.sources = sources
+        self.inflight = inflight
+        """Re-plans a flying vehicle's mission (``in_flight``); None: an armed vehicle is left alone."""
         self.client = client
         self.guard = guard
         self.settings = settings
@@ -183,7 +191,10 @@ class CheckRunner:
         return report
 
     def _download(self, check: Check) -> tuple[Mission, Mission | None]:
+        started = self.client.clock.monotonic()
         mission = self.client.download(MissionType.MISSION)
+        if self.inflight is not None:  # the time per item in-flight uploads are timed by
+            self.inflight.measured(self.client.clock.monotonic() - started, len(mission.items) + 1)
         # The plan id of what was read is the MISSION_CURRENT baseline: an upload that lands
         # before the next MISSION_CURRENT is then a change, not the baseline (PX4; 0 elsewhere).
         self.watcher.downloaded(MissionType.MISSION, self.client.last_download_opaque_id)
@@ -249,6 +260,26 @@ class CheckRunner:
             )
         return near.result
 
+    def _obstacles_near(self, mission: Mission, fence: Mission | None) -> ObstacleSet:
+        """Every obstacle near the whole mission: files, fence, the live feed (in flight)."""
+        own = self._obstacles(fence if self.settings.obstacles_from_fence else None)
+        sources = self.sources
+        if sources is None or not sources.paths:
+            return own
+        sources.at = datetime.now(UTC)
+        points = [(i.x, i.y) for i in mission.items if i.position is not None and i.x is not None and i.y is not None]
+        home = mission.home_position
+        if home is not None:
+            points.append((home.lat_deg, home.lon_deg))
+        area = area_around([points], self.settings.clearance + NEAR_MARGIN_M)
+        found = sources.fetch(area, 3600.0)
+        if not own.obstacles:
+            return found
+        # The live feed may name an obstacle as a file does: the newer report wins.
+        ids = {spec.id for spec in own.obstacles}
+        files = replace(found, obstacles=tuple(s for s in found.obstacles if s.id not in ids))
+        return files.merged_with(own)
+
     def _vehicle_home(self, mission: Mission) -> Position | None:
         """HOME_POSITION, asked for when the mission has no home of its own (PX4)."""
         if mission.home_position is not None:
@@ -278,6 +309,12 @@ class CheckRunner:
                 extra={"event": "fence_unavailable_unchanged", "reason": self.fence.unavailable},
             )
             return CheckReport(Outcome.NO_FENCE, items_before=before)
+        if self.inflight is not None and vehicle_list is None and self.armed():
+            inflight = self.inflight
+            if inflight.home is None:
+                inflight.home = self._vehicle_home(mission)
+            obstacles = self._obstacles_near(mission, fence)
+            return inflight.handle(mission, fence, content, obstacles, inflight.home)
         policy = self.settings.fence_policy or DEFAULT_FENCE_POLICY
         home = self._vehicle_home(mission)
         try:
@@ -337,7 +374,7 @@ class CheckRunner:
                 extra={"event": "dry_run", **fields, "added_m": round(added, 1)},
             )
             return with_outcome(report, Outcome.DRY_RUN)
-        if self.armed() and not self.settings.allow_armed:
+        if self.armed():  # in flight only ``inflight`` uploads, and never a whole rewrite
             # Checked after the download and rewrite, so that the ground station learns at once
             # that its new mission was not rewritten; the service re-checks on disarming.
             if self._armed_told != content:

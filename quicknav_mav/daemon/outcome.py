@@ -40,6 +40,9 @@ class Outcome(Enum):
     """A new list arrived while the vehicle is armed: left alone until it is disarmed."""
     ABORTED = "aborted"
     """A forced stop cut the upload; the original was put back."""
+    DEFERRED = "deferred"
+    """In flight: not the moment to upload (``daemon.inflight``); tried again when the vehicle
+    moves on."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -20,6 +20,11 @@ nothing else: no threads, no signal handlers (the CLI installs those and calls
 With ``once`` the first check that reaches an outcome ends the run; its outcome gives the exit
 status (0 done, 2 rewrite impossible or refused by the fence policy, 3 link failure or a fence
 that the check needs and the vehicle does not give).
+
+In flight (``in_flight``, docs/inflight.md) the loop also keeps the vehicle's position, target
+and mode (``VehicleState``, asking for GLOBAL_POSITION_INT too), reads the live obstacle feed
+(``feed``, ``feed_socket``) between messages, and retries a re-plan that waited for the vehicle
+to move on (``InFlightReplanner``).
 """
 
 from __future__ import annotations
@@ -44,11 +49,15 @@ from ..mission.obstacles import ObstacleSet
 from .backoff import Backoff
 from .config import DaemonSettings
 from .cycle import CheckReport, CheckRunner, Outcome
+from .feed import FeedEvent, ObstacleFeed
+from .feed_socket import FeedSocket
+from .inflight import InFlightReplanner
 from .journal import UploadJournal
 from .lifecycle import GuardLink, StopRequest
 from .notify import empty_obstacles_text
 from .streams import StreamRequest
 from .systemd import NullNotifier, ServiceNotifier
+from .vehicle_state import VehicleState
 from .watcher import MissionWatcher
 
 __all__ = ["Daemon", "DaemonStats"]
@@ -60,6 +69,10 @@ MAV_STATE_ACTIVE = 4
 MAV_MODE_FLAG_SAFETY_ARMED = 128
 AUTOPILOT_COMPONENT = 1
 _MAX_WAIT_S = 1.0
+_FEED_WAIT_S = 0.05
+"""With a live obstacle feed the loop looks at its socket at least this often (seconds)."""
+GLOBAL_POSITION_INT_ID = 33
+MAV_DATA_STREAM_POSITION = 6
 _EXIT = {
     Outcome.UNCHANGED: 0,
     Outcome.CLEAR: 0,
@@ -71,7 +84,9 @@ _EXIT = {
     Outcome.NO_FENCE: EXIT_LINK,
     Outcome.ARMED: EXIT_USER,
     Outcome.REJECTED: EXIT_LINK,
+    Outcome.DEFERRED: 0,
 }
+_NOT_FINAL = (Outcome.RETRY, Outcome.DEFERRED)
 
 
 @dataclass(slots=True)
@@ -108,6 +123,10 @@ class _Session:
         """Where the autopilot's HEARTBEATs come from (UDP); its state is read from there only."""
         self.spoofed = 0
         self.streams: StreamRequest | None = None
+        self.position_streams: StreamRequest | None = None
+        self.vehicle: VehicleState | None = None
+        """The flying vehicle's state (``in_flight`` only)."""
+        self.inflight: InFlightReplanner | None = None
 
 
 class Daemon:
@@ -128,6 +147,8 @@ class Daemon:
             re-reads them and checks the vehicle's list again, even the daemon's own upload.
         notifier: told when the daemon is ready, what it is doing, and (once a second, from
             the HEARTBEAT and between reconnection attempts) that its loop is alive.
+        feed: the live obstacle feed's socket (``obstacle_feed``), opened by the CLI.
+        record: takes one dict per flight event for the flight record (``flight_record``).
     """
 
     def __init__(
@@ -142,11 +163,14 @@ class Daemon:
         wall_time: Callable[[], float] = time.time,
         sleep: Callable[[float], object] | None = None,
         sources: ObstacleSources | None = None,
+        feed: FeedSocket | None = None,
+        record: Callable[[dict[str, object]], None] | None = None,
         notifier: ServiceNotifier | None = None,
     ) -> None:
         self.settings = settings
         self.notifier: ServiceNotifier = notifier or NullNotifier()
         """systemd's readiness, status and watchdog (``daemon.systemd``); nothing by default."""
+        self.file_obstacles = obstacles
         self.obstacles = obstacles
         self.sources = sources
         self.open_link = open_link
@@ -170,6 +194,20 @@ class Daemon:
         self.journal = UploadJournal(settings.state_dir)
         """Where an upload under way is written down (``daemon.journal``); None: not kept."""
         self._session: _Session | None = None
+        self.feed_socket = feed
+        self.feed: ObstacleFeed | None = None
+        """The obstacles the feed reported (with ``feed``)."""
+        if feed is not None or settings.replans_in_flight:
+            self.feed = ObstacleFeed(
+                safe_margin_m=obstacles.safe_margin_m, reserved_ids=frozenset(s.id for s in obstacles.obstacles)
+            )
+        self._feed_version = 0
+        self.record: Callable[[dict[str, object]], None] | None = None
+        """Appends one flight event (with ``t``, Unix seconds) to the flight record, if kept."""
+        if record is not None:
+            keep = record
+            self.record = lambda event: keep({"t": round(self.wall_time(), 3), **event})
+        self._recorded_fix = -1e9
         self._once_deadline: float | None = None
         """With ``once``: when the run gives up (``once_timeout`` after the start)."""
         self._told_empty_obstacles = False
@@ -228,6 +266,8 @@ class Daemon:
             if self.signing is not None:
                 self.signing.close(self.wall_time())
             self.notifier.stopping(f"stopped: {self.stop.reason or 'done'}")
+            if self.feed_socket is not None:
+                self.feed_socket.close()
             log.info("quicknav-mav daemon stopped", extra={"event": "stop", "reason": self.stop.reason})
         return status
 
@@ -292,9 +332,14 @@ class Daemon:
             if now - max(session.last_heard, guard.last_received) > self.settings.reconnect_after:
                 raise LinkTimeout(f"no HEARTBEAT from the autopilot in {self.settings.reconnect_after:g} s")
             self._send_all(session, session.streams.poll(now) if session.streams is not None else [])
+            if session.position_streams is not None:
+                self._send_all(session, session.position_streams.poll(now))
+            self._read_feed(session, now)
             report = self._maybe_check(session, now)
+            if report is None and session.inflight is not None and session.inflight.due(now):
+                report = self._record(session.inflight.retry())
             if report is not None:
-                if self.settings.once and report.outcome is not Outcome.RETRY:
+                if self.settings.once and report.outcome not in _NOT_FINAL:
                     return _EXIT.get(report.outcome, 0)
                 if report.outcome is Outcome.ABORTED:
                     return 0
@@ -327,10 +372,61 @@ class Daemon:
         wake = session.last_heard + self.settings.reconnect_after
         if session.runner is not None:
             wake = min(wake, max(self.watcher.next_deadline(now), self.transfer_backoff.not_before))
-        streams_due = session.streams.deadline() if session.streams is not None else None
-        if streams_due is not None:
-            wake = min(wake, streams_due)
-        return min(max(wake - now, 0.0), _MAX_WAIT_S)
+        for streams in (session.streams, session.position_streams):
+            streams_due = streams.deadline() if streams is not None else None
+            if streams_due is not None:
+                wake = min(wake, streams_due)
+        if session.inflight is not None and session.inflight.pending is not None:
+            wake = min(wake, session.inflight.pending.next_try)
+        longest = _MAX_WAIT_S
+        if self.feed_socket is not None:
+            longest = _FEED_WAIT_S
+        if self.feed is not None:
+            expiry = self.feed.next_expiry()
+            if expiry is not None:
+                wake = min(wake, expiry)
+        return min(max(wake - now, 0.0), longest)
+
+    # -- in flight -------------------------------------------------------------------------------
+
+    def _read_feed(self, session: _Session, now: float) -> None:
+        """Answer the feed's datagrams; a change re-plans (the mission is checked again)."""
+        feed, sock = self.feed, self.feed_socket
+        if feed is None:
+            return
+        if sock is not None:
+            for data, sender in sock.receive():
+                sock.answer(sender, feed.handle(data, now))
+        feed.expire(now)
+        version, self._feed_version = self._feed_version, feed.version
+        if feed.version == version:
+            return
+        for event in feed.events[-(feed.version - version):]:
+            self._feed_event(event)
+        merged = feed.obstacles()
+        self.obstacles = (
+            self.file_obstacles.merged_with(merged) if self.file_obstacles.obstacles else merged
+        ) if merged.obstacles else self.file_obstacles
+        if session.runner is not None:
+            session.runner.obstacles = self.obstacles
+        if session.inflight is not None:
+            session.inflight.reported_at = feed.reported_at
+        self.watcher.obstacles_changed()
+
+    def _feed_event(self, event: FeedEvent) -> None:
+        shape = event.obstacle.shape if event.obstacle is not None else None
+        where = {"lat": getattr(shape, "lat_deg", None), "lon": getattr(shape, "lon_deg", None)}
+        log.info("obstacle feed: %s %s", event.op, event.obstacle_id or "",
+                 extra={"event": "obstacle_feed", "op": event.op, "id": event.obstacle_id, **where})  # fmt: skip
+        if self.record is not None:
+            half = event.obstacle.half_size_m if event.obstacle is not None else None
+            self.record({"kind": "obstacle", "op": event.op, "id": event.obstacle_id, "half_size_m": half,
+                         **where})  # fmt: skip
+
+    def _record(self, report: CheckReport) -> CheckReport:
+        self.stats.checks += 1
+        self.stats.outcomes.append(report)
+        return report
 
     def _maybe_check(self, session: _Session, now: float) -> CheckReport | None:
         if session.runner is None or not self.transfer_backoff.ready(now):
@@ -339,6 +435,8 @@ class Daemon:
             log.info("obstacle files changed: reading them again", extra={"event": "obstacles_changed"})
             self.sources.forget()
             self.watcher.obstacles_changed()
+            if session.inflight is not None:
+                session.inflight.reported_at = now
         check = self.watcher.due(now)
         if check is None:
             return None
@@ -346,8 +444,8 @@ class Daemon:
         report = replace(session.runner.run(check), at=check.at, reasons=check.reasons)
         self.stats.outcomes.append(report)
         self.notifier.status(f"last check: {report.outcome.value} ({report.items_before} items)")
-        if report.outcome is Outcome.ARMED:
-            pass  # no back-off: disarming triggers the next check
+        if report.outcome in (Outcome.ARMED, Outcome.DEFERRED):
+            pass  # no back-off: disarming (or the vehicle moving on) triggers the next check
         elif report.outcome is Outcome.RETRY:
             until = self.transfer_backoff.failed(self.clock.monotonic())
             log.info("retrying in %.1f s", until - self.clock.monotonic(), extra={"event": "backoff"})
@@ -378,7 +476,37 @@ class Daemon:
                           session.flavour.value if session.flavour else "?")  # fmt: skip
         if session.streams is not None:
             self._send_all(session, session.streams.handle(message))
+            if session.streams.outcome is not None and session.position_streams is None and session.vehicle is not None:
+                # One request at a time: a COMMAND_ACK does not say which message it is for.
+                self._ask_positions(session, session.streams.target, now)
+            elif session.position_streams is not None:
+                self._send_all(session, session.position_streams.handle(message))
+        elif session.position_streams is not None:
+            self._send_all(session, session.position_streams.handle(message))
+        self._observe_vehicle(session, message, now)
         self.watcher.observe(message, now)
+
+    def _ask_positions(self, session: _Session, target: tuple[int, int], now: float) -> None:
+        """Ask for GLOBAL_POSITION_INT (Copter streams none on a port that did not ask)."""
+        session.position_streams = StreamRequest(
+            target, rate_hz=self.settings.position_rate,
+            message_id=GLOBAL_POSITION_INT_ID, stream_id=MAV_DATA_STREAM_POSITION, name="GLOBAL_POSITION_INT",
+        )  # fmt: skip
+        self._send_all(session, session.position_streams.start(now))
+
+    def _observe_vehicle(self, session: _Session, message: Message, now: float) -> None:
+        state = session.vehicle
+        found = session.autopilot
+        if state is None or found is None:
+            return
+        if (message.src_system, message.src_component) != (found.src_system, AUTOPILOT_COMPONENT):
+            return
+        state.observe(message, now)
+        if self.record is not None and state.fix is not None and state.fix.at == now and now - self._recorded_fix >= 1.0:
+            self._recorded_fix = now
+            fix = state.fix
+            self.record({"kind": "position", "lat": fix.lat_deg, "lon": fix.lon_deg,
+                         "alt": round(fix.alt_m, 2), "seq": state.target_seq, "mode": state.mode})  # fmt: skip
 
     def _spoofed(self, session: _Session, message: Message, sender: object) -> bool:
         """True for a frame with the autopilot's ids from another address than its own (UDP):
@@ -441,6 +569,14 @@ class Daemon:
         session.client = client
         session.connection = client.connection
         self.watcher.autopilot = (heartbeat.src_system, AUTOPILOT_COMPONENT)
+        if self.settings.replans_in_flight:
+            session.vehicle = VehicleState(client.target.vehicle, home_on_wire=flavour.home_on_wire)
+            session.vehicle.observe(heartbeat, self.clock.monotonic())
+            session.inflight = InFlightReplanner(
+                client, self.settings, session.vehicle, self.watcher, self.journal, self.send_text,
+                observe=lambda m: self._observe_vehicle(session, m, self.clock.monotonic()),
+                record=self.record,
+            )  # fmt: skip
         session.runner = CheckRunner(
             client,
             session.guard,
@@ -452,6 +588,7 @@ class Daemon:
             lambda: session.armed,
             sources=self.sources,
             journal=self.journal,
+            inflight=session.inflight,
         )
         self.notifier.status(f"autopilot found: system {heartbeat.src_system}, {flavour.value} numbering")
         log.info(
@@ -465,6 +602,8 @@ class Daemon:
                 (heartbeat.src_system, AUTOPILOT_COMPONENT), rate_hz=self.settings.mission_current_rate
             )
             self._send_all(session, session.streams.start(self.clock.monotonic()))
+        elif session.vehicle is not None and session.position_streams is None:
+            self._ask_positions(session, (heartbeat.src_system, AUTOPILOT_COMPONENT), self.clock.monotonic())
         self._warn_empty_obstacles()
 
     def _warn_empty_obstacles(self) -> None:

@@ -1,4 +1,5 @@
-"""``StreamRequest``: asking the autopilot for MISSION_CURRENT on the daemon's own port.
+"""``StreamRequest``: asking the autopilot for MISSION_CURRENT (and, in flight, GLOBAL_POSITION_INT)
+on the daemon's own port.
 
 Layer: edge (daemon), but pure: fed the time and COMMAND_ACKs, it says what to send and logs
 what it got. The service sends and routes messages.
@@ -52,6 +53,11 @@ class StreamRequest:
     rate_hz: float = 2.0
     timeout_s: float = 1.0
     attempts: int = 2
+    message_id: int = MISSION_CURRENT_ID
+    """The message asked for (in flight also GLOBAL_POSITION_INT, 33)."""
+    stream_id: int = MAV_DATA_STREAM_EXTENDED_STATUS
+    """Its REQUEST_DATA_STREAM group on ArduPilot (POSITION, 6, for GLOBAL_POSITION_INT)."""
+    name: str = "MISSION_CURRENT"
     outcome: str | None = field(default=None, init=False)
     """None while asking; then ``set_message_interval`` or ``request_data_stream``."""
     _sent: int = field(default=0, init=False)
@@ -69,7 +75,7 @@ class StreamRequest:
         return [
             CommandLong(
                 command=MAV_CMD_SET_MESSAGE_INTERVAL,
-                params=(float(MISSION_CURRENT_ID), interval_us, 0.0, 0.0, 0.0, 0.0, 0.0),
+                params=(float(self.message_id), interval_us, 0.0, 0.0, 0.0, 0.0, 0.0),
                 target_system=system,
                 target_component=component,
                 confirmation=self._sent - 1,
@@ -97,9 +103,10 @@ class StreamRequest:
         if message.result == MAV_RESULT_ACCEPTED:
             self.outcome = "set_message_interval"
             log.info(
-                "MISSION_CURRENT requested at %g Hz with MAV_CMD_SET_MESSAGE_INTERVAL: accepted",
+                "%s requested at %g Hz with MAV_CMD_SET_MESSAGE_INTERVAL: accepted",
+                self.name,
                 self.rate_hz,
-                extra={"event": "stream_request", "method": self.outcome, "rate_hz": self.rate_hz},
+                extra={"event": "stream_request", "method": self.outcome, "rate_hz": self.rate_hz, "stream": self.name},
             )
             return []
         return self._fall_back(f"SET_MESSAGE_INTERVAL answered {_RESULT_NAMES.get(message.result, message.result)}")
@@ -107,17 +114,20 @@ class StreamRequest:
     def _fall_back(self, why: str) -> list[Message]:
         self.outcome = "request_data_stream"
         log.info(
-            "MISSION_CURRENT: %s; asked with REQUEST_DATA_STREAM (EXTENDED_STATUS at %g Hz, which has "
-            "no answer); the poll every poll_interval still catches what the stream misses",
+            "%s: %s; asked with REQUEST_DATA_STREAM (group %d at %g Hz, which has no answer); the poll "
+            "every poll_interval still catches what the stream misses",
+            self.name,
             why,
+            self.stream_id,
             self.rate_hz,
-            extra={"event": "stream_request", "method": self.outcome, "rate_hz": self.rate_hz, "why": why},
+            extra={"event": "stream_request", "method": self.outcome, "rate_hz": self.rate_hz, "why": why,
+                   "stream": self.name},
         )
         system, component = self.target
         fields = (
             ("target_system", system),
             ("target_component", component),
-            ("req_stream_id", MAV_DATA_STREAM_EXTENDED_STATUS),
+            ("req_stream_id", self.stream_id),
             ("req_message_rate", max(1, round(self.rate_hz))),
             ("start_stop", 1),
         )

@@ -45,6 +45,7 @@ from .reading import decode_text, file_fingerprint, iter_lines, read_bytes, read
 from .waypoints import HEADER, dump_waypoints, parse_waypoints
 
 __all__ = [
+    "LineLog",
     "PLAN_SUFFIXES",
     "WAYPOINTS_SUFFIXES",
     "atomic_target",
@@ -252,3 +253,30 @@ def dump_flight_plan(plan: FlightPlan, path: StrPath) -> str:
     if _suffix(path) in PLAN_SUFFIXES:
         return dump_plan(plan)
     return dump_waypoints(_wpl_list(plan))
+
+
+class LineLog:
+    """An append-only file of text lines, each written whole and flushed (the daemon's flight
+    record): a crash leaves complete lines and at most a partial last one, which readers skip.
+    The one file the product writes in place, as a log is; everything else is atomic.
+
+    Raises:
+        UserInputError: the file cannot be opened or written (names it).
+    """
+
+    def __init__(self, path: StrPath) -> None:
+        self.path = path
+        try:
+            self._handle = open(path, "a", encoding="utf-8")  # noqa: SIM115 - closed by close()
+        except OSError as exc:
+            raise UserInputError(f"cannot open for writing: {exc.strerror or exc}", path=path) from exc
+
+    def write_line(self, line: str) -> None:
+        try:
+            self._handle.write(line.rstrip("\n") + "\n")
+            self._handle.flush()
+        except (OSError, ValueError) as exc:
+            raise UserInputError(f"cannot write: {exc}", path=self.path) from exc
+
+    def close(self) -> None:
+        self._handle.close()

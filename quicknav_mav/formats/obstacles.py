@@ -63,7 +63,7 @@ from ..mission.obstacles import (
 )
 from .documents import brief, load_yaml
 
-__all__ = ["parse_obstacles"]
+__all__ = ["obstacle_from_entry", "parse_obstacles"]
 
 _TOP_KEYS = ("safe_margin_m", "obstacles")
 _COMMON_KEYS = ("id", "half_size_m", "height_m")
@@ -222,6 +222,15 @@ def _obstacle(entry: Any, index: int, path: str | None, margin_m: float) -> Obst
         return ObstacleSpec(id=obstacle_id, shape=shape, half_size_m=half, height_m=height, source=path)
     except ObstacleFileError as exc:
         raise at.error(exc.message, exc.field) from exc
+
+
+def obstacle_from_entry(entry: Any, *, index: int = 0, path: str | None = None) -> ObstacleSpec:
+    """One obstacle entry of the schema above (a mapping, as YAML or JSON decodes it).
+
+    Raises:
+        ObstacleFileError: a schema error, naming the entry and the field.
+    """
+    return _obstacle(entry, index, path)
 
 
 def parse_obstacles(text: str, *, path: str | PathLike[str] | None = None) -> ObstacleSet:

@@ -99,11 +99,16 @@ def test_armed_vehicle_is_not_touched_until_disarmed() -> None:
         assert any("armed" in t.text for t in daemon.stats.texts)
 
 
-def test_allow_armed_rewrites_while_armed() -> None:
+def test_allow_armed_means_in_flight_and_never_rewrites_an_armed_mission_whole() -> None:
+    # It used to upload the whole rewrite (seq 0 flagged current) to the armed vehicle. Now it
+    # is the in-flight re-planner's: a vehicle armed but not flying its mission (no position,
+    # not in AUTO) is waited for, and nothing is uploaded.
     with fake_rig("ardupilot", mission=CROSSING, armed=True) as rig:
-        daemon = rig.daemon(once=True, allow_armed=True)
+        daemon = rig.daemon(allow_armed=True)
+        rig.at_time(5.0, rig.stop.request)
         assert daemon.run() == 0
-        assert len(rig.mock.completed) == 1
+        assert not rig.mock.completed
+        assert Outcome.DEFERRED in {r.outcome for r in daemon.stats.outcomes}
 
 
 @pytest.mark.parametrize("flavour", ["px4", "ardupilot"])
