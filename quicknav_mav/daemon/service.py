@@ -212,6 +212,11 @@ class Daemon:
         """With ``once``: when the run gives up (``once_timeout`` after the start)."""
         self._told_empty_obstacles = False
 
+    @property
+    def vehicle(self) -> VehicleState | None:
+        """The flying vehicle's state on the current connection (``in_flight`` only)."""
+        return self._session.vehicle if self._session is not None else None
+
     # -- the outer loop: links -------------------------------------------------------------------
 
     def run(self) -> int:

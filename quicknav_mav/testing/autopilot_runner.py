@@ -147,6 +147,13 @@ class AutopilotThread:
     ) -> None:
         self.stop()
 
+    def call(self, action: Callable[[], object]) -> object:
+        """Run ``action`` with the autopilot to itself (no reader or timer inside it meanwhile)."""
+        with self._lock:
+            result = action()
+        self._wake.set()  # the action may have moved the next wake-up (a flight started)
+        return result
+
     def wait(self, timeout_s: float | None = None) -> bool:
         """Block until stopped (or ``timeout_s`` passes); True if stopped."""
         return self._stop.wait(timeout_s)

@@ -1,0 +1,191 @@
+"""Fly the in-flight cases: on a fake clock (memory links, deterministic, no sleeps) or over
+loopback UDP on real time with the mock sped up and, optionally, frames lost on the companion's
+link both ways.
+
+Every run returns what the checks need: the mock (track, reached items, stored list), the daemon
+(outcomes, STATUSTEXTs), when the obstacle appeared and where. Waits are bounded polls.
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from quicknav_mav.daemon.feed_socket import FeedSocket
+from quicknav_mav.daemon.lifecycle import StopRequest
+from quicknav_mav.daemon.service import Daemon
+from quicknav_mav.mavlink.link import Link, RealClock
+from quicknav_mav.mavlink.link_udp import UdpLink
+from quicknav_mav.mission.model import Mission
+from quicknav_mav.mission.obstacles import ObstacleSet
+from quicknav_mav.testing.autopilot import MockAutopilot
+from quicknav_mav.testing.autopilot_flight import FlightSettings
+from quicknav_mav.testing.autopilot_runner import AutopilotThread
+from quicknav_mav.testing.faults import Faults, FaultyLink
+
+from ..daemon.helpers import fake_rig, settings
+from .flying import (
+    CASES,
+    CLEARANCE_M,
+    HALF_M,
+    LEG_M,
+    SPEED_M_S,
+    add_obstacle,
+    mission,
+    near,
+    vehicle_at,
+    without_home,
+)
+
+FLIGHT_FAKE = FlightSettings(speed_m_s=SPEED_M_S, climb_m_s=5.0)
+UDP_DAEMON = dict(poll_interval=5.0, idle=0.1, timeout=0.25, item_timeout=0.05, retries=8, reconnect_after=5.0)
+
+
+@dataclass
+class FlightRun:
+    """What one flown case left behind."""
+
+    mock: MockAutopilot
+    daemon: Daemon
+    fired_at: float | None = None
+    centre: tuple[float, float] | None = None
+    answers: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def texts(self) -> list[str]:
+        return [t.text for t in self.daemon.stats.texts]
+
+    @property
+    def companion_uploads(self) -> int:
+        return sum(1 for _, peer, result in self.mock.completed if peer.compid == 191 and result == 0)
+
+
+def flavour_of(vehicle: str) -> str:
+    return "px4" if vehicle.startswith("px4") else "ardupilot"
+
+
+def mission_for(vehicle: str) -> Mission:
+    return without_home(mission()) if flavour_of(vehicle) == "px4" else mission()
+
+
+def _done(mock: MockAutopilot) -> bool:
+    """The vehicle reached the last original waypoint (0, 200) or landed."""
+    flight = mock.flight
+    assert flight is not None
+    if flight.sim_s > 5 and not flight.armed:
+        return True
+    return bool(flight.reached) and near(mock, 0.0, LEG_M, 3.0) and flight.reached[-1].command == 16
+
+
+def fly_fake(
+    vehicle: str,
+    case: str,
+    *,
+    at: Callable[[Any], None] | None = None,
+    vehicle_mission: Mission | None = None,
+    **changes: Any,
+) -> FlightRun:
+    """One case on the fake clock; ``at(rig)`` runs when the trigger fires instead of the
+    obstacle (for the tests that do something else at that moment)."""
+    chosen = CASES[case]
+    flight = replace(FLIGHT_FAKE, fly=True)
+    with fake_rig(flavour_of(vehicle), vehicle_mission or mission_for(vehicle), vehicle=vehicle, flight=flight) as rig:
+        daemon = rig.daemon(ObstacleSet(), **{"in_flight": True, "clearance": CLEARANCE_M, "poll_interval": 5.0, **changes})
+        run = FlightRun(rig.mock, daemon)
+
+        def watch() -> None:
+            if run.fired_at is None and near(rig.mock, *chosen.trigger):
+                run.fired_at = rig.clock.monotonic()
+                if at is not None:
+                    at(rig)
+                else:
+                    run.centre = chosen.obstacle or vehicle_at(rig.mock)
+                    assert daemon.feed is not None
+                    daemon.feed.apply(add_obstacle(*run.centre), rig.clock.monotonic())
+            if _done(rig.mock):
+                rig.stop.request("the vehicle is done")
+                return
+            rig.clock.call_later(0.05, watch)
+
+        rig.clock.call_later(0.05, watch)
+        rig.clock.call_later(300, lambda: rig.stop.request("timeout"))
+        daemon.run()
+        return run
+
+
+def fly_udp(vehicle: str, case: str, *, loss: float = 0.0, speedup: float = 5.0, seed: int = 1, **changes: Any) -> FlightRun:
+    """One case over loopback UDP on real time (see the module docstring)."""
+    chosen = CASES[case]
+    clock = RealClock()
+    companion_udp = UdpLink.listen("127.0.0.1", 0)
+    companion: Link = companion_udp
+    if loss:
+        companion = FaultyLink(companion_udp, clock, outbound=Faults(drop=loss), inbound=Faults(drop=loss), seed=seed)
+    flight = FlightSettings(speed_m_s=SPEED_M_S, climb_m_s=5.0, speedup=speedup)
+    mock = MockAutopilot([companion], clock, vehicle=vehicle, mission=mission_for(vehicle), flight=flight)
+    feed = FeedSocket("udp:127.0.0.1:0")
+    feed_address = feed.address
+    port = companion_udp.local_address[1]
+    daemon = Daemon(
+        replace(settings(**UDP_DAEMON), connect=f"udpout:127.0.0.1:{port}", in_flight=True, clearance=CLEARANCE_M, **changes),
+        ObstacleSet(),
+        open_link=lambda: UdpLink.connect("127.0.0.1", port),
+        clock=clock,
+        stop=StopRequest(),
+        feed=feed,
+    )
+    errors: list[BaseException] = []
+
+    def serve() -> None:
+        try:
+            daemon.run()
+        except BaseException as exc:  # noqa: BLE001 - re-raised below
+            errors.append(exc)
+
+    runner = AutopilotThread(mock).start()
+    thread = threading.Thread(target=serve, name="daemon", daemon=True)
+    thread.start()
+    run = FlightRun(mock, daemon)
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sender.settimeout(2.0)
+    try:
+        _wait(lambda: daemon.vehicle is not None and daemon.stats.checks >= 1, 15.0, "the daemon to read the vehicle")
+        flight = mock.flight
+        assert flight is not None
+        runner.call(lambda: (flight.arm(True), flight.start_mission()))
+        deadline = time.monotonic() + 120.0
+        while not _done(mock):
+            assert time.monotonic() < deadline, "the flight did not end within 120 s"
+            if run.fired_at is None and near(mock, *chosen.trigger):
+                run.fired_at = clock.monotonic()
+                run.centre = chosen.obstacle or vehicle_at(mock)
+                spec = add_obstacle(*run.centre).obstacle
+                assert spec is not None and hasattr(spec.shape, "lat_deg")
+                message = {"op": "add", "obstacle": {"id": spec.id, "lat": spec.shape.lat_deg,  # type: ignore[union-attr]
+                           "lon": spec.shape.lon_deg, "half_size_m": HALF_M}}  # type: ignore[union-attr]
+                sender.sendto(json.dumps(message).encode(), feed_address)
+                run.answers.append(json.loads(sender.recv(65536)))
+            time.sleep(0.005)
+    finally:
+        sender.close()
+        daemon.stop.request("test over")
+        thread.join(timeout=15)
+        runner.stop()
+    assert not thread.is_alive(), "the daemon did not stop"
+    if errors:
+        raise errors[0]
+    if runner.error is not None:
+        raise runner.error
+    return run
+
+
+def _wait(condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, f"timed out after {timeout_s:g} s waiting for {what}"
+        time.sleep(0.01)

@@ -1,0 +1,22 @@
+"""The four in-flight cases for ArduPilot Copter and Plane and PX4, on the fake clock.
+
+Memory links and a fake clock (no sleeps, deterministic): the mock flies its mission, the daemon
+re-plans when the obstacle feed reports an obstacle, and ``checks.check_case`` asserts what the
+issue asks. The same cases run over loopback UDP, sped up and with loss, in ``test_daemon_udp``.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from .checks import check_case
+from .rigs import fly_fake
+
+VEHICLES = ["copter", "plane", "px4-mc"]
+CASE_NAMES = ["ahead", "current", "flown", "around"]
+
+
+@pytest.mark.parametrize("case", CASE_NAMES)
+@pytest.mark.parametrize("vehicle", VEHICLES)
+def test_an_obstacle_appearing_in_flight(vehicle: str, case: str) -> None:
+    check_case(fly_fake(vehicle, case), case)
