@@ -21,9 +21,9 @@ from dataclasses import replace
 from datetime import UTC, datetime
 from typing import Any
 
-from ..daemon.journal import JOURNAL_NAME
-from ..daemon.config import FLAVOURS, IN_FLIGHT_ACTIONS, PLANNERS, DaemonSettings, load_settings
+from ..daemon.config import FLAVOURS, IN_FLIGHT_ACTIONS, DaemonSettings, load_settings
 from ..daemon.feed_socket import FeedSocket
+from ..daemon.journal import JOURNAL_NAME
 from ..daemon.lifecycle import StopRequest
 from ..daemon.service import Daemon
 from ..daemon.systemd import ServiceNotifier, SystemdNotifier
@@ -132,7 +132,10 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "--flight-record", metavar="FILE", help="append the flight (track, obstacles, re-plans) as JSON lines"
     )
     flight.add_argument(
-        "--position-rate", type=float, metavar="HZ", help="GLOBAL_POSITION_INT rate asked in flight (default 4)"
+        "--position-rate",
+        type=float,
+        metavar="HZ",
+        help="GLOBAL_POSITION_INT rate asked in flight (default 4)",
     )
     p.add_argument("--once", action="store_true", default=None, help="handle the current mission, then exit")
     p.add_argument(

@@ -142,7 +142,8 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     rewrite.add_argument("--dry-run", action="store_true", help="download and rewrite, but do not upload")
     rewrite.add_argument(
         "--allow-armed", action="store_true",
-        help="accepted for older scripts; an armed vehicle is still refused (re-plan in flight with daemon --in-flight)",
+        help="also upload to an armed PX4 (it goes on to the item it flew to); an armed ArduPilot is refused: "
+        "re-plan in flight with daemon --in-flight",
     )  # fmt: skip
     rewrite.set_defaults(handler=run_rewrite)
 
@@ -481,7 +482,9 @@ def run_rewrite(args: argparse.Namespace) -> int:
                 log.warning("%s", warning.message)
         # The report convert prints for a file, for the vehicle's mission: every leg, every warning.
         sys.stdout.write(
-            format_report(result, source=f"the vehicle on {args.connect}", attributions=obstacles.attributions)
+            format_report(
+                result, source=f"the vehicle on {args.connect}", attributions=obstacles.attributions
+            )
         )
         if not result.changed or args.dry_run:
             report["upload"] = None
@@ -527,12 +530,16 @@ def run_rewrite(args: argparse.Namespace) -> int:
 
 
 def _refuse_armed(client: MissionClient, args: argparse.Namespace) -> None:
-    """The daemon's rule: an armed vehicle's mission is never rewritten whole.
+    """The daemon's rule: an armed vehicle's mission is not rewritten whole, except a PX4's with
+    ``--allow-armed``.
 
-    A whole rewrite uploaded to a flying vehicle moves the item it flies to (and PX4 restarts
-    from the item flagged current); only the daemon's in-flight re-plan (``daemon --in-flight``,
-    docs/inflight.md) changes a flying vehicle's mission, from where it is. ``--allow-armed`` is
-    still accepted; for an armed vehicle it gets this answer too.
+    PX4 flies to the item flagged current (``rewriting.current_item.resume_at`` flags the one it
+    flies to, ``MissionClient._current_seq`` sends it), so a whole rewrite leaves it on its way.
+    ArduPilot keeps its index whatever was uploaded (``AP_Mission``), so a detour inserted before
+    the item it flies to makes it fly to another item at that index (and Copter restarts it,
+    ``AP_Mission_ChangeDetector``): there only the daemon's in-flight re-plan (``daemon
+    --in-flight``, docs/inflight.md) changes a flying vehicle's mission, from where it is, and
+    ``--allow-armed`` gets a line saying so.
 
     Raises:
         ConfigError: the vehicle's last HEARTBEAT says armed (status 2, nothing uploaded).
@@ -540,19 +547,22 @@ def _refuse_armed(client: MissionClient, args: argparse.Namespace) -> None:
     heartbeat = client.heartbeat
     if args.dry_run:
         return  # a dry run uploads nothing, as the daemon's dry run goes on while armed
-    if heartbeat is not None and heartbeat.base_mode & MAV_MODE_FLAG_SAFETY_ARMED:
-        if args.allow_armed:
-            raise ConfigError(
-                "the vehicle is armed: nothing uploaded, its mission is unchanged; rewrite --connect no longer "
-                "uploads to an armed vehicle: a flying vehicle's mission is re-planned from where it is by the "
-                "daemon (quicknav-mav daemon --in-flight, docs/inflight.md)",
-                field="--allow-armed",
-            )
+    if heartbeat is None or not heartbeat.base_mode & MAV_MODE_FLAG_SAFETY_ARMED:
+        return
+    if args.allow_armed and client.flavour is Flavour.PX4:
+        return
+    if args.allow_armed:
         raise ConfigError(
-            "the vehicle is armed: nothing uploaded, its mission is unchanged (the daemon refuses too); "
-            "disarm it, or re-plan in flight with quicknav-mav daemon --in-flight",
+            "the vehicle is armed: nothing uploaded, its mission is unchanged; ArduPilot keeps its item index in "
+            "flight, so a whole rewrite would move the item it flies to: a flying vehicle's mission is re-planned "
+            "from where it is by the daemon (quicknav-mav daemon --in-flight, docs/inflight.md)",
             field="--allow-armed",
         )
+    raise ConfigError(
+        "the vehicle is armed: nothing uploaded, its mission is unchanged (the daemon refuses too); "
+        "disarm it, pass --allow-armed (PX4), or re-plan in flight with quicknav-mav daemon --in-flight",
+        field="--allow-armed",
+    )
 
 
 def _rewrite_line(result: Any) -> str:

@@ -79,7 +79,9 @@ class ObstacleFeed:
         elif op == "remove":
             assert obstacle_id is not None
             if self._held.pop(obstacle_id, None) is None:
-                raise ObstacleFileError(f"no obstacle {obstacle_id!r} to remove", path="obstacle feed", field="id")
+                raise ObstacleFileError(
+                    f"no obstacle {obstacle_id!r} to remove", path="obstacle feed", field="id"
+                )
             self._changed(FeedEvent("remove", obstacle_id, now), now)
         else:
             spec = command.obstacle
@@ -91,15 +93,27 @@ class ObstacleFeed:
                 )  # fmt: skip
             held = self._held.get(obstacle_id)
             if op == "move" and held is None:
-                raise ObstacleFileError(f"no obstacle {obstacle_id!r} to move", path="obstacle feed", field="obstacle.id")
+                raise ObstacleFileError(
+                    f"no obstacle {obstacle_id!r} to move", path="obstacle feed", field="obstacle.id"
+                )
             if held is None and len(self._held) >= MAX_FEED_OBSTACLES:
-                raise ObstacleFileError(f"the feed holds at most {MAX_FEED_OBSTACLES} obstacles", path="obstacle feed")
-            expires = now + command.lifetime_s if command.lifetime_s is not None else (
-                held.expires_at if held is not None and op == "move" else None
+                raise ObstacleFileError(
+                    f"the feed holds at most {MAX_FEED_OBSTACLES} obstacles", path="obstacle feed"
+                )
+            expires = (
+                now + command.lifetime_s
+                if command.lifetime_s is not None
+                else (held.expires_at if held is not None and op == "move" else None)
             )
             self._held[obstacle_id] = _Held(replace(spec, source="obstacle feed"), expires)
             self._changed(FeedEvent("move" if held is not None else "add", obstacle_id, now, spec), now)
-        return {"ok": True, "op": op, "id": obstacle_id, "obstacles": len(self._held), "version": self.version}
+        return {
+            "ok": True,
+            "op": op,
+            "id": obstacle_id,
+            "obstacles": len(self._held),
+            "version": self.version,
+        }
 
     def expire(self, now: float) -> list[str]:
         """Drop the obstacles whose lifetime ran out; their ids."""
@@ -115,7 +129,9 @@ class ObstacleFeed:
 
     def obstacles(self) -> ObstacleSet:
         """The obstacles held now."""
-        return ObstacleSet(obstacles=tuple(h.spec for h in self._held.values()), safe_margin_m=self.safe_margin_m)
+        return ObstacleSet(
+            obstacles=tuple(h.spec for h in self._held.values()), safe_margin_m=self.safe_margin_m
+        )
 
     def _changed(self, event: FeedEvent, now: float) -> None:
         self.version += 1

@@ -69,7 +69,9 @@ class FeedSocket:
                 self._socket.bind(address)
         except OSError as exc:
             self._socket.close()
-            raise ConfigError(f"obstacle feed {url}: cannot bind ({exc.strerror or exc})", field="obstacle_feed") from None
+            raise ConfigError(
+                f"obstacle feed {url}: cannot bind ({exc.strerror or exc})", field="obstacle_feed"
+            ) from None
         self._socket.setblocking(False)
 
     @property

@@ -43,6 +43,7 @@ from ..mavlink.wire_items import Flavour
 from ..mission.legs import ARDUPILOT
 from ..mission.model import Mission, Position
 from ..mission.obstacles import ObstacleSet
+from ..rewriting.current_item import with_current
 from ..rewriting.inflight import InFlightPlan, InFlightProblem, InFlightStatus, VehicleFix, replan_in_flight
 from .config import DEFAULT_FENCE_POLICY, DaemonSettings
 from .fence import fence_rule_for
@@ -147,7 +148,12 @@ class InFlightReplanner:
     # -- one re-plan ------------------------------------------------------------------------
 
     def handle(
-        self, mission: Mission, fence: Mission | None, content: str, obstacles: ObstacleSet, home: Position | None
+        self,
+        mission: Mission,
+        fence: Mission | None,
+        content: str,
+        obstacles: ObstacleSet,
+        home: Position | None,
     ) -> CheckReport:
         """Re-plan ``mission`` (what the vehicle holds) from where the vehicle is."""
         now = self.client.clock.monotonic()
@@ -172,13 +178,18 @@ class InFlightReplanner:
         plan_ms = (time.perf_counter() - started) * 1000.0
         if plan.status is InFlightStatus.UNCHANGED:
             self.watcher.handled(content)
-            log.info("in flight: the route still to fly is clear", extra={"event": "inflight_clear", "target_seq": target})
+            log.info(
+                "in flight: the route still to fly is clear",
+                extra={"event": "inflight_clear", "target_seq": target},
+            )
             return CheckReport(Outcome.CLEAR, items_before=before, items_after=before)
         if plan.status is InFlightStatus.BLOCKED:
             self.watcher.handled(content)
             self._problems(plan, content, act=True)
             return CheckReport(Outcome.IMPOSSIBLE, items_before=before, items_after=before)
-        estimate = upload_estimate_s(len(plan.mission.items) + 1, self.per_item_s, fixed_s=self.settings.item_timeout)
+        estimate = upload_estimate_s(
+            len(plan.mission.items) + 1, self.per_item_s, fixed_s=self.settings.item_timeout
+        )
         timing = decide(
             estimate_s=estimate,
             speed_m_s=state.timing_speed_m_s(),
@@ -188,7 +199,10 @@ class InFlightReplanner:
             current_leg_changes=plan.first_changed_seq == target,
             restarts_from_storage=has_change_detector(self.client.target.vehicle),
         )
-        fields = {"estimate_s": round(timing.estimate_s, 3), "deadline_s": None if timing.deadline_s is None else round(timing.deadline_s, 3)}
+        fields = {
+            "estimate_s": round(timing.estimate_s, 3),
+            "deadline_s": None if timing.deadline_s is None else round(timing.deadline_s, 3),
+        }
         if timing.decision is Decision.WAIT:
             log.info("in flight: waiting to upload: %s", timing.why,
                      extra={"event": "inflight_wait", "why": timing.why, "target_seq": target, **fields})  # fmt: skip
@@ -231,13 +245,20 @@ class InFlightReplanner:
     ) -> CheckReport:
         if not quiet:
             log.info("in flight: re-plan waits: %s", why, extra={"event": "inflight_wait", "why": why})
-        self.pending = _Pending(mission, fence, content, obstacles, home, self.vehicle.changed, now + RETRY_AFTER_S)
+        self.pending = _Pending(
+            mission, fence, content, obstacles, home, self.vehicle.changed, now + RETRY_AFTER_S
+        )
         return CheckReport(Outcome.DEFERRED, items_before=len(mission.items))
 
     # -- the upload ---------------------------------------------------------------------------
 
     def _upload(
-        self, mission: Mission, fence: Mission | None, plan: InFlightPlan, plan_ms: float, fields: dict[str, Any]
+        self,
+        mission: Mission,
+        fence: Mission | None,
+        plan: InFlightPlan,
+        plan_ms: float,
+        fields: dict[str, Any],
     ) -> CheckReport:
         client = self.client
         clock = client.clock
@@ -254,7 +275,9 @@ class InFlightReplanner:
         def after_accept() -> None:
             accepted_at.append(clock.monotonic())
             if set_current:
-                result = send_command(client, CMD_DO_SET_MISSION_CURRENT, (float(target), 0.0), observe=self.observe)
+                result = send_command(
+                    client, CMD_DO_SET_MISSION_CURRENT, (float(target), 0.0), observe=self.observe
+                )
                 log.info("DO_SET_MISSION_CURRENT %d: %s", target, "no answer" if result is None else result,
                          extra={"event": "set_current", "seq": target, "result": result})  # fmt: skip
 
@@ -262,7 +285,12 @@ class InFlightReplanner:
         self.journal.begin(PendingUpload(client.target_system, mission, plan.mission))
         try:
             uploaded = client.upload(
-                plan.mission, verify=True, original=mission, current_seq=target, after_accept=after_accept
+                # The one current-item rule (``MissionClient._current_seq``) flags the target,
+                # in the re-plan and in a restore alike (nothing is inserted before it).
+                with_current(plan.mission, Mission.index_of(target)),
+                verify=True,
+                original=with_current(mission, Mission.index_of(target)),
+                after_accept=after_accept,
             )
         except (MissionResultError, RemoteProtocolError, MissionStateUnknown) as exc:
             if not isinstance(exc, MissionStateUnknown):
@@ -271,7 +299,11 @@ class InFlightReplanner:
             key = f"failed:{plan_hash(mission, fence)}"
             action = self._act(key)
             self.send_text(upload_failed_text(plan.obstacle_ids, target, action=action))
-            log.warning("in flight: upload failed: %s", exc, extra={"event": "inflight_upload_failed", "error": str(exc)})
+            log.warning(
+                "in flight: upload failed: %s",
+                exc,
+                extra={"event": "inflight_upload_failed", "error": str(exc)},
+            )
             return CheckReport(Outcome.RETRY, items_before=len(mission.items))
         except LinkClosed:
             raise  # the journal stays: the next connection finds out what the vehicle holds
@@ -301,7 +333,10 @@ class InFlightReplanner:
         if self.record is not None:
             self.record({**event, "kind": "replan", "before": _route(mission), "after": _route(read_back)})
         return CheckReport(
-            Outcome.UPLOADED, items_before=len(mission.items), items_after=len(plan.mission.items), inserted=plan.inserted
+            Outcome.UPLOADED,
+            items_before=len(mission.items),
+            items_after=len(plan.mission.items),
+            inserted=plan.inserted,
         )
 
     # -- what cannot be made clear ----------------------------------------------------------
@@ -347,5 +382,8 @@ def _route(mission: Mission) -> list[list[float]]:
     return [
         [Mission.seq_of(index), item.x, item.y]
         for index, item in enumerate(mission.items)
-        if item.is_destination and item.x is not None and item.y is not None and (item.x, item.y) != (0.0, 0.0)
+        if item.is_destination
+        and item.x is not None
+        and item.y is not None
+        and (item.x, item.y) != (0.0, 0.0)
     ]

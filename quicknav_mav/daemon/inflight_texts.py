@@ -62,13 +62,19 @@ def problem_text(problem: InFlightProblem, *, action: str | None = None) -> Stat
 def too_late_text(obstacle_ids: tuple[str, ...], seq: int, *, action: str | None = None) -> StatusText:
     """WARNING when the vehicle would reach the new zone before any upload took effect."""
     tail = "unchanged" if action is None else action.upper()
-    return StatusText(severity=SEVERITY_WARNING, text=_fit(f"QuickNav: {{o}} too near item {seq}; {tail}", _first(obstacle_ids)))
+    return StatusText(
+        severity=SEVERITY_WARNING,
+        text=_fit(f"QuickNav: {{o}} too near item {seq}; {tail}", _first(obstacle_ids)),
+    )
 
 
 def upload_failed_text(obstacle_ids: tuple[str, ...], seq: int, *, action: str | None = None) -> StatusText:
     """WARNING when the in-flight upload failed and the vehicle kept (or got back) its list."""
     tail = "kept" if action is None else action.upper()
-    return StatusText(severity=SEVERITY_WARNING, text=_fit(f"QuickNav: {{o}} item {seq}: upload failed; {tail}", _first(obstacle_ids)))
+    return StatusText(
+        severity=SEVERITY_WARNING,
+        text=_fit(f"QuickNav: {{o}} item {seq}: upload failed; {tail}", _first(obstacle_ids)),
+    )
 
 
 def action_text(action: str, result: int | None) -> StatusText:

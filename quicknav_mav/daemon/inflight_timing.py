@@ -93,5 +93,7 @@ def decide(
     if estimate_s < deadline:
         return Timing(Decision.GO, estimate_s, deadline, f"the upload ends before {what}")
     if zone_s is not None and zone_s <= estimate_s:
-        return Timing(Decision.TOO_LATE, estimate_s, deadline, "the vehicle enters the new zone before an upload ends")
+        return Timing(
+            Decision.TOO_LATE, estimate_s, deadline, "the vehicle enters the new zone before an upload ends"
+        )
     return Timing(Decision.WAIT, estimate_s, deadline, f"the upload may not end before {what}")

@@ -98,7 +98,10 @@ class StreamRequest:
         """Take a COMMAND_ACK (anything else is ignored)."""
         if self.outcome is not None or not isinstance(message, CommandAck):
             return []
-        if message.command != MAV_CMD_SET_MESSAGE_INTERVAL or (message.src_system, message.src_component) != self.target:
+        if (
+            message.command != MAV_CMD_SET_MESSAGE_INTERVAL
+            or (message.src_system, message.src_component) != self.target
+        ):
             return []
         if message.result == MAV_RESULT_ACCEPTED:
             self.outcome = "set_message_interval"
@@ -106,10 +109,17 @@ class StreamRequest:
                 "%s requested at %g Hz with MAV_CMD_SET_MESSAGE_INTERVAL: accepted",
                 self.name,
                 self.rate_hz,
-                extra={"event": "stream_request", "method": self.outcome, "rate_hz": self.rate_hz, "stream": self.name},
+                extra={
+                    "event": "stream_request",
+                    "method": self.outcome,
+                    "rate_hz": self.rate_hz,
+                    "stream": self.name,
+                },
             )
             return []
-        return self._fall_back(f"SET_MESSAGE_INTERVAL answered {_RESULT_NAMES.get(message.result, message.result)}")
+        return self._fall_back(
+            f"SET_MESSAGE_INTERVAL answered {_RESULT_NAMES.get(message.result, message.result)}"
+        )
 
     def _fall_back(self, why: str) -> list[Message]:
         self.outcome = "request_data_stream"
@@ -120,8 +130,13 @@ class StreamRequest:
             why,
             self.stream_id,
             self.rate_hz,
-            extra={"event": "stream_request", "method": self.outcome, "rate_hz": self.rate_hz, "why": why,
-                   "stream": self.name},
+            extra={
+                "event": "stream_request",
+                "method": self.outcome,
+                "rate_hz": self.rate_hz,
+                "why": why,
+                "stream": self.name,
+            },
         )
         system, component = self.target
         fields = (

@@ -95,6 +95,9 @@ def parse_feed_message(data: bytes) -> FeedCommand:
         if isinstance(lifetime, bool) or not isinstance(lifetime, int | float) or not math.isfinite(lifetime):
             raise _error(f"lifetime_s must be a number of seconds, not {lifetime!r}", "lifetime_s")
         if not MIN_LIFETIME_S <= lifetime <= MAX_LIFETIME_S:
-            raise _error(f"lifetime_s must be {MIN_LIFETIME_S:g} to {MAX_LIFETIME_S:g} s, not {lifetime:g}", "lifetime_s")
+            raise _error(
+                f"lifetime_s must be {MIN_LIFETIME_S:g} to {MAX_LIFETIME_S:g} s, not {lifetime:g}",
+                "lifetime_s",
+            )
         lifetime = float(lifetime)
     return FeedCommand(op, obstacle=spec, obstacle_id=spec.id, lifetime_s=lifetime)

@@ -224,13 +224,16 @@ def _obstacle(entry: Any, index: int, path: str | None, margin_m: float) -> Obst
         raise at.error(exc.message, exc.field) from exc
 
 
-def obstacle_from_entry(entry: Any, *, index: int = 0, path: str | None = None) -> ObstacleSpec:
-    """One obstacle entry of the schema above (a mapping, as YAML or JSON decodes it).
+def obstacle_from_entry(
+    entry: Any, *, index: int = 0, path: str | None = None, margin_m: float = 1.0
+) -> ObstacleSpec:
+    """One obstacle entry of the schema above (a mapping, as YAML or JSON decodes it);
+    ``margin_m`` is the ``safe_margin_m`` it is used with (a point needs one, or a half size).
 
     Raises:
         ObstacleFileError: a schema error, naming the entry and the field.
     """
-    return _obstacle(entry, index, path)
+    return _obstacle(entry, index, path, margin_m)
 
 
 def parse_obstacles(text: str, *, path: str | PathLike[str] | None = None) -> ObstacleSet:

@@ -46,7 +46,15 @@ def dump_track_csv(points: Iterable[TrackPoint]) -> str:
     writer.writerow(TRACK_COLUMNS)
     for p in points:
         writer.writerow(
-            (f"{p.t_s:.3f}", f"{p.lat_deg:.9f}", f"{p.lon_deg:.9f}", f"{p.alt_m:.3f}", p.seq, p.mode, int(p.armed))
+            (
+                f"{p.t_s:.3f}",
+                f"{p.lat_deg:.9f}",
+                f"{p.lon_deg:.9f}",
+                f"{p.alt_m:.3f}",
+                p.seq,
+                p.mode,
+                int(p.armed),
+            )
         )
     return out.getvalue()
 
@@ -69,17 +77,25 @@ def parse_track_csv(text: str, *, path: str = "<track>") -> tuple[TrackPoint, ..
         if not row:
             continue
         if len(row) != len(TRACK_COLUMNS):
-            raise UserInputError(f"expected {len(TRACK_COLUMNS)} fields, got {len(row)}", path=path, line=line)
+            raise UserInputError(
+                f"expected {len(TRACK_COLUMNS)} fields, got {len(row)}", path=path, line=line
+            )
         values: list[float] = []
         for name, text_value in zip(TRACK_COLUMNS[:5], row[:5], strict=True):
             try:
                 value = float(text_value)
             except ValueError:
-                raise UserInputError(f"{text_value!r} is not a number", path=path, line=line, field=name) from None
+                raise UserInputError(
+                    f"{text_value!r} is not a number", path=path, line=line, field=name
+                ) from None
             if not math.isfinite(value):
-                raise UserInputError(f"{text_value!r} is not a finite number", path=path, line=line, field=name)
+                raise UserInputError(
+                    f"{text_value!r} is not a finite number", path=path, line=line, field=name
+                )
             values.append(value)
         points.append(
-            TrackPoint(values[0], values[1], values[2], values[3], int(values[4]), row[5], row[6].strip() == "1")
+            TrackPoint(
+                values[0], values[1], values[2], values[3], int(values[4]), row[5], row[6].strip() == "1"
+            )
         )
     return tuple(points)

@@ -19,7 +19,7 @@ from __future__ import annotations
 from ..mission.model import Mission
 from .result import RewriteResult
 
-__all__ = ["resume_at"]
+__all__ = ["resume_at", "with_current"]
 
 
 def resume_at(result: RewriteResult) -> Mission:
@@ -29,16 +29,22 @@ def resume_at(result: RewriteResult) -> Mission:
     original = [Mission.seq_of(i) for i, item in enumerate(result.original.items) if item.current]
     flagged = [i for i, item in enumerate(mission.items) if item.current]
     if not original or not flagged:
-        return _only(mission, None)
+        return with_current(mission, None)
     target = Mission.seq_of(flagged[0])
-    into = [leg for leg in result.legs if leg.to_seq == original[0] and leg.from_seq < original[0] and leg.inserted]
+    into = [
+        leg
+        for leg in result.legs
+        if leg.to_seq == original[0] and leg.from_seq < original[0] and leg.inserted
+    ]
     if into:
         leg = max(into, key=lambda leg: leg.from_seq)  # the leg flown in order, not a jump's
         target = min(point.seq for point in leg.inserted)
-    return _only(mission, Mission.index_of(target))
+    return with_current(mission, Mission.index_of(target))
 
 
-def _only(mission: Mission, index: int | None) -> Mission:
+def with_current(mission: Mission, index: int | None) -> Mission:
+    """``mission`` with ``current`` on item ``index`` only (none with None): what the MAVLink
+    client flags on upload to a flying PX4 (the in-flight re-planner flags its target so)."""
     items = tuple(
         item if bool(item.current) == (i == index) else item.with_changes(current=int(i == index))
         for i, item in enumerate(mission.items)

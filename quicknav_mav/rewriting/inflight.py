@@ -198,7 +198,9 @@ def replan_in_flight(
         return _blocked(
             vehicle_list,
             target,
-            InFlightProblem("no-target", f"the vehicle reports item {target}, but its list has items 1..{count}", target),
+            InFlightProblem(
+                "no-target", f"the vehicle reports item {target}, but its list has items 1..{count}", target
+            ),
         )
     unflown = frozenset(seq for seq in own_seqs if target <= seq <= count)
     base = remove_items(vehicle_list, unflown) if unflown else vehicle_list
@@ -236,7 +238,9 @@ def replan_in_flight(
         )
     except WaypointInObstacleError as exc:
         seq = to_seq.get(exc.item) if isinstance(exc.item, int) else None
-        return _blocked(vehicle_list, target, InFlightProblem("waypoint-inside", exc.message, seq, exc.obstacle_ids))
+        return _blocked(
+            vehicle_list, target, InFlightProblem("waypoint-inside", exc.message, seq, exc.obstacle_ids)
+        )
     except FenceBreachError as exc:
         seq = to_seq.get(exc.item) if isinstance(exc.item, int) else None
         return _blocked(vehicle_list, target, InFlightProblem("fence", exc.message, seq))
@@ -325,7 +329,9 @@ def _leg_problems(result: RewriteResult, to_seq: dict[int, int]) -> tuple[InFlig
         anchor = leg.via_seq if leg.via_seq is not None else leg.to_seq
         warning = why.get(anchor)
         code = warning.code if warning is not None else "leg-crosses"
-        message = warning.message if warning is not None else f"leg {leg.label} crosses {', '.join(leg.detected)}"
+        message = (
+            warning.message if warning is not None else f"leg {leg.label} crosses {', '.join(leg.detected)}"
+        )
         problems.append(InFlightProblem(code, message, to_seq.get(anchor, anchor), leg.detected))
     return tuple(problems)
 

@@ -213,12 +213,16 @@ class MockFlight:
             self.start_mission(int(params[0]) if self.flavour is Flavour.PX4 and params[0] > 0 else 0)
             return MAV_RESULT_ACCEPTED
         if command == CMD_RETURN_TO_LAUNCH:
-            return MAV_RESULT_ACCEPTED if self.set_mode(mode_number(self.vehicle, "rtl")) else MAV_RESULT_FAILED
+            return (
+                MAV_RESULT_ACCEPTED if self.set_mode(mode_number(self.vehicle, "rtl")) else MAV_RESULT_FAILED
+            )
         return None
 
     def arm(self, armed: bool) -> None:
         if armed and not self.armed:
-            self._text(6, "Arming motors" if self.flavour is Flavour.ARDUPILOT else "Armed by external command")
+            self._text(
+                6, "Arming motors" if self.flavour is Flavour.ARDUPILOT else "Armed by external command"
+            )
         if not armed and self.armed:
             self.program.stop()
             self._text(6, "Disarming motors" if self.flavour is Flavour.ARDUPILOT else "Disarmed")
@@ -286,7 +290,9 @@ class MockFlight:
         elif name == "land":
             self._descend(sim_dt)
         if dt > 0:
-            self._velocity = tuple((a - b) / dt for a, b in zip((self.x, self.y, self.alt_m), before, strict=True))  # type: ignore[assignment]
+            self._velocity = tuple(
+                (a - b) / dt for a, b in zip((self.x, self.y, self.alt_m), before, strict=True)
+            )  # type: ignore[assignment]
         self._sync()
         lat, lon = self.position()
         self.track.append(

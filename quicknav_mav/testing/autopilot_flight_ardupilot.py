@@ -232,6 +232,12 @@ class ArduPilotProgram:
 
 
 def _name(command: int) -> str:
-    return {16: "WP", 17: "LoitUnlim", 18: "LoitTurns", 19: "LoitTime", 20: "RTL", 21: "Land", 22: "Takeoff"}.get(
-        command, str(command)
-    )
+    return {
+        16: "WP",
+        17: "LoitUnlim",
+        18: "LoitTurns",
+        19: "LoitTime",
+        20: "RTL",
+        21: "Land",
+        22: "Takeoff",
+    }.get(command, str(command))

@@ -46,7 +46,10 @@ def write_track(path: str | os.PathLike[str], samples: Sequence[TrackSample], *,
                     "lon": round(s.lon_deg * 1e7), "alt": 0, "relative_alt": round(s.alt_m * 1000),
                     "vx": 0, "vy": 0, "vz": 0, "hdg": 0,
                 }  # fmt: skip
-                tlog.write(stamp, codec.encode(OtherMessage(name="GLOBAL_POSITION_INT", fields=tuple(fields.items()))))
+                tlog.write(
+                    stamp,
+                    codec.encode(OtherMessage(name="GLOBAL_POSITION_INT", fields=tuple(fields.items()))),
+                )
                 if s.seq != last_seq:
                     last_seq = s.seq
                     tlog.write(stamp, codec.encode(MissionCurrent(seq=s.seq, total=0)))

@@ -198,7 +198,7 @@ def test_upload_errors_name_the_file(vehicle, tmp_path: Path, capsys) -> None:
     assert err.startswith(f"quicknav-mav: error: {mission_file}: ") and "NO_SPACE" in err
 
 
-def test_rewrite_refuses_an_armed_vehicle_even_with_allow_armed(tmp_path: Path, capsys) -> None:
+def test_rewrite_refuses_an_armed_ardupilot_even_with_allow_armed(tmp_path: Path, capsys) -> None:
     link = UdpLink.listen("127.0.0.1", 0)
     autopilot = MockAutopilot([link], RealClock(), flavour="ardupilot", mission=leg_mission(), armed=True)
     obstacles = tmp_path / "o.yaml"
@@ -213,8 +213,8 @@ def test_rewrite_refuses_an_armed_vehicle_even_with_allow_armed(tmp_path: Path, 
         assert autopilot.stored() == before and not autopilot.completed
         assert main(["rewrite", "--connect", url, *FAST, "--obstacles", str(obstacles), "--dry-run"]) == 0
         assert not autopilot.completed  # a dry run reports, as the daemon's does while armed
-        # --allow-armed is accepted, but a whole rewrite never goes to an armed vehicle: the line
-        # says where a flying vehicle's mission is re-planned instead.
+        # --allow-armed is accepted, but a whole rewrite never goes to an armed ArduPilot (it keeps
+        # its index): the line says where a flying vehicle's mission is re-planned instead.
         assert main(["rewrite", "--connect", url, *FAST, "--obstacles", str(obstacles), "--allow-armed"]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and "daemon --in-flight" in err and "--allow-armed" in err

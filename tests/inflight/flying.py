@@ -108,7 +108,9 @@ def vehicle_at(mock: MockAutopilot) -> tuple[float, float]:
 # -- what every case checks --------------------------------------------------------------------
 
 
-def entered_zone(mock: MockAutopilot, centre: tuple[float, float], *, after_s: float) -> list[tuple[float, float]]:
+def entered_zone(
+    mock: MockAutopilot, centre: tuple[float, float], *, after_s: float
+) -> list[tuple[float, float]]:
     """Track points (north, east) inside the obstacle's safe zone, from ``after_s`` (clock) on."""
     flight = mock.flight
     assert flight is not None

@@ -43,7 +43,9 @@ from .flying import (
 )
 
 FLIGHT_FAKE = FlightSettings(speed_m_s=SPEED_M_S, climb_m_s=5.0)
-UDP_DAEMON = dict(poll_interval=5.0, idle=0.1, timeout=0.25, item_timeout=0.05, retries=8, reconnect_after=5.0)
+UDP_DAEMON = dict(
+    poll_interval=5.0, idle=0.1, timeout=0.25, item_timeout=0.05, retries=8, reconnect_after=5.0
+)
 
 
 @dataclass
@@ -94,8 +96,12 @@ def fly_fake(
     obstacle (for the tests that do something else at that moment)."""
     chosen = CASES[case]
     flight = replace(FLIGHT_FAKE, fly=True)
-    with fake_rig(flavour_of(vehicle), vehicle_mission or mission_for(vehicle), vehicle=vehicle, flight=flight) as rig:
-        daemon = rig.daemon(ObstacleSet(), **{"in_flight": True, "clearance": CLEARANCE_M, "poll_interval": 5.0, **changes})
+    with fake_rig(
+        flavour_of(vehicle), vehicle_mission or mission_for(vehicle), vehicle=vehicle, flight=flight
+    ) as rig:
+        daemon = rig.daemon(
+            ObstacleSet(), **{"in_flight": True, "clearance": CLEARANCE_M, "poll_interval": 5.0, **changes}
+        )
         run = FlightRun(rig.mock, daemon)
 
         def watch() -> None:
@@ -118,21 +124,31 @@ def fly_fake(
         return run
 
 
-def fly_udp(vehicle: str, case: str, *, loss: float = 0.0, speedup: float = 5.0, seed: int = 1, **changes: Any) -> FlightRun:
+def fly_udp(
+    vehicle: str, case: str, *, loss: float = 0.0, speedup: float = 5.0, seed: int = 1, **changes: Any
+) -> FlightRun:
     """One case over loopback UDP on real time (see the module docstring)."""
     chosen = CASES[case]
     clock = RealClock()
     companion_udp = UdpLink.listen("127.0.0.1", 0)
     companion: Link = companion_udp
     if loss:
-        companion = FaultyLink(companion_udp, clock, outbound=Faults(drop=loss), inbound=Faults(drop=loss), seed=seed)
+        companion = FaultyLink(
+            companion_udp, clock, outbound=Faults(drop=loss), inbound=Faults(drop=loss), seed=seed
+        )
     flight = FlightSettings(speed_m_s=SPEED_M_S, climb_m_s=5.0, speedup=speedup)
     mock = MockAutopilot([companion], clock, vehicle=vehicle, mission=mission_for(vehicle), flight=flight)
     feed = FeedSocket("udp:127.0.0.1:0")
     feed_address = feed.address
     port = companion_udp.local_address[1]
     daemon = Daemon(
-        replace(settings(**UDP_DAEMON), connect=f"udpout:127.0.0.1:{port}", in_flight=True, clearance=CLEARANCE_M, **changes),
+        replace(
+            settings(**UDP_DAEMON),
+            connect=f"udpout:127.0.0.1:{port}",
+            in_flight=True,
+            clearance=CLEARANCE_M,
+            **changes,
+        ),
         ObstacleSet(),
         open_link=lambda: UdpLink.connect("127.0.0.1", port),
         clock=clock,
@@ -154,7 +170,11 @@ def fly_udp(vehicle: str, case: str, *, loss: float = 0.0, speedup: float = 5.0,
     sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sender.settimeout(2.0)
     try:
-        _wait(lambda: daemon.vehicle is not None and daemon.stats.checks >= 1, 15.0, "the daemon to read the vehicle")
+        _wait(
+            lambda: daemon.vehicle is not None and daemon.stats.checks >= 1,
+            15.0,
+            "the daemon to read the vehicle",
+        )
         flight = mock.flight
         assert flight is not None
         runner.call(lambda: (flight.arm(True), flight.start_mission()))
@@ -166,8 +186,15 @@ def fly_udp(vehicle: str, case: str, *, loss: float = 0.0, speedup: float = 5.0,
                 run.centre = chosen.obstacle or vehicle_at(mock)
                 spec = add_obstacle(*run.centre).obstacle
                 assert spec is not None and hasattr(spec.shape, "lat_deg")
-                message = {"op": "add", "obstacle": {"id": spec.id, "lat": spec.shape.lat_deg,  # type: ignore[union-attr]
-                           "lon": spec.shape.lon_deg, "half_size_m": HALF_M}}  # type: ignore[union-attr]
+                message = {
+                    "op": "add",
+                    "obstacle": {
+                        "id": spec.id,
+                        "lat": spec.shape.lat_deg,  # type: ignore[union-attr]
+                        "lon": spec.shape.lon_deg,
+                        "half_size_m": HALF_M,
+                    },
+                }  # type: ignore[union-attr]
                 sender.sendto(json.dumps(message).encode(), feed_address)
                 run.answers.append(json.loads(sender.recv(65536)))
             time.sleep(0.005)
