@@ -223,7 +223,10 @@ class InFlightReplanner:
         client = self.client
         return {
             "planner": self.settings.planner,
-            "altitude": self.settings.altitude,
+            # Unset: the default altitude, guarded against detours far below their legs (as the
+            # check before take-off, ``cycle.CheckRunner._rewrite``).
+            "altitude": 10.0 if self.settings.altitude is None else self.settings.altitude,
+            "max_descent_m": self.settings.max_descent if self.settings.altitude is None else None,
             "fence": fence if fence is not None and fence.items else None,
             "fence_policy": self.settings.fence_policy or DEFAULT_FENCE_POLICY,
             "fence_rule": fence_rule_for(self.settings.fence_rule, client.flavour),

@@ -35,6 +35,7 @@ from enum import Enum
 from typing import Any
 
 from ..errors import (
+    AltitudeChoiceError,
     FenceBreachError,
     PlannerLimitError,
     PlanningError,
@@ -98,7 +99,7 @@ class InFlightProblem:
 
     Attributes:
         code: ``vehicle-inside``, ``waypoint-inside``, ``no-path``, ``jump-counter``,
-            ``fence``, ``no-target``, or a rewriter code (``rtl-crosses``...).
+            ``fence``, ``altitude`` (the default altitude flies too low), ``no-target``, or a rewriter code (``rtl-crosses``...).
         message: what and why, for logs.
         seq: the item concerned, in the vehicle's list (None: none in particular).
         obstacle_ids: the obstacles involved.
@@ -244,6 +245,9 @@ def replan_in_flight(
     except FenceBreachError as exc:
         seq = to_seq.get(exc.item) if isinstance(exc.item, int) else None
         return _blocked(vehicle_list, target, InFlightProblem("fence", exc.message, seq))
+    except AltitudeChoiceError as exc:  # the default altitude flies a detour too low: unchanged
+        seq = to_seq.get(exc.item) if isinstance(exc.item, int) else None
+        return _blocked(vehicle_list, target, InFlightProblem("altitude", exc.message, seq))
     except (PlanningError, PlannerLimitError, ProjectionError) as exc:
         seq = to_seq.get(exc.item) if isinstance(exc.item, int) else None
         return _blocked(vehicle_list, target, InFlightProblem("no-path", exc.message, seq))

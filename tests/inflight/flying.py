@@ -13,6 +13,7 @@ obstacle feed:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -78,7 +79,9 @@ def local(frame: LocalFrame, lat: float, lon: float) -> tuple[float, float]:
     return y, x
 
 
+@functools.cache
 def home_frame() -> LocalFrame:
+    """One projection for every check (building a pyproj transformer costs ~20 ms)."""
     return LocalFrame(HOME_LAT, HOME_LON, origin_name="home")
 
 
