@@ -275,6 +275,18 @@ class UploadMachine(Machine):
                     send=(self._cancel(),),
                 )
             return Step(send=(self._count(),), deadline=self.deadline)
+        if self.state is State.WAIT_ACK and not self.config.ask_ack_again:
+            # ArduPilot sends the final ACK once and answers a repeat with ERROR: after one
+            # timeout nothing more can come, and the caller reads the list back at once (it was
+            # written in place) rather than waiting out the retries (a flying vehicle waits on it).
+            return self._fail(
+                TransferTimeout(
+                    f"upload of the {type_name(self.mission_type)} list timed out: all items sent, but no final "
+                    f"MISSION_ACK within "
+                    f"{self.config.timeout_s:g} s (ArduPilot sends it once)"
+                ),
+                send=(self._cancel(),),
+            )
         if not self._retry(now, self.config.timeout_s):
             if self.state is State.WAIT_ACK:
                 what = "all items sent, but no final MISSION_ACK"
