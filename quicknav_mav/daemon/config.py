@@ -31,7 +31,7 @@ allow_armed             false       an older name of in_flight (kept; it no long
 in_flight               false       re-plan what a flying vehicle has not flown yet (docs/inflight.md)
 in_flight_action        warn        when in flight the new obstacles cannot be avoided: ``warn``, ``loiter`` or ``rtl``
 obstacle_feed           (none)      the live obstacle feed's socket: ``udp:127.0.0.1:14600`` or ``unix:/run/quicknav/feed.sock``
-flight_record           (none)      JSON-lines file of the flight (track, obstacles, every re-plan) for ``flight-report``
+flight_record           (none)      JSON-lines file of the flight (track, obstacles, every re-plan; docs/inflight.md)
 position_rate           4           GLOBAL_POSITION_INT rate asked of the autopilot in flight mode, Hz
 once                    false       handle the current mission, then exit
 dry_run                 false       say what would be uploaded; upload nothing

@@ -77,6 +77,8 @@ class _Pending:
     home: Position | None
     changed: int
     next_try: float
+    for_state: bool = False
+    """It waits for a position, a target or the mission mode: tried again as soon as all are known."""
 
 
 class InFlightReplanner:
@@ -136,7 +138,21 @@ class InFlightReplanner:
     def due(self, now: float) -> bool:
         """True when a waiting re-plan should be tried again."""
         pending = self.pending
-        return pending is not None and (self.vehicle.changed != pending.changed or now >= pending.next_try)
+        if pending is None:
+            return False
+        if self.vehicle.changed != pending.changed or now >= pending.next_try:
+            return True
+        return pending.for_state and self._ready(now)
+
+    def _ready(self, now: float) -> bool:
+        """The vehicle flies its mission and its position (recent) and target are known."""
+        state = self.vehicle
+        return (
+            state.flying_mission
+            and state.fix is not None
+            and state.target_seq is not None
+            and state.fresh(now, FIX_MAX_AGE_S)
+        )
 
     def retry(self) -> CheckReport:
         """Try the waiting re-plan again (the vehicle moved on, or time passed)."""
@@ -161,9 +177,9 @@ class InFlightReplanner:
         before = len(mission.items)
         state = self.vehicle
         fix, target = state.fix, state.target_seq
-        if not state.flying_mission or fix is None or target is None or not state.fresh(now, FIX_MAX_AGE_S):
+        if fix is None or target is None or not self._ready(now):
             why = "not flying the mission" if not state.flying_mission else "no recent position or target"
-            return self._wait(mission, fence, content, obstacles, home, now, why)
+            return self._wait(mission, fence, content, obstacles, home, now, why, for_state=True)
         own = self.own_seqs if self.own_hash == mission_hash(mission) else frozenset()
         started = time.perf_counter()
         plan = replan_in_flight(
@@ -245,11 +261,12 @@ class InFlightReplanner:
         why: str,
         *,
         quiet: bool = False,
+        for_state: bool = False,
     ) -> CheckReport:
         if not quiet:
             log.info("in flight: re-plan waits: %s", why, extra={"event": "inflight_wait", "why": why})
         self.pending = _Pending(
-            mission, fence, content, obstacles, home, self.vehicle.changed, now + RETRY_AFTER_S
+            mission, fence, content, obstacles, home, self.vehicle.changed, now + RETRY_AFTER_S, for_state
         )
         return CheckReport(Outcome.DEFERRED, items_before=len(mission.items))
 

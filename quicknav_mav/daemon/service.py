@@ -395,6 +395,13 @@ class Daemon:
 
     # -- in flight -------------------------------------------------------------------------------
 
+    def _armed(self, session: _Session) -> bool:
+        """Armed by its last HEARTBEAT, or (in flight mode) seen flying by its last position: a
+        lost HEARTBEAT must not make a flying vehicle look disarmed, which would get it a whole
+        rewrite instead of the in-flight re-plan."""
+        vehicle = session.vehicle
+        return session.armed or (vehicle is not None and vehicle.airborne(self.clock.monotonic()))
+
     def _read_feed(self, session: _Session, now: float) -> None:
         """Answer the feed's datagrams; a change re-plans (the mission is checked again)."""
         feed, sock = self.feed, self.feed_socket
@@ -602,7 +609,7 @@ class Daemon:
             self.watcher,
             self.stop,
             self.send_text,
-            lambda: session.armed,
+            lambda: self._armed(session),
             sources=self.sources,
             journal=self.journal,
             inflight=session.inflight,

@@ -28,6 +28,10 @@ from ..mavlink.messages import Heartbeat, Message, MissionCurrent, OtherMessage
 __all__ = ["Fix", "VehicleState"]
 
 MAV_MODE_FLAG_SAFETY_ARMED = 128
+AIRBORNE_ALT_M = 2.0
+"""Above home by more than this (GLOBAL_POSITION_INT.relative_alt), a vehicle is flying."""
+AIRBORNE_SPEED_M_S = 1.0
+"""Faster than this over the ground, a vehicle is moving (a rover, a plane's take-off run)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,6 +120,14 @@ class VehicleState:
     def flying_mission(self) -> bool:
         """Armed and in the mode that flies the mission."""
         return self.armed and self.custom_mode is not None and is_mission_mode(self.vehicle, self.custom_mode)
+
+    def airborne(self, now: float, max_age_s: float = 3.0) -> bool:
+        """The last position (at most ``max_age_s`` old) shows the vehicle off the ground or
+        moving: flying, whatever the last HEARTBEAT said (one that armed it may have been lost)."""
+        fix = self.fix
+        if fix is None or now - fix.at > max_age_s:
+            return False
+        return fix.alt_m > AIRBORNE_ALT_M or fix.ground_speed_m_s > AIRBORNE_SPEED_M_S
 
     def timing_speed_m_s(self) -> float:
         """The speed uploads are timed against: the highest lately seen, at least the floor."""
