@@ -1,8 +1,8 @@
 """The daemon's flight record: one JSON object per line, what happened in flight and when.
 
 Layer: adapters (formats). Pure: ``dump_record_line`` / ``parse_flight_record`` on text; the
-daemon appends lines through ``files.LineLog`` (``flight_record`` setting), ``flight-report``
-reads them back. Every line has ``kind`` and ``t`` (Unix seconds, the companion's clock):
+daemon appends lines through ``files.LineLog`` (``flight_record`` setting), and
+``parse_flight_record`` reads them back. Every line has ``kind`` and ``t`` (Unix seconds, the companion's clock):
 
 * ``position``: ``lat``, ``lon`` (degrees), ``alt`` (m above home), ``seq`` (the item flown to,
   model numbering), ``mode``; at most one a second;

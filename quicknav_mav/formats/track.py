@@ -1,8 +1,7 @@
 """Flown tracks as CSV: one row per sample (time, position, the item flown to, mode).
 
 Layer: adapters (formats). Pure text: ``dump_track_csv`` / ``parse_track_csv``; the mock
-autopilot records tracks (``--track FILE.csv``), the flight report reads them back
-(``flight-report --track``). Columns, in order::
+autopilot records tracks (``--track FILE.csv``); tests and plots read them back. Columns, in order::
 
     t_s,lat_deg,lon_deg,alt_m,seq,mode,armed
 
