@@ -17,9 +17,7 @@ def vehicle_list(port: int) -> Mission:
     """The MISSION list of the mock autopilot listening on ``port``, read by the test itself."""
     link = UdpLink.connect("127.0.0.1", port)
     try:
-        client = MissionClient(
-            link, RealClock(), heartbeat_timeout_s=10.0, config=TransferConfig(timeout_s=0.5)
-        )
+        client = MissionClient(link, RealClock(), heartbeat_timeout_s=10.0, config=TransferConfig(timeout_s=0.5))
         deadline = time.monotonic() + 20.0
         while True:  # ArduPilot denies reads while a cut upload is still open (up to 8 s)
             try:

@@ -129,14 +129,10 @@ def test_the_tour_runs_from_a_fresh_clone(clone: Path) -> None:
                     jobs.kill(int(job.removeprefix("%")))
             else:
                 raise AssertionError(f"the tour has a line this test cannot run: {line}")
-            ran.append(
-                next(w for w in argv[1:] if not w.startswith("-")) if argv[0] == "quicknav-mav" else argv[0]
-            )
+            ran.append(next(w for w in argv[1:] if not w.startswith("-")) if argv[0] == "quicknav-mav" else argv[0])
     finally:
         jobs.close()
-    assert {"plan", "convert", "mock-autopilot", "upload", "rewrite", "download", "daemon", "replay"} <= set(
-        ran
-    )
+    assert {"plan", "convert", "mock-autopilot", "upload", "rewrite", "download", "daemon", "replay"} <= set(ran)
     out = clone / "out"
     for name in ("figure4.png", "example.plan", "report.json", "example.png", "example.geojson",
                  "example.waypoints", "on-vehicle.plan"):  # fmt: skip

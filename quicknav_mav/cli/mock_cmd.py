@@ -65,21 +65,15 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "--listen", action="append", required=True, metavar="URL",
         help="a link, one per telemetry port (repeatable): udpin:HOST:PORT, udpout:HOST:PORT, tcpin:, tcp:, serial:",
     )  # fmt: skip
+    parser.add_argument("--flavour", choices=[f.value for f in Flavour], default=None,
+                        help="firmware: ardupilot (default) or px4; follows --vehicle when only that is given")
     parser.add_argument(
-        "--flavour",
-        choices=[f.value for f in Flavour],
-        default=None,
-        help="firmware: ardupilot (default) or px4; follows --vehicle when only that is given",
-    )
-    parser.add_argument(
-        "--vehicle",
-        metavar="NAME",
+        "--vehicle", metavar="NAME",
         help="vehicle build whose storage rules apply: copter (default), plane, rover; with --flavour px4 "
         "copter or plane (px4-mc, px4-fw)",
     )
     parser.add_argument(
-        "--home",
-        metavar="LAT,LON,ALT[,HEADING]",
+        "--home", metavar="LAT,LON,ALT[,HEADING]",
         help="the vehicle's home, as SITL's --home: degrees, metres AMSL, heading in degrees",
     )
     parser.add_argument(
@@ -218,9 +212,7 @@ def _home(text: str | None) -> tuple[WireItem | None, float | None]:
             f"--home {text!r}: expected LAT,LON,ALT[,HEADING] (degrees, metres AMSL, degrees)", field="--home"
         ) from None
     lat, lon, alt = numbers[:3]
-    if not (
-        -90 <= lat <= 90 and -180 <= lon <= 180 and abs(alt) < 83000 and all(map(math.isfinite, numbers))
-    ):
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180 and abs(alt) < 83000 and all(map(math.isfinite, numbers))):
         raise ConfigError(f"--home {text!r}: latitude, longitude or altitude out of range", field="--home")
     # AP::ahrs().get_home(): a Location, degE7 and centimetres; seq 0 reads back in frame 0.
     home = WireItem(frame=0, command=16, x=round(lat * 1e7), y=round(lon * 1e7), z=round(alt * 100) / 100)

@@ -59,9 +59,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     )
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     build = actions.add_parser("import", help="build a .qno index from obstacle files (once, on the ground)")
-    build.add_argument(
-        "files", nargs="+", metavar="FILE", help="obstacle files of any format (see docs/obstacles.md)"
-    )
+    build.add_argument("files", nargs="+", metavar="FILE", help="obstacle files of any format (see docs/obstacles.md)")
     build.add_argument("-o", "--output", required=True, metavar="AREA.qno", help="the index to write")
     build.set_defaults(handler=run_import)
     for name, helptext, handler in (

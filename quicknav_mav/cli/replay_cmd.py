@@ -53,11 +53,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     add_planner_option(p, default="quicknav")
     add_altitude_options(p)
     p.add_argument(
-        "--clearance",
-        type=clearance_value,
-        default=0.0,
-        metavar="M",
-        help="grow every safe zone by M metres (default 0)",
+        "--clearance", type=clearance_value, default=0.0, metavar="M", help="grow every safe zone by M metres (default 0)"
     )
     p.add_argument("--json", action="store_true", help="one JSON document on stdout")
     p.add_argument(
@@ -91,10 +87,7 @@ def _rewrite(transfer: Transfer, obstacles: ObstacleSet, args: argparse.Namespac
     try:
         mission = transfer.mission()
         result = rewrite_mission(
-            mission,
-            obstacles,
-            planner=args.planner,
-            clearance_m=args.clearance,
+            mission, obstacles, planner=args.planner, clearance_m=args.clearance,
             **altitude_choice(args.altitude, args.max_descent),
         )
     except (UserInputError, PlanningError) as exc:

@@ -125,9 +125,7 @@ def _metres(text: str) -> float:
 
 
 def add_altitude_options(
-    parser: argparse.ArgumentParser | argparse._ArgumentGroup,
-    *,
-    max_descent_default: float | None = MAX_DESCENT_M,
+    parser: argparse.ArgumentParser | argparse._ArgumentGroup, *, max_descent_default: float | None = MAX_DESCENT_M
 ) -> None:
     """``--altitude M|leg`` (default: unset, meaning 10 m above home, guarded) and ``--max-descent M``."""
     parser.add_argument(
@@ -146,8 +144,5 @@ def add_altitude_options(
 def altitude_choice(altitude: float | str | None, max_descent_m: float | None) -> dict[str, Any]:
     """``rewrite_mission``'s ``altitude`` and ``max_descent_m`` for an ``--altitude`` given or not."""
     if altitude is None:
-        return {
-            "altitude": DEFAULT_ALTITUDE_M,
-            "max_descent_m": MAX_DESCENT_M if max_descent_m is None else max_descent_m,
-        }
+        return {"altitude": DEFAULT_ALTITUDE_M, "max_descent_m": MAX_DESCENT_M if max_descent_m is None else max_descent_m}
     return {"altitude": altitude, "max_descent_m": None}

@@ -267,11 +267,7 @@ class CheckRunner:
         if sources is None or not sources.paths:
             return own
         sources.at = datetime.now(UTC)
-        points = [
-            (i.x, i.y)
-            for i in mission.items
-            if i.position is not None and i.x is not None and i.y is not None
-        ]
+        points = [(i.x, i.y) for i in mission.items if i.position is not None and i.x is not None and i.y is not None]
         home = mission.home_position
         if home is not None:
             points.append((home.lat_deg, home.lon_deg))

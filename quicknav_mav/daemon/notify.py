@@ -80,11 +80,7 @@ def failure_text(error: QuicknavError) -> StatusText:
         text = f"QuickNav: no path at {item}; unchanged"
     else:
         reason = failure_reason(error)
-        text = (
-            f"QuickNav: {item} {reason}; unchanged"
-            if reason
-            else f"QuickNav: cannot rewrite {item}; unchanged"
-        )
+        text = f"QuickNav: {item} {reason}; unchanged" if reason else f"QuickNav: cannot rewrite {item}; unchanged"
     return _text(SEVERITY_WARNING, text)
 
 

@@ -199,8 +199,7 @@ class Daemon:
         """The obstacles the feed reported (with ``feed``)."""
         if feed is not None or settings.replans_in_flight:
             self.feed = ObstacleFeed(
-                safe_margin_m=obstacles.safe_margin_m,
-                reserved_ids=frozenset(s.id for s in obstacles.obstacles),
+                safe_margin_m=obstacles.safe_margin_m, reserved_ids=frozenset(s.id for s in obstacles.obstacles)
             )
         self._feed_version = 0
         self.record: Callable[[dict[str, object]], None] | None = None
@@ -414,14 +413,12 @@ class Daemon:
         version, self._feed_version = self._feed_version, feed.version
         if feed.version == version:
             return
-        for event in feed.events[-(feed.version - version) :]:
+        for event in feed.events[-(feed.version - version):]:
             self._feed_event(event)
         merged = feed.obstacles()
         self.obstacles = (
-            (self.file_obstacles.merged_with(merged) if self.file_obstacles.obstacles else merged)
-            if merged.obstacles
-            else self.file_obstacles
-        )
+            self.file_obstacles.merged_with(merged) if self.file_obstacles.obstacles else merged
+        ) if merged.obstacles else self.file_obstacles
         if session.runner is not None:
             session.runner.obstacles = self.obstacles
         if session.inflight is not None:
@@ -491,11 +488,7 @@ class Daemon:
                           session.flavour.value if session.flavour else "?")  # fmt: skip
         if session.streams is not None:
             self._send_all(session, session.streams.handle(message))
-            if (
-                session.streams.outcome is not None
-                and session.position_streams is None
-                and session.vehicle is not None
-            ):
+            if session.streams.outcome is not None and session.position_streams is None and session.vehicle is not None:
                 # One request at a time: a COMMAND_ACK does not say which message it is for.
                 self._ask_positions(session, session.streams.target, now)
             elif session.position_streams is not None:
@@ -521,12 +514,7 @@ class Daemon:
         if (message.src_system, message.src_component) != (found.src_system, AUTOPILOT_COMPONENT):
             return
         state.observe(message, now)
-        if (
-            self.record is not None
-            and state.fix is not None
-            and state.fix.at == now
-            and now - self._recorded_fix >= 1.0
-        ):
+        if self.record is not None and state.fix is not None and state.fix.at == now and now - self._recorded_fix >= 1.0:
             self._recorded_fix = now
             fix = state.fix
             self.record({"kind": "position", "lat": fix.lat_deg, "lon": fix.lon_deg,

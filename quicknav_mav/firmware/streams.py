@@ -113,9 +113,7 @@ def position_interval_from_set_message_interval(vehicle: Vehicle, interval_us: f
     return min(requested // 1000, _MAX_INTERVAL_MS)
 
 
-def position_interval_from_data_stream(
-    vehicle: Vehicle, stream_id: int, rate_hz: int, start_stop: int
-) -> int | None:
+def position_interval_from_data_stream(vehicle: Vehicle, stream_id: int, rate_hz: int, start_stop: int) -> int | None:
     """GLOBAL_POSITION_INT's interval after REQUEST_DATA_STREAM (POSITION or ALL), or None."""
     if vehicle.firmware is not Firmware.ARDUPILOT:
         return None

@@ -156,12 +156,9 @@ def circle_outline(lat_deg: float, lon_deg: float, radius_m: float) -> list[LatL
     vertices: list[LatLon] = []
     for k in range(_CIRCLE_VERTICES):
         bearing = -2 * math.pi * k / _CIRCLE_VERTICES  # counter-clockwise seen from above
-        lat2 = math.asin(
-            math.sin(lat1) * math.cos(angle) + math.cos(lat1) * math.sin(angle) * math.cos(bearing)
-        )
+        lat2 = math.asin(math.sin(lat1) * math.cos(angle) + math.cos(lat1) * math.sin(angle) * math.cos(bearing))
         lon2 = lon1 + math.atan2(
-            math.sin(bearing) * math.sin(angle) * math.cos(lat1),
-            math.cos(angle) - math.sin(lat1) * math.sin(lat2),
+            math.sin(bearing) * math.sin(angle) * math.cos(lat1), math.cos(angle) - math.sin(lat1) * math.sin(lat2)
         )
         vertices.append((math.degrees(lat2), (math.degrees(lon2) + 540.0) % 360.0 - 180.0))
     return vertices
@@ -293,19 +290,9 @@ _STYLES: dict[str, dict[str, Any]] = {
     "obstacle": {"stroke": "#d62728", "fill": "#d62728", "fill-opacity": 0.35, "marker-color": "#d62728"},
     "obstacle-circle": {"stroke": "#d62728", "fill": "#d62728", "fill-opacity": 0.35},
     "safe-zone": {"stroke": "#ff7f0e", "stroke-width": 1, "fill": "#ff7f0e", "fill-opacity": 0.15},
-    "fence-inclusion": {
-        "stroke": "#1f77b4",
-        "stroke-width": 2,
-        "fill-opacity": 0.0,
-        "marker-color": "#1f77b4",
-    },
+    "fence-inclusion": {"stroke": "#1f77b4", "stroke-width": 2, "fill-opacity": 0.0, "marker-color": "#1f77b4"},
     "fence-inclusion-circle": {"stroke": "#1f77b4", "stroke-width": 2, "fill-opacity": 0.0},
-    "fence-exclusion": {
-        "stroke": "#9467bd",
-        "fill": "#9467bd",
-        "fill-opacity": 0.25,
-        "marker-color": "#9467bd",
-    },
+    "fence-exclusion": {"stroke": "#9467bd", "fill": "#9467bd", "fill-opacity": 0.25, "marker-color": "#9467bd"},
     "fence-exclusion-circle": {"stroke": "#9467bd", "fill": "#9467bd", "fill-opacity": 0.25},
 }
 

@@ -161,10 +161,7 @@ class AutopilotLink:
                 raise LinkTimeout(
                     f"no HEARTBEAT from system {self.target_system} component {self.target_component} "
                     f"in {self.heartbeat_timeout_s:g} s; "
-                    + (
-                        self.signing_hint()
-                        or "check --connect and --target-system/--target-component, or give --flavour"
-                    )
+                    + (self.signing_hint() or "check --connect and --target-system/--target-component, or give --flavour")
                 )
             if now >= next_beat:
                 self.send_heartbeat()

@@ -168,13 +168,10 @@ def expected_read_back(
 ) -> Mission:
     """What a download returns after ``wire`` was uploaded to ``target``, per the firmware model."""
     kept = [
-        replace(
-            message,
-            **{
-                name: getattr(firmware.stored(_wire_item(message), target, int(mission_type)), name)
-                for name in ITEM_FIELDS
-            },
-        )  # fmt: skip
+        replace(message, **{
+            name: getattr(firmware.stored(_wire_item(message), target, int(mission_type)), name)
+            for name in ITEM_FIELDS
+        })  # fmt: skip
         for message in wire
     ]
     return mission_from_wire(kept, flavour, mission_type)
@@ -204,11 +201,7 @@ def preflight(
         name = command_name(item.command)
         if refused is not None:
             sent = getattr(item, refused.field, None)
-            shown = (
-                f" = {_value(float(sent))}"
-                if isinstance(sent, int | float) and refused.field != "command"
-                else ""
-            )
+            shown = f" = {_value(float(sent))}" if isinstance(sent, int | float) and refused.field != "command" else ""
             raise InvalidMissionError(
                 f"{target.describe()} refuses {name}'s {refused.field}{shown} with "
                 f"MAV_MISSION_{refused.result_name} ({refused.why}); nothing was sent",

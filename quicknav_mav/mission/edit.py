@@ -126,9 +126,7 @@ def remove_items(mission: Mission, seqs: frozenset[int] | set[int]) -> Mission:
         if not 1 <= seq <= count:
             raise ValueError(f"cannot remove seq {seq}: the mission has seqs 1..{count}")
         if mission.item_at(seq).block is not None:
-            raise ValueError(
-                f"cannot remove seq {seq}: it belongs to a complex item, whose items are never edited"
-            )
+            raise ValueError(f"cannot remove seq {seq}: it belongs to a complex item, whose items are never edited")
     new_of: dict[int, int] = {HOME_SEQ: HOME_SEQ}
     kept = 0
     for seq in range(1, count + 1):

@@ -373,13 +373,7 @@ def _detour_items(
     def to_items(chosen: LegPlanning) -> tuple[list[MissionItem], list[RewriteWarning]]:
         assert chosen.detour is not None
         return avoidance_items(
-            run.frame,
-            chosen.detour,
-            leg,
-            run.altitude,
-            run.home_amsl,
-            rounded=not chosen.touching,
-            form=run.form,
+            run.frame, chosen.detour, leg, run.altitude, run.home_amsl, rounded=not chosen.touching, form=run.form
         )
 
     first = FencedDetour(planning, *to_items(planning))

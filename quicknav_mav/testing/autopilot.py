@@ -467,9 +467,7 @@ class MockAutopilot:
         if flown is not None:
             self.ports.send(
                 peer,
-                CommandAck(
-                    command=cmd.command, result=flown, target_system=peer.sysid, target_component=peer.compid
-                ),
+                CommandAck(command=cmd.command, result=flown, target_system=peer.sysid, target_component=peer.compid),
             )
             return
         wanted = float_to_uint(param1)

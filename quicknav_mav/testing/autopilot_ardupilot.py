@@ -135,9 +135,7 @@ class ArduPilotEngine(Engine):
             return self._home()
         return self._readback(mission_type, self.storage.lists[mission_type].items[seq])
 
-    def load(
-        self, mission_type: int, items: Sequence[WireItem], sent: Sequence[WireItem] | None = None
-    ) -> None:
+    def load(self, mission_type: int, items: Sequence[WireItem], sent: Sequence[WireItem] | None = None) -> None:
         if mission_type == MISSION and items:
             self.home = replace(items[0], current=0, autocontinue=1)
         self.storage.replace(mission_type, items)

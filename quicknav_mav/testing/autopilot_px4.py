@@ -134,9 +134,7 @@ class Px4Engine(Engine):
         current = int(seq == self.current_seq)
         return item if item.current == current else replace(item, current=current)
 
-    def load(
-        self, mission_type: int, items: Sequence[WireItem], sent: Sequence[WireItem] | None = None
-    ) -> None:
+    def load(self, mission_type: int, items: Sequence[WireItem], sent: Sequence[WireItem] | None = None) -> None:
         # The plan id is the CRC of the items as uploaded, which ``sent`` gives when they differ.
         crc_of = items if sent is None else sent
         self.storage.replace(mission_type, items, plan_crc32(crc_of) if items else 0)

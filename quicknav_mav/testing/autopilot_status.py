@@ -48,9 +48,7 @@ MISSION_STATE_UNKNOWN, MISSION_STATE_NO_MISSION, MISSION_STATE_NOT_STARTED, MISS
 UINT16_MAX = 0xFFFF
 
 
-def heartbeat(
-    flavour: Flavour, *, armed: bool, vehicle: Vehicle | None = None, custom_mode: int = 0
-) -> Heartbeat:
+def heartbeat(flavour: Flavour, *, armed: bool, vehicle: Vehicle | None = None, custom_mode: int = 0) -> Heartbeat:
     """The autopilot's HEARTBEAT (armed: SAFETY_ARMED set and MAV_STATE_ACTIVE; the flight mode
     in ``custom_mode``, ``firmware.modes``)."""
     autopilot = MavAutopilot.ARDUPILOTMEGA if flavour is Flavour.ARDUPILOT else MavAutopilot.PX4

@@ -113,9 +113,7 @@ class Engine:
         """What a download would return, item by item (seq 0 first)."""
         raise NotImplementedError
 
-    def load(
-        self, mission_type: int, items: Sequence[WireItem], sent: Sequence[WireItem] | None = None
-    ) -> None:
+    def load(self, mission_type: int, items: Sequence[WireItem], sent: Sequence[WireItem] | None = None) -> None:
         """Preload a list as if it had been uploaded (no transfer, no messages).
 
         ``items`` are stored as given; ``sent`` are the items as uploaded, when they differ

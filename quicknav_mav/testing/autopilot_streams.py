@@ -74,9 +74,7 @@ class MissionCurrentStreams:
         self.set_interval(port, interval_ms, now)
         return True
 
-    def request_data_stream(
-        self, port: int, stream_id: int, rate_hz: int, start_stop: int, now: float
-    ) -> None:
+    def request_data_stream(self, port: int, stream_id: int, rate_hz: int, start_stop: int, now: float) -> None:
         """REQUEST_DATA_STREAM on ``port`` (no answer, as on the firmware)."""
         interval_ms = self._from_data_stream(stream_id, rate_hz, start_stop)
         if interval_ms is not None:

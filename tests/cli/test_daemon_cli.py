@@ -218,9 +218,7 @@ def test_once_refuses_a_rewrite_out_of_the_fence_over_udp(flavour: str, tmp_path
                         "--obstacles", str(tower_file(tmp_path)), "--once", *FAST)  # fmt: skip
         assert result.returncode == 2, result.stderr
         assert mock.completed == []
-        assert [i.wire_fields() for i in mock.mission().items] == [
-            i.wire_fields() for i in mock.kept(CROSSING).items
-        ]
+        assert [i.wire_fields() for i in mock.mission().items] == [i.wire_fields() for i in mock.kept(CROSSING).items]
     (breach,) = [e for e in json_lines(result.stderr) if e.get("event") == "fence_breach"]
     assert breach["item"] == 2 and breach["fence_zones"] == "inclusion-poly-1"
     assert breach["obstacles"] == "tower" and isinstance(breach["lat"], float) and breach["policy"] == "error"

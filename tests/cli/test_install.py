@@ -33,9 +33,7 @@ def test_matplotlib_is_the_plot_extra_not_a_dependency() -> None:
         ["plan", str(SCENARIO), "--plot", "{out}/p.svg"],
     ],
 )  # fmt: skip
-def test_plot_without_matplotlib_is_one_line_and_nothing_is_written(
-    argv, tmp_path, capsys, monkeypatch
-) -> None:
+def test_plot_without_matplotlib_is_one_line_and_nothing_is_written(argv, tmp_path, capsys, monkeypatch) -> None:
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # as if the plot extra were not installed
     assert main([arg.format(out=tmp_path) for arg in argv]) == 2
     err = capsys.readouterr().err.strip()

@@ -120,6 +120,4 @@ def test_the_altitude_choice_is_asked_for_alike_by_convert_and_rewrite(tmp_path:
             main(["rewrite", "--connect", url, "--obstacles", str(OBSTACLES), "--clearance", "2", *FAST]) == 2
         )
         assert mock.completed == []  # nothing uploaded
-    assert (
-        capsys.readouterr().err.split("field altitude: ")[-1] == converted
-    )  # the same reason, word for word
+    assert capsys.readouterr().err.split("field altitude: ")[-1] == converted  # the same reason, word for word

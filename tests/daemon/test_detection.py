@@ -124,9 +124,7 @@ def test_another_systems_ack_is_not_ours() -> None:
     assert request.handle(message) == [] and request.outcome is None
 
 
-def test_the_daemon_on_px4_falls_back_and_still_hears_mission_current(
-    caplog: pytest.LogCaptureFixture,
-) -> None:
+def test_the_daemon_on_px4_falls_back_and_still_hears_mission_current(caplog: pytest.LogCaptureFixture) -> None:
     with fake_rig("px4", mission=CLEAR) as rig:
         daemon = rig.daemon(**DEFAULTS)
         rig.at_time(4.0, rig.stop.request)

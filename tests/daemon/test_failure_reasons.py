@@ -69,9 +69,7 @@ def test_a_mission_too_far_from_home_is_refused_with_that_reason(caplog) -> None
     warnings = [t.text for t in daemon.stats.texts if t.severity == 4]
     assert warnings == ["QuickNav: item 2 too far from home; unchanged"]
     logged = [r.getMessage() for r in caplog.records if getattr(r, "event", None) == "rewrite_impossible"]
-    assert (
-        len(logged) == 1 and "item 2 (NAV_WAYPOINT) at" in logged[0] and "149.9 km from home" in logged[0]
-    )  # the log's reason, in full
+    assert len(logged) == 1 and "item 2 (NAV_WAYPOINT) at" in logged[0] and "149.9 km from home" in logged[0]  # the log's reason, in full
 
 
 def test_a_detour_far_below_its_leg_waits_for_the_altitude_choice() -> None:
@@ -81,9 +79,7 @@ def test_a_detour_far_below_its_leg_waits_for_the_altitude_choice() -> None:
         daemon = rig.daemon(once=True)  # altitude unset: 10 m above home, guarded
         assert daemon.run() == 2
         assert rig.mock.completed == []  # the vehicle keeps its mission
-    assert [t.text for t in daemon.stats.texts if t.severity == 4] == [
-        "QuickNav: item 2 needs --altitude; unchanged"
-    ]
+    assert [t.text for t in daemon.stats.texts if t.severity == 4] == ["QuickNav: item 2 needs --altitude; unchanged"]
     with fake_rig("ardupilot", mission=high) as rig:
         assert rig.daemon(once=True, altitude="leg").run() == 0  # chosen: uploaded
         assert len(rig.mock.mission().items) > len(high.items)

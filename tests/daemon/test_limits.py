@@ -71,9 +71,7 @@ def test_a_bad_flag_is_status_2_and_one_line(tmp_path: Path, capsys: pytest.Capt
 
 
 @pytest.mark.parametrize("flavour", ["ardupilot", "px4"])
-def test_once_against_a_vehicle_that_never_answers_the_list_request_ends_at_its_deadline(
-    flavour: str,
-) -> None:
+def test_once_against_a_vehicle_that_never_answers_the_list_request_ends_at_its_deadline(flavour: str) -> None:
     with fake_rig(flavour, CROSSING, failure="read-list-no-response") as rig:
         daemon = rig.daemon(once=True, once_timeout=20.0, timeout=0.5, retries=2)
         start = rig.clock.monotonic()

@@ -64,8 +64,6 @@ def test_spoofed_heartbeats_from_a_third_address_change_nothing() -> None:
         vehicle_link.close()
     assert not runner.is_alive()
     assert mock.completed == []  # nothing uploaded to the armed vehicle
-    assert [t.text for t in daemon.stats.texts if "armed" in t.text] == [
-        "QuickNav: armed; mission not rewritten"
-    ]
+    assert [t.text for t in daemon.stats.texts if "armed" in t.text] == ["QuickNav: armed; mission not rewritten"]
     assert daemon.stats.connections == 1  # no flip to PX4 numbering, no new client
     assert daemon.stats.outcomes and all(r.outcome.value == "armed" for r in daemon.stats.outcomes)

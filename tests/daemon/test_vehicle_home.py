@@ -55,11 +55,7 @@ def test_request_home_follows_each_firmware(flavour: str, home_set: bool) -> Non
         home = request_home(client)
         if home_set:
             assert home is not None and home.alt_frame is AltFrame.AMSL
-            assert (round(home.lat_deg, 7), round(home.lon_deg, 7), home.alt_m) == (
-                -35.363262,
-                149.165237,
-                584.0,
-            )
+            assert (round(home.lat_deg, 7), round(home.lon_deg, 7), home.alt_m) == (-35.363262, 149.165237, 584.0)
         else:
             assert home is None
             # ArduPilot ACKs REQUEST_MESSAGE and sends nothing: the wait runs out, then
@@ -94,9 +90,7 @@ def test_px4_without_a_home_warns_the_ground_station_naming_what_was_not_checked
         assert daemon.run() == 0
         texts = daemon.stats.texts
     warnings = [t for t in texts if "no home" in t.text]
-    assert [(t.severity, t.text) for t in warnings] == [
-        (WARNING, "QuickNav: no home; item 2, RTL 5 unchecked")
-    ]
+    assert [(t.severity, t.text) for t in warnings] == [(WARNING, "QuickNav: no home; item 2, RTL 5 unchecked")]
     records = [r for r in caplog.records if getattr(r, "event", "") == "home_unknown"]
     assert records and records[0].levelno == logging.WARNING
     clear = [r.getMessage() for r in caplog.records if getattr(r, "event", "") == "clear"]

@@ -51,11 +51,7 @@ def engine_for(vehicle: Vehicle, version: tuple[int, int] | None) -> Engine:
 
 def upload_one(engine: Engine, item: WireItem) -> int:
     """Upload [home, item] (ArduPilot) or [item] (PX4); the final ACK's result."""
-    items = (
-        [WireItem(frame=0, command=16, x=1, y=1, z=1.0), item]
-        if isinstance(engine, ArduPilotEngine)
-        else [item]
-    )
+    items = [WireItem(frame=0, command=16, x=1, y=1, z=1.0), item] if isinstance(engine, ArduPilotEngine) else [item]
     out = engine.handle(Count(GCS, 0, len(items)), 0.0)
     for seq, wire in enumerate(items):
         out = engine.handle(Item(GCS, 0, seq, wire), 0.0)

@@ -76,9 +76,7 @@ def test_dump_without_home_makes_up_no_home_row() -> None:
 
 def test_dump_without_home_starting_with_a_waypoint_marks_its_placeholder() -> None:
     # Row 0 holding a NAV_WAYPOINT reads as home in every reader: say there is none instead.
-    mission = Mission(
-        items=(MissionItem(command=16, x=1.0, y=2.0, z=10.0), MissionItem(command=177, param1=1.0))
-    )
+    mission = Mission(items=(MissionItem(command=16, x=1.0, y=2.0, z=10.0), MissionItem(command=177, param1=1.0)))
     lines = dump_waypoints(mission).splitlines()
     assert lines[:3] == ["QGC WPL 110", NO_HOME_MARKER, "0\t0\t0\t16\t0\t0\t0\t0\t0\t0\t0\t1"]
     assert lines[4].split("\t")[4] == "1"  # the jump target keeps its seq: the placeholder is seq 0

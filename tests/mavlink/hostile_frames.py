@@ -99,27 +99,20 @@ def _set_current(r: random.Random) -> mav.MAVLink_message:
 def _partial(r: random.Random) -> mav.MAVLink_message:
     ts, tc = _target(r)
     return mav.MAVLink_mission_write_partial_list_message(
-        ts,
-        tc,
-        r.choice((-1, 0, 5, 32767, -32768)),
-        r.choice((-1, 0, 5, 32767, -32768)),
-        r.choice(_MISSION_TYPES),
+        ts, tc, r.choice((-1, 0, 5, 32767, -32768)), r.choice((-1, 0, 5, 32767, -32768)), r.choice(_MISSION_TYPES)
     )
 
 
 def _heartbeat(r: random.Random) -> mav.MAVLink_message:
     return mav.MAVLink_heartbeat_message(
-        r.choice((2, 6, 18, 255)),
-        r.choice((0, 3, 8, 12, 255)),
-        r.choice((0, 128, 255)),
-        r.choice(_U32),
-        r.choice(_U8),
-        3,
+        r.choice((2, 6, 18, 255)), r.choice((0, 3, 8, 12, 255)), r.choice((0, 128, 255)), r.choice(_U32), r.choice(_U8), 3
     )
 
 
 def _mission_current(r: random.Random) -> mav.MAVLink_message:
-    return mav.MAVLink_mission_current_message(r.choice(_U16), r.choice(_U16), r.choice(_U8), r.choice(_U8))
+    return mav.MAVLink_mission_current_message(
+        r.choice(_U16), r.choice(_U16), r.choice(_U8), r.choice(_U8)
+    )
 
 
 def _statustext(r: random.Random) -> mav.MAVLink_message:
@@ -128,24 +121,12 @@ def _statustext(r: random.Random) -> mav.MAVLink_message:
 
 def _home(r: random.Random) -> mav.MAVLink_message:
     return mav.MAVLink_home_position_message(
-        r.choice(_I32),
-        r.choice(_I32),
-        r.choice(_I32),
-        _f(r),
-        _f(r),
-        _f(r),
-        [_f(r)] * 4,
-        _f(r),
-        _f(r),
-        _f(r),
-        0,
+        r.choice(_I32), r.choice(_I32), r.choice(_I32), _f(r), _f(r), _f(r), [_f(r)] * 4, _f(r), _f(r), _f(r), 0
     )
 
 
 def _command_ack(r: random.Random) -> mav.MAVLink_message:
-    return mav.MAVLink_command_ack_message(
-        r.choice(_COMMANDS), r.choice((0, 2, 3, 4, 255)), 0, 0, *_target(r)
-    )
+    return mav.MAVLink_command_ack_message(r.choice(_COMMANDS), r.choice((0, 2, 3, 4, 255)), 0, 0, *_target(r))
 
 
 MESSAGES: tuple[Builder, ...] = (
@@ -170,10 +151,7 @@ def hostile_datagrams(seed: int, count: int) -> Iterator[tuple[str, bytes]]:
             yield kind, bytes(r.randrange(256) for _ in range(r.randrange(1, 300)))
             continue
         if kind == "marker":
-            yield (
-                kind,
-                bytes([r.choice((0xFD, 0xFE))]) + bytes(r.randrange(256) for _ in range(r.randrange(0, 280))),
-            )
+            yield kind, bytes([r.choice((0xFD, 0xFE))]) + bytes(r.randrange(256) for _ in range(r.randrange(0, 280)))
             continue
         frame = bytearray(_pack(r, r.choice(MESSAGES)(r)))  # a copy: pack() keeps a view of its buffer
         if kind == "bad_crc":

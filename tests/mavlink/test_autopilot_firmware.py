@@ -68,9 +68,7 @@ def wp(**changes: object) -> MissionItem:
 
 
 @pytest.mark.parametrize(("seq", "result", "current"), [(-1, 0, 1), (0, 0, 1), (2, 0, 2), (9, 2, None)])
-def test_do_set_mission_current_as_ardupilot(
-    memory_rig: LinkRig, seq: int, result: int, current: int | None
-) -> None:
+def test_do_set_mission_current_as_ardupilot(memory_rig: LinkRig, seq: int, result: int, current: int | None) -> None:
     """GCS_MAVLINK::handle_command_do_set_mission_current: (uint32_t)param1 into is_valid_index,
     then AP_Mission::set_current_cmd (0 means 1). The cast is the flight controller's
     (``float_to_uint``): -1 becomes 0, so it starts at 1 (SITL on x86 makes it 65535: DENIED)."""
@@ -96,11 +94,7 @@ def test_mission_set_current_echoes_the_seq_asked_for(memory_rig: LinkRig) -> No
     """GCS_MAVLINK::handle_mission_set_current sends back packet.seq, even 0."""
     mock = memory_rig.autopilot(vehicle="copter", mission=Mission(items=(wp(), wp(x=-35.3633))))
     gcs = Ground(memory_rig, memory_rig.ground)
-    gcs.send(
-        OtherMessage(
-            name="MISSION_SET_CURRENT", fields=(("target_system", 1), ("target_component", 1), ("seq", 0))
-        )
-    )
+    gcs.send(OtherMessage(name="MISSION_SET_CURRENT", fields=(("target_system", 1), ("target_component", 1), ("seq", 0))))
     reported = gcs.expect(is_a(MissionCurrent))
     assert isinstance(reported, MissionCurrent) and reported.seq == 0
     assert mock.engine.current_seq == 1

@@ -73,11 +73,7 @@ class Rig:
 
 def names(messages: list[Message]) -> list[str]:
     return [
-        f"ACK {m.result}"
-        if isinstance(m, CommandAck)
-        else m.name
-        if isinstance(m, OtherMessage)
-        else type(m).__name__
+        f"ACK {m.result}" if isinstance(m, CommandAck) else m.name if isinstance(m, OtherMessage) else type(m).__name__
         for m in messages
     ]
 
@@ -92,9 +88,7 @@ def test_float_to_uint_is_the_arm_cast() -> None:
 @pytest.mark.parametrize("flavour", FLAVOURS)
 @pytest.mark.parametrize("value", NON_FINITE, ids=["nan", "inf", "-inf"])
 @pytest.mark.parametrize("command", [REQUEST_MESSAGE, GET_HOME_POSITION, CAPABILITIES, SET_CURRENT, 400])
-def test_a_non_finite_param1_is_answered_and_the_mock_keeps_serving(
-    flavour: str, value: float, command: int
-) -> None:
+def test_a_non_finite_param1_is_answered_and_the_mock_keeps_serving(flavour: str, value: float, command: int) -> None:
     rig = Rig(flavour)
     try:
         answers = rig.command(command, value)
@@ -123,9 +117,7 @@ def test_a_do_jump_with_a_non_finite_target_is_refused_like_ardupilot(value: flo
     rig = Rig("ardupilot")
     try:
         home = MissionItemInt(target_system=1, target_component=1, seq=0, frame=0, command=16)
-        jump = MissionItemInt(
-            target_system=1, target_component=1, seq=1, frame=2, command=177, param1=value, param2=1.0
-        )
+        jump = MissionItemInt(target_system=1, target_component=1, seq=1, frame=2, command=177, param1=value, param2=1.0)
         rig.gcs.send(MissionCount(target_system=1, target_component=1, count=2))
         answers: list[Message] = []
         for item in (home, jump):

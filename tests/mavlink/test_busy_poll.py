@@ -315,9 +315,7 @@ def test_the_client_polls_during_transfers_only(flavour: str) -> None:
         mission = make_mission(40)
         report = client.upload(mission)
         assert report.verified
-        assert (
-            compare_missions(mock.kept(mission), mock.mission(), VerifyPolicy.for_flavour(mock.flavour)) == []
-        )
+        assert compare_missions(mock.kept(mission), mock.mission(), VerifyPolicy.for_flavour(mock.flavour)) == []
         assert windows.count(0.003) > len(mission.items)  # every transfer's recvs polled
         assert ground.busy_poll.window_s == 0.0  # and it is off again afterwards
     finally:

@@ -33,10 +33,7 @@ MESSY = Faults(drop=0.1, duplicate=0.05, reorder=0.05)
 
 
 def differences(mock: MockAutopilot, mission: Mission) -> list[str]:
-    return [
-        str(d)
-        for d in compare_missions(mock.kept(mission), mock.mission(), VerifyPolicy.for_flavour(mock.flavour))
-    ]
+    return [str(d) for d in compare_missions(mock.kept(mission), mock.mission(), VerifyPolicy.for_flavour(mock.flavour))]
 
 
 def start(rig: LinkRig, flavour: str, **mock_options: object) -> MockAutopilot:

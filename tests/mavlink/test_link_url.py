@@ -206,9 +206,7 @@ def test_udp_sending_forms_send_on_real_sockets(url: str) -> None:
         peer.close()
 
 
-@pytest.mark.parametrize(
-    "url", ["tcp://127.0.0.1:{port}", "tcpout://127.0.0.1:{port}", "tcp:127.0.0.1:{port}"]
-)
+@pytest.mark.parametrize("url", ["tcp://127.0.0.1:{port}", "tcpout://127.0.0.1:{port}", "tcp:127.0.0.1:{port}"])
 def test_tcp_connecting_forms_connect_on_real_sockets(url: str) -> None:
     server = TcpServerLink("127.0.0.1", 0)
     link = open_link(url.format(port=server.local_address[1]))

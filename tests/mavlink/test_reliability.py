@@ -38,12 +38,7 @@ def summary(outcomes: list[TrialOutcome]) -> str:
 
 
 def check(
-    outcomes: list[TrialOutcome],
-    budget_s: float,
-    *,
-    allow_unknown: bool,
-    min_ok_share: float,
-    slack: float = 1.0,
+    outcomes: list[TrialOutcome], budget_s: float, *, allow_unknown: bool, min_ok_share: float, slack: float = 1.0
 ) -> None:
     """Every promise kept in every run; no run past its budget; not everything given up.
 
@@ -60,9 +55,7 @@ def check(
         honest_unknown = allow_unknown and o.error_name == MissionStateUnknown.__name__
         if not (o.promise_kept or honest_unknown):
             broken.append(str(o))
-        assert o.elapsed_s <= budget_s * slack, (
-            f"{o}: took {o.elapsed_s:.1f} s, budget {budget_s * slack:.0f} s"
-        )
+        assert o.elapsed_s <= budget_s * slack, f"{o}: took {o.elapsed_s:.1f} s, budget {budget_s * slack:.0f} s"
     assert not broken, "\n".join(broken) + "\n" + summary(outcomes)
     for flavour in Flavour:
         mine = [o for o in outcomes if o.flavour is flavour]

@@ -144,10 +144,7 @@ def test_swapped_geojson_inside_the_valid_range_is_caught_near_the_route(
     # The file as published reads, and its controlled-airspace polygon blocks the leg.
     shutil.copy(sample("geojson/zanppa-dronemap__fi-valvottu.geojson"), tmp_path / "fi-ok.geojson")
     # --altitude 10 chosen: the leg flies at 40 m, and the default would ask for the choice
-    assert (
-        main(["convert", str(helsinki), "--obstacles", str(tmp_path / "fi-ok.geojson"), "--altitude", "10"])
-        == 0
-    )
+    assert main(["convert", str(helsinki), "--obstacles", str(tmp_path / "fi-ok.geojson"), "--altitude", "10"]) == 0
     assert "EFHK" in capsys.readouterr().out
 
 

@@ -158,10 +158,7 @@ def test_classes_decide_what_blocks(tmp_path: Path, capsys: pytest.CaptureFixtur
     plan.write_text(dump_plan(mission_plan(46.37, 6.78, 375.0, 40.0, [(46.42, 6.97)])))
     ed269 = str(MISSIONS / CASES["ed269-montreux"][0])
     # --altitude 10 chosen: the legs fly at 40 m, and the default would ask for the choice
-    assert (
-        main(["convert", str(plan), "--obstacles", ed269, "--at", "2022-06-20T10:00Z", "--altitude", "10"])
-        == 0
-    )
+    assert main(["convert", str(plan), "--obstacles", ed269, "--at", "2022-06-20T10:00Z", "--altitude", "10"]) == 0
     default = capsys.readouterr().out
     assert (
         main(
