@@ -205,7 +205,11 @@ def test_ardupilot_config_never_pushes_an_unrequested_item() -> None:
     machine = UploadMachine(items(1), 0, config=TransferConfig(ask_ack_again=False))
     machine.start(0.0)
     machine.handle(request(0), 0.0)
-    assert machine.handle(TIMEOUT, 1.5).send == ()
+    step = machine.handle(TIMEOUT, 1.5)
+    # ArduPilot sends its final ACK once: after one timeout the upload ends (the client reads
+    # the list back) with the spec's cancel, never the last item again.
+    assert [type(message).__name__ for message in step.send] == ["MissionAck"]
+    assert "no final MISSION_ACK within 1.5 s (ArduPilot sends it once)" in str(step.error)
 
 
 def test_denied_after_the_vehicle_asked_for_items_is_noise_when_configured() -> None:
