@@ -311,6 +311,7 @@ class InFlightReplanner:
                 verify=True,
                 original=with_current(mission, Mission.index_of(target)),
                 after_accept=after_accept,
+                flying=True,  # whatever the last HEARTBEAT the client saw said
             )
         except (MissionResultError, RemoteProtocolError, MissionStateUnknown) as exc:
             if not isinstance(exc, MissionStateUnknown):

@@ -358,7 +358,7 @@ class MissionClient:
         machine = ClearMachine(int(mission_type), config=self.config, **self._targets())
         self._run(machine, machine.start(self.clock.monotonic()), "clear")
 
-    def _current_seq(self, mission: Mission) -> int | None:
+    def _current_seq(self, mission: Mission, flying: bool | None = None) -> int | None:
         """The wire seq to flag ``current``: 0 (as ground stations do), except to a PX4 vehicle
         that is armed (flying, ``--allow-armed``): PX4 flies to the flagged item
         (``mavlink_mission.cpp``, ``handle_mission_item_both``), so never seq 0 there, but the
@@ -369,6 +369,8 @@ class MissionClient:
         flag is decided: an upload and its restore both ask here."""
         heartbeat = self.heartbeat
         armed = heartbeat is not None and bool(heartbeat.base_mode & _SAFETY_ARMED)
+        if flying is not None:
+            armed = flying  # the caller knows better than the last HEARTBEAT (one may be lost)
         if self.flavour is not Flavour.PX4 or not armed or mission.mission_type != MissionType.MISSION:
             return 0
         return next((index for index, item in enumerate(mission.items) if item.current), None)
@@ -380,6 +382,7 @@ class MissionClient:
         verify: bool = True,
         original: Mission | None = None,
         after_accept: Callable[[], None] | None = None,
+        flying: bool | None = None,
     ) -> UploadReport:
         """Upload ``mission``, verify it by reading it back, and restore the original on failure.
 
@@ -391,6 +394,8 @@ class MissionClient:
                 kept for a restore. None reads it from the vehicle first.
             after_accept: called as soon as the vehicle accepted an upload (and a restore),
                 before the read-back (the in-flight re-planner sends DO_SET_MISSION_CURRENT there).
+            flying: the vehicle is known to fly (True) or not; None: its last HEARTBEAT says
+                (armed or not). Decides the ``current`` flag (``_current_seq``).
 
         Raises:
             InvalidMissionError: an item the wire cannot carry (nothing was sent).
@@ -411,7 +416,7 @@ class MissionClient:
         self.autopilot.require_mavlink2(mission_type, "upload")
         wire = mission_to_wire(
             mission, flavour, target_system=self.target_system, target_component=self.target_component,
-            current_seq=self._current_seq(mission),
+            current_seq=self._current_seq(mission, flying),
         )  # refuse bad items before any transfer  # fmt: skip
         target = self.target
         warnings = preflight(wire, target, flavour, mission_type)  # refuses what the firmware would
@@ -440,9 +445,9 @@ class MissionClient:
             if exc.result == MissionResult.DENIED and exc.item is None:
                 # Refused at MISSION_COUNT: no autopilot changes anything before it takes a COUNT.
                 raise with_note(exc, "nothing was changed; retry when the other transfer is over") from exc
-            raise self._recover(original, exc, flavour, after_accept) from exc
+            raise self._recover(original, exc, flavour, after_accept, flying) from exc
         except RemoteProtocolError as exc:
-            raise self._recover(original, exc, flavour, after_accept) from exc
+            raise self._recover(original, exc, flavour, after_accept, flying) from exc
         return UploadReport(
             mission_type=mission_type, items=len(mission.items), attempts=attempts,
             verified=read_back is not None,
@@ -578,6 +583,7 @@ class MissionClient:
         error: ProtocolError,
         flavour: Flavour,
         after_accept: Callable[[], None] | None = None,
+        flying: bool | None = None,
     ) -> ProtocolError:
         """After the last failed attempt: find out what the vehicle has, restore the original."""
         kind = original.mission_type.name
@@ -590,7 +596,7 @@ class MissionClient:
             log.info("cannot read the %s list after the failed upload: %s", kind, exc)
         wire = mission_to_wire(
             original, flavour, target_system=self.target_system, target_component=self.target_component,
-            current_seq=self._current_seq(original),
+            current_seq=self._current_seq(original, flying),
         )  # fmt: skip
         expected = expected_read_back(wire, self.target, flavour, original.mission_type)
         try:
