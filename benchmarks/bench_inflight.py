@@ -1,0 +1,183 @@
+"""In flight: obstacle reported to mission updated on the vehicle, over loopback UDP.
+
+Run: ``python -m benchmarks --only inflight``: missions of 10, 100 and 700 items (ArduPilot's
+usual capacity), 0 % and 10 % loss, 50 trials each, ArduPilot Copter (about 10-15 minutes on a
+2-core machine, most of it the 700-item uploads at 10 % loss). ``--quick``: 5 trials each.
+Narrow or widen with ``--items 10,100``, ``--loss 0,0.1``, ``--trials N``, ``--vehicle
+copter|plane|px4-mc``, ``--timeout S``.
+
+One vehicle: a ``MockAutopilot`` flying its mission (``--fly``, 1 m/s, so that it stays on its
+first legs for the whole run) in a thread of this process, and the daemon (``daemon --in-flight``
+with its live obstacle feed on ``udp:127.0.0.1:0``) in another, on their defaults except the
+step timeouts (``--timeout``, default 50 ms, as ``bench_transfer``). The mission is a straight
+line of waypoints 30 m apart; a trial reports, through the feed socket, a 10 m obstacle on the
+leg between the 6th and 7th waypoints (well ahead of the vehicle), then removes it and waits for
+the daemon to take its detour back (untimed) before the next trial. At a loss level the vehicle
+drops that fraction of the frames on the companion's port, each direction (seeded
+``FaultyLink``).
+
+What is timed (``time.perf_counter``), per trial, from just before the feed datagram is sent:
+
+* **on vehicle**: until the vehicle accepted the re-planned list (its final MISSION_ACK sent:
+  the vehicle flies the new list from then on);
+* **verified**: until the daemon has read the list back and compared it (the re-plan's end;
+  the ``inflight_replan`` log event's ``latency_s`` is this, measured inside the daemon).
+
+Reported: successes, the median and the worst of each. Target: under 1 s median "on vehicle" for
+100 items at 0 % loss. Both threads share the GIL: the numbers include the mock's own work.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import statistics
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from quicknav_mav.daemon.config import DaemonSettings
+from quicknav_mav.daemon.feed_socket import FeedSocket
+from quicknav_mav.daemon.lifecycle import StopRequest
+from quicknav_mav.daemon.service import Daemon
+from quicknav_mav.mavlink.link import Link, RealClock
+from quicknav_mav.mavlink.link_udp import UdpLink
+from quicknav_mav.mission.model import Frame, Mission, MissionItem
+from quicknav_mav.mission.obstacles import ObstacleSet
+from quicknav_mav.testing.autopilot import MockAutopilot
+from quicknav_mav.testing.autopilot_flight import FlightSettings
+from quicknav_mav.testing.autopilot_runner import AutopilotThread
+from quicknav_mav.testing.faults import Faults, FaultyLink
+
+HOME_LAT, HOME_LON = -35.363262, 149.165237
+M_LAT = 1 / 111_000  # about one metre of latitude, degrees
+SPACING_M = 30.0
+ALT_M = 20.0
+
+
+def line_mission(items: int, *, px4: bool) -> Mission:
+    """Take off, then waypoints north every 30 m: ``items`` items in all."""
+    takeoff = MissionItem(command=22, frame=Frame.GLOBAL_RELATIVE_ALT, x=HOME_LAT, y=HOME_LON, z=ALT_M)
+    points = tuple(
+        MissionItem(command=16, frame=Frame.GLOBAL_RELATIVE_ALT, x=HOME_LAT + k * SPACING_M * M_LAT, y=HOME_LON, z=ALT_M)
+        for k in range(items - 1)
+    )
+    home = None if px4 else MissionItem(command=16, frame=Frame.GLOBAL, x=HOME_LAT, y=HOME_LON, z=584.0)
+    return Mission(items=(takeoff, *points), home=home)
+
+
+@dataclass
+class Trials:
+    on_vehicle_s: list[float]
+    verified_s: list[float]
+    failed: int
+
+
+def _wait(condition: Callable[[], bool], timeout_s: float) -> bool:
+    deadline = time.perf_counter() + timeout_s
+    while not condition():
+        if time.perf_counter() > deadline:
+            return False
+        time.sleep(0.0005)
+    return True
+
+
+def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: float, seed: int = 1) -> Trials:
+    clock = RealClock()
+    px4 = vehicle.startswith("px4")
+    companion_udp = UdpLink.listen("127.0.0.1", 0)
+    companion: Link = companion_udp
+    if loss:
+        drop = Faults(drop=loss)
+        companion = FaultyLink(companion_udp, clock, outbound=drop, inbound=drop, seed=seed)
+    flight = FlightSettings(speed_m_s=1.0, climb_m_s=5.0, fly=True)
+    mock = MockAutopilot([companion], clock, vehicle=vehicle, mission=line_mission(items, px4=px4), flight=flight)
+    port = companion_udp.local_address[1]
+    feed = FeedSocket("udp:127.0.0.1:0")
+    address = feed.address
+    assert isinstance(address, tuple)
+    settings = DaemonSettings(
+        connect=f"udpout:127.0.0.1:{port}", obstacles=("feed",), in_flight=True, clearance=2.0,
+        poll_interval=30.0, idle=0.02, timeout=timeout_s, item_timeout=timeout_s, retries=8,
+    )  # fmt: skip
+    daemon = Daemon(
+        settings,
+        ObstacleSet(),
+        open_link=lambda: UdpLink.connect("127.0.0.1", port),
+        clock=clock,
+        stop=StopRequest(),
+        feed=feed,
+    )
+    runner = AutopilotThread(mock).start()
+    thread = threading.Thread(target=daemon.run, name="daemon", daemon=True)
+    thread.start()
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sender.settimeout(5.0)
+    result = Trials([], [], 0)
+    obstacle_lat = HOME_LAT + 5.5 * SPACING_M * M_LAT  # between the 6th and 7th waypoints
+
+    def send(message: dict[str, object]) -> None:
+        sender.sendto(json.dumps(message).encode(), address)
+        sender.recv(65536)
+
+    def accepted() -> int:
+        return sum(1 for _, peer, r in mock.completed if peer.compid == 191 and r == 0)
+
+    def verified() -> int:
+        return sum(1 for o in daemon.stats.outcomes if o.outcome.value == "uploaded")
+
+    try:
+        ready = _wait(lambda: daemon.vehicle is not None and daemon.vehicle.flying_mission and daemon.vehicle.fix is not None, 30.0)
+        if not ready:
+            raise RuntimeError("the daemon never saw the vehicle fly its mission")
+        limit = 30.0 + items * 0.2
+        for _ in range(trials):
+            before_ack, before_ok = accepted(), verified()
+            started = time.perf_counter()
+            send({"op": "add", "obstacle": {"id": "bench", "lat": obstacle_lat, "lon": HOME_LON, "half_size_m": 10}})
+            if not _wait(lambda: accepted() > before_ack, limit):
+                result.failed += 1
+            else:
+                result.on_vehicle_s.append(time.perf_counter() - started)
+                if _wait(lambda: verified() > before_ok, limit):
+                    result.verified_s.append(time.perf_counter() - started)
+            before_ok = verified()
+            send({"op": "remove", "id": "bench"})
+            _wait(lambda: verified() > before_ok, limit)  # the detour taken back, untimed
+    finally:
+        sender.close()
+        daemon.stop.request("benchmark over")
+        thread.join(timeout=30)
+        runner.stop()
+    return result
+
+
+def _stats(values: list[float]) -> str:
+    if not values:
+        return "-"
+    return f"{statistics.median(values) * 1000:7.0f} / {max(values) * 1000:7.0f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks --only inflight")
+    parser.add_argument("--items", default="10,100,700")
+    parser.add_argument("--loss", default="0,0.1")
+    parser.add_argument("--trials", type=int, default=50)
+    parser.add_argument("--quick", action="store_true", help="5 trials per configuration")
+    parser.add_argument("--vehicle", default="copter")
+    parser.add_argument("--timeout", type=float, default=0.05, help="step timeout, s")
+    args = parser.parse_args(argv)
+    trials = 5 if args.quick else args.trials
+    print(f"# vehicle {args.vehicle}, {trials} trials each, load average {os.getloadavg()[0]:.2f}")
+    print("items | loss | ok | on vehicle ms (median / worst) | verified ms (median / worst)")
+    print("---|---|---|---|---")
+    for items in (int(v) for v in args.items.split(",")):
+        for loss in (float(v) for v in args.loss.split(",")):
+            got = run_config(args.vehicle, items, loss, trials, args.timeout)
+            ok = len(got.on_vehicle_s)
+            print(f"{items} | {loss:.0%} | {ok}/{trials} | {_stats(got.on_vehicle_s)} | {_stats(got.verified_s)}", flush=True)
+    print(f"# load average at the end {os.getloadavg()[0]:.2f}")
+    return 0
