@@ -28,16 +28,18 @@ from quicknav_mav.testing.autopilot_flight import FlightSettings
 from quicknav_mav.testing.autopilot_runner import AutopilotThread
 from quicknav_mav.testing.faults import Faults, FaultyLink
 
+from ..daemon.helpers import at as at_point
 from ..daemon.helpers import fake_rig, settings
 from .flying import (
     CASES,
     CLEARANCE_M,
     HALF_M,
-    LEG_M,
     SPEED_M_S,
+    WAYPOINTS,
     add_obstacle,
     mission,
     near,
+    reached_waypoints,
     vehicle_at,
     without_home,
 )
@@ -57,6 +59,17 @@ class FlightRun:
     fired_at: float | None = None
     centre: tuple[float, float] | None = None
     answers: list[dict[str, Any]] = field(default_factory=list)
+    lossy: FaultyLink | None = None
+    dropped_at_fire: int = 0
+
+    def dropped(self) -> int:
+        lossy = self.lossy
+        return 0 if lossy is None else lossy.outbound.dropped + lossy.inbound.dropped
+
+    @property
+    def lost_frames(self) -> int:
+        """Frames the lossy link dropped from the obstacle's appearance on."""
+        return self.dropped() - self.dropped_at_fire
 
     @property
     def texts(self) -> list[str]:
@@ -76,12 +89,12 @@ def mission_for(vehicle: str) -> Mission:
 
 
 def _done(mock: MockAutopilot) -> bool:
-    """The vehicle reached the last original waypoint (0, 200) or landed."""
+    """The vehicle reached the last original waypoint (0, 200), or landed."""
     flight = mock.flight
     assert flight is not None
     if flight.sim_s > 5 and not flight.armed:
         return True
-    return bool(flight.reached) and near(mock, 0.0, LEG_M, 3.0) and flight.reached[-1].command == 16
+    return reached_waypoints(mock)[-1:] == [WAYPOINTS[-1]]
 
 
 def fly_fake(
@@ -90,23 +103,32 @@ def fly_fake(
     *,
     at: Callable[[Any], None] | None = None,
     vehicle_mission: Mission | None = None,
+    loss: float = 0.0,
+    seed: int = 1,
     **changes: Any,
 ) -> FlightRun:
     """One case on the fake clock; ``at(rig)`` runs when the trigger fires instead of the
-    obstacle (for the tests that do something else at that moment)."""
+    obstacle (for the tests that do something else at that moment). ``loss``: that share of
+    the frames on the companion's link is dropped, both ways, the whole flight long (the
+    re-upload included)."""
     chosen = CASES[case]
     flight = replace(FLIGHT_FAKE, fly=True)
     with fake_rig(
         flavour_of(vehicle), vehicle_mission or mission_for(vehicle), vehicle=vehicle, flight=flight
     ) as rig:
-        daemon = rig.daemon(
-            ObstacleSet(), **{"in_flight": True, "clearance": CLEARANCE_M, "poll_interval": 5.0, **changes}
-        )
-        run = FlightRun(rig.mock, daemon)
+        lossy: FaultyLink | None = None
+        if loss:
+            drop = Faults(drop=loss)
+            lossy = FaultyLink(rig.companion_links[0], rig.clock, outbound=drop, inbound=drop, seed=seed)
+            rig.companion_links[0] = lossy
+        options = {"in_flight": True, "clearance": CLEARANCE_M, "poll_interval": 5.0, **changes}
+        daemon = rig.daemon(ObstacleSet(), **options)
+        run = FlightRun(rig.mock, daemon, lossy=lossy)
 
         def watch() -> None:
             if run.fired_at is None and near(rig.mock, *chosen.trigger):
                 run.fired_at = rig.clock.monotonic()
+                run.dropped_at_fire = run.dropped()
                 if at is not None:
                     at(rig)
                 else:
@@ -140,6 +162,7 @@ def fly_udp(
     mock = MockAutopilot([companion], clock, vehicle=vehicle, mission=mission_for(vehicle), flight=flight)
     feed = FeedSocket("udp:127.0.0.1:0")
     feed_address = feed.address
+    assert isinstance(feed_address, tuple)
     port = companion_udp.local_address[1]
     daemon = Daemon(
         replace(
@@ -166,7 +189,7 @@ def fly_udp(
     runner = AutopilotThread(mock).start()
     thread = threading.Thread(target=serve, name="daemon", daemon=True)
     thread.start()
-    run = FlightRun(mock, daemon)
+    run = FlightRun(mock, daemon, lossy=companion if isinstance(companion, FaultyLink) else None)
     sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sender.settimeout(2.0)
     try:
@@ -175,26 +198,19 @@ def fly_udp(
             15.0,
             "the daemon to read the vehicle",
         )
-        flight = mock.flight
-        assert flight is not None
-        runner.call(lambda: (flight.arm(True), flight.start_mission()))
+        flying = mock.flight
+        assert flying is not None
+        runner.call(lambda: [flying.arm(True), flying.start_mission()])
         deadline = time.monotonic() + 120.0
         while not _done(mock):
             assert time.monotonic() < deadline, "the flight did not end within 120 s"
-            if run.fired_at is None and near(mock, *chosen.trigger):
+            if run.fired_at is None and near(mock, *chosen.trigger) and _ready(daemon, clock.monotonic()):
                 run.fired_at = clock.monotonic()
+                run.dropped_at_fire = run.dropped()
                 run.centre = chosen.obstacle or vehicle_at(mock)
-                spec = add_obstacle(*run.centre).obstacle
-                assert spec is not None and hasattr(spec.shape, "lat_deg")
-                message = {
-                    "op": "add",
-                    "obstacle": {
-                        "id": spec.id,
-                        "lat": spec.shape.lat_deg,  # type: ignore[union-attr]
-                        "lon": spec.shape.lon_deg,
-                        "half_size_m": HALF_M,
-                    },
-                }  # type: ignore[union-attr]
+                lat, lon = at_point(*run.centre)
+                obstacle = {"id": "crane-1", "lat": lat, "lon": lon, "half_size_m": HALF_M}
+                message = {"op": "add", "obstacle": obstacle}
                 sender.sendto(json.dumps(message).encode(), feed_address)
                 run.answers.append(json.loads(sender.recv(65536)))
             time.sleep(0.005)
@@ -209,6 +225,13 @@ def fly_udp(
     if runner.error is not None:
         raise runner.error
     return run
+
+
+def _ready(daemon: Daemon, now: float) -> bool:
+    """The daemon knows the vehicle flies its mission, and where it is (the case's premise:
+    over a lossy link the HEARTBEAT that armed it may come a second late)."""
+    vehicle = daemon.vehicle
+    return vehicle is not None and vehicle.flying_mission and vehicle.fresh(now, 1.0)
 
 
 def _wait(condition: Callable[[], bool], timeout_s: float, what: str) -> None:
