@@ -3,6 +3,8 @@
 Run: ``python -m benchmarks --only inflight``: missions of 10, 100 and 700 items (ArduPilot's
 usual capacity), 0 % and 10 % loss, 50 trials each, ArduPilot Copter (about 10-15 minutes on a
 2-core machine, most of it the 700-item uploads at 10 % loss). ``--quick``: 5 trials each.
+A row's item count is the re-planned list's on the wire, home included (ArduPilot's capacity
+counts it); the vehicle flies three items fewer before.
 Narrow or widen with ``--items 10,100``, ``--loss 0,0.1``, ``--trials N``, ``--vehicle
 copter|plane|px4-mc``, ``--timeout S``.
 
@@ -94,7 +96,10 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
         drop = Faults(drop=loss)
         companion = FaultyLink(companion_udp, clock, outbound=drop, inbound=drop, seed=seed)
     flight = FlightSettings(speed_m_s=1.0, climb_m_s=5.0, fly=True)
-    mock = MockAutopilot([companion], clock, vehicle=vehicle, mission=line_mission(items, px4=px4), flight=flight)
+    # ``items`` is the re-planned list's size on the wire, home included (ArduPilot's capacity
+    # counts it): two avoidance points more than the vehicle flies, so the 700 row fits 700.
+    mission = line_mission(items - 3, px4=px4)
+    mock = MockAutopilot([companion], clock, vehicle=vehicle, mission=mission, flight=flight)
     port = companion_udp.local_address[1]
     feed = FeedSocket("udp:127.0.0.1:0")
     address = feed.address
@@ -138,15 +143,15 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
             before_ack, before_ok = accepted(), verified()
             started = time.perf_counter()
             send({"op": "add", "obstacle": {"id": "bench", "lat": obstacle_lat, "lon": HOME_LON, "half_size_m": 10}})
-            if not _wait(lambda: accepted() > before_ack, limit):
+            if not _wait(lambda n=before_ack: accepted() > n, limit):
                 result.failed += 1
             else:
                 result.on_vehicle_s.append(time.perf_counter() - started)
-                if _wait(lambda: verified() > before_ok, limit):
+                if _wait(lambda n=before_ok: verified() > n, limit):
                     result.verified_s.append(time.perf_counter() - started)
             before_ok = verified()
             send({"op": "remove", "id": "bench"})
-            _wait(lambda: verified() > before_ok, limit)  # the detour taken back, untimed
+            _wait(lambda n=before_ok: verified() > n, limit)  # the detour taken back, untimed
     finally:
         sender.close()
         daemon.stop.request("benchmark over")

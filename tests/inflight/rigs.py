@@ -200,7 +200,12 @@ def fly_udp(
         )
         flying = mock.flight
         assert flying is not None
-        runner.call(lambda: [flying.arm(True), flying.start_mission()])
+
+        def take_off() -> None:
+            flying.arm(True)
+            flying.start_mission()
+
+        runner.call(take_off)
         deadline = time.monotonic() + 120.0
         while not _done(mock):
             assert time.monotonic() < deadline, "the flight did not end within 120 s"
