@@ -87,6 +87,10 @@ def _wait(condition: Callable[[], bool], timeout_s: float) -> bool:
     return True
 
 
+def _more(counter: Callable[[], int], than: int) -> Callable[[], bool]:
+    return lambda: counter() > than
+
+
 def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: float, seed: int = 1) -> Trials:
     clock = RealClock()
     px4 = vehicle.startswith("px4")
@@ -143,15 +147,15 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
             before_ack, before_ok = accepted(), verified()
             started = time.perf_counter()
             send({"op": "add", "obstacle": {"id": "bench", "lat": obstacle_lat, "lon": HOME_LON, "half_size_m": 10}})
-            if not _wait(lambda n=before_ack: accepted() > n, limit):
+            if not _wait(_more(accepted, before_ack), limit):
                 result.failed += 1
             else:
                 result.on_vehicle_s.append(time.perf_counter() - started)
-                if _wait(lambda n=before_ok: verified() > n, limit):
+                if _wait(_more(verified, before_ok), limit):
                     result.verified_s.append(time.perf_counter() - started)
             before_ok = verified()
             send({"op": "remove", "id": "bench"})
-            _wait(lambda n=before_ok: verified() > n, limit)  # the detour taken back, untimed
+            _wait(_more(verified, before_ok), limit)  # the detour taken back, untimed
     finally:
         sender.close()
         daemon.stop.request("benchmark over")
