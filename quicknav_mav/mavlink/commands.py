@@ -12,13 +12,13 @@ to ``observe`` (the daemon keeps its vehicle state from them).
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 from ..errors import LinkTimeout
 from .client import MissionClient
 from .messages import CommandAck, CommandLong, Message
 
-__all__ = ["send_command"]
+__all__ = ["autopilot_messages", "send_command"]
 
 log = logging.getLogger(__name__)
 
@@ -46,7 +46,6 @@ def send_command(
     """
     padded = [float(p) for p in params][:7] + [0.0] * max(7 - len(params), 0)
     values = (padded[0], padded[1], padded[2], padded[3], padded[4], padded[5], padded[6])
-    clock = client.clock
     for attempt in range(attempts):
         client.connection.send(
             CommandLong(
@@ -57,18 +56,28 @@ def send_command(
                 confirmation=attempt,
             )
         )
-        deadline = clock.monotonic() + wait_s
-        while (remaining := deadline - clock.monotonic()) > 0:
-            try:
-                batch = client.connection.recv(remaining)
-            except LinkTimeout:
-                break
-            for message in batch:
-                if not client.autopilot.accept(message):
-                    continue
-                if isinstance(message, CommandAck) and message.command == command:
-                    return message.result
-                if observe is not None:
-                    observe(message)
+        for message in autopilot_messages(client, wait_s):
+            if isinstance(message, CommandAck) and message.command == command:
+                return message.result
+            if observe is not None:
+                observe(message)
     log.info("no COMMAND_ACK for command %d after %d attempts", command, attempts)
     return None
+
+
+def autopilot_messages(client: MissionClient, wait_s: float) -> Iterator[Message]:
+    """Every message from the autopilot (the client's trust pin) for ``wait_s`` seconds.
+
+    Raises:
+        LinkError: the link failed.
+    """
+    clock = client.clock
+    deadline = clock.monotonic() + wait_s
+    while (remaining := deadline - clock.monotonic()) > 0:
+        try:
+            batch = client.connection.recv(remaining)
+        except LinkTimeout:
+            return
+        for message in batch:
+            if client.autopilot.accept(message):
+                yield message

@@ -26,9 +26,9 @@ from __future__ import annotations
 
 import logging
 
-from ..errors import LinkTimeout
 from ..mission.model import AltFrame, Position
 from .client import MissionClient
+from .commands import autopilot_messages
 from .messages import CommandAck, CommandLong, OtherMessage
 
 __all__ = ["CMD_GET_HOME_POSITION", "CMD_REQUEST_MESSAGE", "MSG_HOME_POSITION", "request_home"]
@@ -70,25 +70,16 @@ def request_home(client: MissionClient, *, wait_s: float = 1.0) -> Position | No
 
 def _wait_home(client: MissionClient, command: int, wait_s: float) -> Position | None:
     """HOME_POSITION from the autopilot within ``wait_s``; None on a refusing ACK or silence."""
-    clock = client.clock
-    deadline = clock.monotonic() + wait_s
-    while (remaining := deadline - clock.monotonic()) > 0:
-        try:
-            batch = client.connection.recv(remaining)
-        except LinkTimeout:
-            break
-        for message in batch:
-            if not client.autopilot.accept(message):
-                continue
-            if isinstance(message, OtherMessage) and message.name == "HOME_POSITION":
-                home = _position(message)
-                if home is not None:
-                    return home
-            elif isinstance(message, CommandAck) and message.command == command:
-                if message.result in _NO_HOME:
-                    log.info("HOME_POSITION request answered %s", _NO_HOME[message.result])
-                    return None
-                # ACCEPTED: PX4 sent it already, ArduPilot sends it next; keep waiting.
+    for message in autopilot_messages(client, wait_s):
+        if isinstance(message, OtherMessage) and message.name == "HOME_POSITION":
+            home = _position(message)
+            if home is not None:
+                return home
+        elif isinstance(message, CommandAck) and message.command == command:
+            if message.result in _NO_HOME:
+                log.info("HOME_POSITION request answered %s", _NO_HOME[message.result])
+                return None
+            # ACCEPTED: PX4 sent it already, ArduPilot sends it next; keep waiting.
     return None
 
 
