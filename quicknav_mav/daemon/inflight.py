@@ -11,9 +11,9 @@ flight. What it guarantees (docs/inflight.md):
 * Legs already flown are never touched: the re-plan starts at the vehicle's position and target
   and inserts nothing before the target (``rewriting.inflight``).
 * The vehicle keeps flying toward the right item: on PX4 that item is uploaded with
-  ``current = 1`` at its (unchanged) seq; on ArduPilot, when the change reaches into what the
-  change detector compares, MAV_CMD_DO_SET_MISSION_CURRENT for that seq follows the final ACK
-  at once, and also after a restore.
+  ``current = 1`` at its (unchanged) seq; on ArduPilot, when the item at the target's seq
+  changed, MAV_CMD_DO_SET_MISSION_CURRENT for that seq follows the final ACK at once, and also
+  after a restore (repeated only while the vehicle still flies to it).
 * The upload starts only when it ends, at its worst, before the vehicle could read an item not
   yet written, move on from its target, or reach the new zone (``inflight_timing``); otherwise
   it waits for the vehicle to pass its target, or, when the vehicle flies into the zone with no
@@ -34,7 +34,7 @@ from typing import Any
 
 from ..errors import LinkClosed, MissionResultError, MissionStateUnknown, RemoteProtocolError
 from ..firmware import Firmware
-from ..firmware.inflight import change_detector_end, has_change_detector
+from ..firmware.inflight import has_change_detector
 from ..firmware.modes import set_mode_params
 from ..mavlink.client import MissionClient
 from ..mavlink.commands import send_command
@@ -284,9 +284,11 @@ class InFlightReplanner:
         clock = client.clock
         target = plan.target_seq
         ardupilot = client.flavour is Flavour.ARDUPILOT
-        commands = [item.command for item in (mission.home or mission.items[0], *mission.items)]
-        window = change_detector_end(commands, target)
-        set_current = ardupilot and plan.first_changed_seq is not None and plan.first_changed_seq <= window
+        # Only a changed item *at* the target needs the command: Plane flies on to the copy in
+        # memory, and Copter's detector restarts it; a change further on (within the detector's
+        # window too) leaves the target as it was, and the detector's restart goes to the same
+        # item. Sending it then would only risk a late repeat taking the vehicle back.
+        set_current = ardupilot and plan.first_changed_seq == target
         method = "current flag" if client.target.vehicle.firmware is Firmware.PX4 else (
             "do_set_mission_current" if set_current else "none needed"
         )  # fmt: skip
@@ -296,7 +298,13 @@ class InFlightReplanner:
             accepted_at.append(clock.monotonic())
             if set_current:
                 result = send_command(
-                    client, CMD_DO_SET_MISSION_CURRENT, (float(target), 0.0), observe=self.observe
+                    client,
+                    CMD_DO_SET_MISSION_CURRENT,
+                    (float(target), 0.0),
+                    observe=self.observe,
+                    # A repeat (its ACK lost) only while the vehicle has not moved on: a late
+                    # one would send it back to an item it flew (MISSION_CURRENT says).
+                    again=lambda: self.vehicle.target_seq in (None, target),
                 )
                 log.info("DO_SET_MISSION_CURRENT %d: %s", target, "no answer" if result is None else result,
                          extra={"event": "set_current", "seq": target, "result": result})  # fmt: skip

@@ -31,6 +31,7 @@ def send_command(
     wait_s: float = 0.5,
     attempts: int = 3,
     observe: Callable[[Message], None] | None = None,
+    again: Callable[[], bool] | None = None,
 ) -> int | None:
     """Send ``command`` until its COMMAND_ACK comes; its MAV_RESULT, or None if none came.
 
@@ -40,6 +41,7 @@ def send_command(
         wait_s: how long each attempt waits for the ACK, seconds.
         attempts: how many times it is sent.
         observe: gets every other accepted message meanwhile.
+        again: asked before each repeat; False stops (the command may no longer be wanted).
 
     Raises:
         LinkError: the link failed.
@@ -47,6 +49,9 @@ def send_command(
     padded = [float(p) for p in params][:7] + [0.0] * max(7 - len(params), 0)
     values = (padded[0], padded[1], padded[2], padded[3], padded[4], padded[5], padded[6])
     for attempt in range(attempts):
+        if attempt and again is not None and not again():
+            log.info("command %d not repeated: no longer wanted", command)
+            return None
         client.connection.send(
             CommandLong(
                 target_system=client.target_system,
