@@ -23,11 +23,7 @@ M_LON = 1 / 90_600  # about a metre of longitude here
 
 def _waypoint(east_m: float) -> MissionItem:
     return MissionItem(
-        command=Command.NAV_WAYPOINT,
-        frame=Frame.GLOBAL_RELATIVE_ALT,
-        x=LAT,
-        y=round(LON + east_m * M_LON, 7),
-        z=20.0,
+        command=Command.NAV_WAYPOINT, frame=Frame.GLOBAL_RELATIVE_ALT, x=LAT, y=round(LON + east_m * M_LON, 7), z=20.0
     )
 
 
