@@ -379,21 +379,31 @@ class MissionClient:
         machine = ClearMachine(int(mission_type), config=self.config, **self._targets())
         self._run(machine, machine.start(self.clock.monotonic()), "clear")
 
-    def _current_seq(self, mission: Mission) -> int | None:
+    def _current_seq(self, mission: Mission, flying: bool | None = None) -> int | None:
         """The wire seq to flag ``current``: 0 (as ground stations do), except to a PX4 vehicle
         that is armed (flying, ``--allow-armed``): PX4 flies to the flagged item
         (``mavlink_mission.cpp``, ``handle_mission_item_both``), so never seq 0 there, but the
         item ``mission`` flags (``rewriting.current_item.resume_at``: the item it flew to when
-        downloaded, or the first avoidance point before it), else none, and PX4 keeps its index
-        (``MissionBase::updateMavlinkMission``). ArduPilot ignores the flag."""
+        downloaded, or the first avoidance point before it; the in-flight re-planner's target,
+        ``daemon.inflight``), else none, and PX4 keeps its index
+        (``MissionBase::updateMavlinkMission``). ArduPilot ignores the flag. The one place the
+        flag is decided: an upload and its restore both ask here."""
         heartbeat = self.heartbeat
         armed = heartbeat is not None and bool(heartbeat.base_mode & _SAFETY_ARMED)
+        if flying is not None:
+            armed = flying  # the caller knows better than the last HEARTBEAT (one may be lost)
         if self.flavour is not Flavour.PX4 or not armed or mission.mission_type != MissionType.MISSION:
             return 0
         return next((index for index, item in enumerate(mission.items) if item.current), None)
 
     def upload(
-        self, mission: Mission, *, verify: bool = True, original: Mission | None = None
+        self,
+        mission: Mission,
+        *,
+        verify: bool = True,
+        original: Mission | None = None,
+        after_accept: Callable[[], None] | None = None,
+        flying: bool | None = None,
     ) -> UploadReport:
         """Upload ``mission``, verify it by reading it back, and restore the original on failure.
 
@@ -403,6 +413,10 @@ class MissionClient:
             original: the list the vehicle holds now, when the caller has just downloaded it
                 (the daemon has): the read before uploading is skipped, and this is the list
                 kept for a restore. None reads it from the vehicle first.
+            after_accept: called as soon as the vehicle accepted an upload (and a restore),
+                before the read-back (the in-flight re-planner sends DO_SET_MISSION_CURRENT there).
+            flying: the vehicle is known to fly (True) or not; None: its last HEARTBEAT says
+                (armed or not). Decides the ``current`` flag (``_current_seq``).
 
         Raises:
             InvalidMissionError: an item the wire cannot carry (nothing was sent).
@@ -423,7 +437,7 @@ class MissionClient:
         self.autopilot.require_mavlink2(mission_type, "upload")
         wire = mission_to_wire(
             mission, flavour, target_system=self.target_system, target_component=self.target_component,
-            current_seq=self._current_seq(mission),
+            current_seq=self._current_seq(mission, flying),
         )  # refuse bad items before any transfer  # fmt: skip
         target = self.target
         warnings = preflight(wire, target, flavour, mission_type)  # refuses what the firmware would
@@ -448,15 +462,15 @@ class MissionClient:
         expected = _lazy(lambda: expected_read_back(wire, target, flavour, mission_type))
         try:
             attempts, opaque_id, read_back = self._upload_verified(
-                wire, expected, mission_type, flavour, verify=verify
+                wire, expected, mission_type, flavour, verify=verify, after_accept=after_accept
             )
         except MissionResultError as exc:
             if exc.result == MissionResult.DENIED and exc.item is None:
                 # Refused at MISSION_COUNT: no autopilot changes anything before it takes a COUNT.
                 raise with_note(exc, "nothing was changed; retry when the other transfer is over") from exc
-            raise self._recover(original, exc, flavour) from exc
+            raise self._recover(original, exc, flavour, after_accept, flying) from exc
         except RemoteProtocolError as exc:
-            raise self._recover(original, exc, flavour) from exc
+            raise self._recover(original, exc, flavour, after_accept, flying) from exc
         return UploadReport(
             mission_type=mission_type, items=len(mission.items), attempts=attempts,
             verified=read_back is not None,
@@ -481,6 +495,7 @@ class MissionClient:
         flavour: Flavour,
         *,
         verify: bool,
+        after_accept: Callable[[], None] | None = None,
     ) -> tuple[int, int, Mission | None]:
         """Upload (and read back) until it works: (attempts used, opaque id, read-back).
 
@@ -503,7 +518,11 @@ class MissionClient:
                     read_back = self._read_back_after_lost_ack(machine, exc, expected, flavour)
                     if read_back is None:
                         raise
+                    if after_accept is not None:
+                        after_accept()
                     return attempt, 0, read_back
+                if after_accept is not None:
+                    after_accept()
                 read_back = self._verify(expected(), flavour) if verify else None
                 return attempt, machine.opaque_id, read_back
             except MissionResultError as exc:
@@ -582,7 +601,14 @@ class MissionClient:
             )
         return read_back
 
-    def _recover(self, original: Mission, error: ProtocolError, flavour: Flavour) -> ProtocolError:
+    def _recover(
+        self,
+        original: Mission,
+        error: ProtocolError,
+        flavour: Flavour,
+        after_accept: Callable[[], None] | None = None,
+        flying: bool | None = None,
+    ) -> ProtocolError:
         """After the last failed attempt: find out what the vehicle has, restore the original."""
         kind = original.mission_type.name
         count = len(original.items)
@@ -594,12 +620,12 @@ class MissionClient:
             log.info("cannot read the %s list after the failed upload: %s", kind, exc)
         wire = mission_to_wire(
             original, flavour, target_system=self.target_system, target_component=self.target_component,
-            current_seq=self._current_seq(original),
+            current_seq=self._current_seq(original, flying),
         )  # fmt: skip
         target = self.target
         expected = _lazy(lambda: expected_read_back(wire, target, flavour, original.mission_type))
         try:
-            self._upload_verified(wire, expected, original.mission_type, flavour, verify=True)
+            self._upload_verified(wire, expected, original.mission_type, flavour, verify=True, after_accept=after_accept)
             return with_note(
                 error, f"the original {kind} list ({count} items) was uploaded again and verified"
             )
