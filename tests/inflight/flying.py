@@ -6,7 +6,9 @@ obstacle (a 12 m safe zone) appears when the vehicle is at a chosen point, throu
 obstacle feed:
 
 * ``ahead``: on the leg east (items 3 -> 5) while the vehicle flies north;
-* ``current``: on the leg north, 140 m up, while the vehicle is 20 m up it (about 5 s away);
+* ``current``: on the leg north, 170 m up, while the vehicle is 20 m up it (its zone about 6.8 s
+  away at 20 m/s: a re-upload that loses frames still fits; at 140 m, 5.3 s, a Plane with 10 %
+  loss was told too late and kept its mission, which is what the daemon must do then);
 * ``flown``: on the leg north while the vehicle flies east;
 * ``around``: centred on the vehicle.
 """
@@ -67,7 +69,7 @@ class Case:
 
 CASES = {
     "ahead": Case("ahead", (60, 0, 10), (LEG_M, 100), True),
-    "current": Case("current", (20, 0, 10), (140, 0), True),
+    "current": Case("current", (20, 0, 10), (170, 0), True),
     "flown": Case("flown", (LEG_M, 80, 10), (100, 0), False),
     "around": Case("around", (80, 0, 10), None, True),
 }
