@@ -293,7 +293,9 @@ def placement_warnings(
     """Warnings when the avoidance points cannot go just before the leg's destination."""
     if slot == leg.to_seq:
         return []
-    if mission.item_at(slot).command in _JUMPS:
+    if mission.item_at(slot).command in _JUMPS and leg.via_seq == slot:
+        # The leg is that jump's own (it always jumps): any other jump in the slot is passed
+        # through on the way (a jump done repeating, a count of 0) and is told as below.
         return [
             RewriteWarning(
                 code="jump-detour",

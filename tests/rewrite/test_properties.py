@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from quicknav_mav.errors import NoPathError, WaypointInObstacleError
@@ -59,6 +59,29 @@ def obstacle_sets(draw: st.DrawFn) -> ObstacleSet:
     return ObstacleSet(obstacles=tuple(specs))
 
 
+def _row(command: int, frame: int, p1: float, p2: float, lat: float, lon: float, alt: float) -> MissionItem:
+    return MissionItem(command=command, frame=frame, param1=p1, param2=p2, x=lat, y=lon, z=alt)
+
+
+# Found: a detour before a DO_JUMP that never jumps (repeat 0) and that another jump lands on was
+# told as "before a DO_JUMP which repeats forever", and the moved item was not named.
+_HOME_LAT, _HOME_LON = -35.363261, 149.16523
+_NO_OP_JUMP = Mission(
+    home=MissionItem(command=16, frame=0, x=_HOME_LAT, y=_HOME_LON, z=584.0),
+    items=(
+        _row(22, 3, 0, 0, 0.0, 0.0, 10.0), _row(178, 0, 1, 3.0, 0.0, 0.0, 0.0), _row(16, 3, 0, 0, _HOME_LAT, _HOME_LON, 10.0),
+        _row(16, 3, 0, 0, -35.36323396012085, _HOME_LON, 10.0), _row(177, 0, 2, 0, 0.0, 0.0, 0.0),
+        _row(16, 3, 0, 0, _HOME_LAT, _HOME_LON, 10.0), _row(177, 0, 5, -1, 0.0, 0.0, 0.0),
+        *(_row(16, 3, 0, 0, _HOME_LAT, _HOME_LON, 10.0) for _ in range(3)),
+    ),
+)  # fmt: skip
+_NO_OP_JUMP_ZONE = ObstacleSet(
+    obstacles=(ObstacleSpec(id="o0", shape=LocalBoxShape(xmin_m=0.0, ymin_m=1.0, xmax_m=1.0, ymax_m=2.0), half_size_m=1.0),),
+    safe_margin_m=1.0,
+)
+
+
+@example(_NO_OP_JUMP, _NO_OP_JUMP_ZONE, "quicknav", 10.0, 0.0)
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     missions(),
