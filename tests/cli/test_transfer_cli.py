@@ -529,3 +529,18 @@ def test_rewrite_blocks_the_geozone_classes_asked_for(vehicle, tmp_path: Path, c
     assert main([*argv, "--block-class", "REQ_AUTHORIZATION"]) == 0
     assert "rewrote 1 of" in capsys.readouterr().out
     assert len(autopilot.mission().items) > len(leg_mission().items)
+
+
+def test_the_report_names_what_the_firmware_keeps_differently(vehicle, tmp_path: Path, capsys) -> None:
+    url, autopilot = vehicle
+    obstacles = tmp_path / "site.yaml"
+    obstacles.write_text(OBSTACLES)
+    report = tmp_path / "r.json"
+    assert main(["rewrite", "--connect", url, "--obstacles", str(obstacles), "--report", str(report), *FAST]) == 0
+    upload = json.loads(report.read_text())["upload"]
+    assert set(upload) == {"attempts", "verified", "opaque_id", "firmware", "firmware_changes"}
+    assert upload["verified"] and upload["attempts"] == 1
+    # The vehicle's own list is in its firmware's form already, and the inserted points are written
+    # in it (``firmware.waypoint_form``): nothing is kept differently.
+    assert upload["firmware_changes"] == []
+    assert upload["firmware"] == autopilot.target.describe()  # the vehicle the client took it for
