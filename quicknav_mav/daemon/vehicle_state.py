@@ -9,7 +9,11 @@ address), so a spoofer cannot move the vehicle the re-planner plans from.
   highest horizontal speed seen over the last ``speed_window_s`` (a vehicle that slows for a
   turn speeds up again), never below ``min_speed_m_s``.
 * MISSION_CURRENT.seq: the item flown to, in wire numbering; ``target_seq`` gives it in the
-  model's (ArduPilot's seq; PX4's plus one).
+  model's (ArduPilot's seq; PX4's plus one). MISSION_ITEM_REACHED for that item makes the target
+  unknown until the next MISSION_CURRENT: the vehicle has moved on, to an item the streamed
+  MISSION_CURRENT (2 Hz, and lossy) may not say for half a second or more, and a re-plan made
+  meanwhile would take the item it already flies to for one still ahead (an ArduPlane keeps
+  flying its copy in memory straight through the new zone).
 * HEARTBEAT: the mode (``custom_mode``, named by ``firmware.modes``) and whether it is armed.
 * ``changed``: a counter that moves when the target or the mode changes, for a deferred
   re-plan to know that the moment it waited for may have come.
@@ -23,7 +27,7 @@ from dataclasses import dataclass, field
 
 from ..firmware import Vehicle
 from ..firmware.modes import is_mission_mode, mode_name
-from ..mavlink.messages import Heartbeat, Message, MissionCurrent, OtherMessage
+from ..mavlink.messages import Heartbeat, Message, MissionCurrent, MissionItemReached, OtherMessage
 
 __all__ = ["Fix", "VehicleState"]
 
@@ -79,6 +83,10 @@ class VehicleState:
             if message.seq != self.wire_seq:
                 self.changed += 1
             self.wire_seq = message.seq
+        elif isinstance(message, MissionItemReached):
+            if message.seq == self.wire_seq:
+                self.wire_seq = None  # moved on: to what, the next MISSION_CURRENT says
+                self.changed += 1
         elif isinstance(message, Heartbeat):
             if message.custom_mode != self.custom_mode:
                 self.changed += 1
