@@ -30,19 +30,44 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-
-from pyproj import CRS, Geod, Transformer
-from pyproj.exceptions import ProjError
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 from ..errors import ProjectionError
+
+if TYPE_CHECKING:
+    from pyproj import Transformer
 
 __all__ = ["MAX_RADIUS_M", "LocalFrame", "geodesic_distance_m"]
 
 MAX_RADIUS_M = 100_000.0
 """How far from the origin (metres, geodesic) a position may lie and still be projected."""
 
-_WGS84 = CRS.from_epsg(4326)
-_GEOD = Geod(ellps="WGS84")
+
+
+@lru_cache(maxsize=1)
+def _pyproj() -> ModuleType:
+    """pyproj, imported on first use: it is the largest import of the package (70-110 ms), and a
+    command that projects nothing (``--help``, ``download``) need not pay for it."""
+    import pyproj
+    import pyproj.exceptions
+
+    return pyproj
+
+
+def _proj_error() -> type[Exception]:
+    error: type[Exception] = _pyproj().exceptions.ProjError
+    return error
+
+
+@lru_cache(maxsize=1)
+def _wgs84() -> object:
+    return _pyproj().CRS.from_epsg(4326)
+
+
+@lru_cache(maxsize=1)
+def _geod() -> object:
+    return _pyproj().Geod(ellps="WGS84")
 
 
 def _check_lat_lon(lat_deg: float, lon_deg: float, what: str) -> None:
@@ -71,8 +96,8 @@ def geodesic_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_
     _check_lat_lon(lat1_deg, lon1_deg, "first position")
     _check_lat_lon(lat2_deg, lon2_deg, "second position")
     try:
-        _, _, distance = _GEOD.inv(lon1_deg, lat1_deg, lon2_deg, lat2_deg)
-    except ProjError as exc:  # pragma: no cover - Geod.inv does not fail on valid input
+        _, _, distance = _geod().inv(lon1_deg, lat1_deg, lon2_deg, lat2_deg)  # type: ignore[attr-defined]
+    except _proj_error() as exc:  # pragma: no cover - Geod.inv does not fail on valid input
         raise ProjectionError(f"cannot measure the distance: {exc}") from exc
     return float(distance)
 
@@ -82,10 +107,12 @@ def _transformers(lat_deg: float, lon_deg: float) -> tuple[Transformer, Transfor
     # Building a pair costs tens of milliseconds, and one rewrite (planning for the flown path
     # re-plans several times) builds frames on the same origin over and over. pyproj keeps a
     # Transformer's PROJ object per thread, so a shared pair is safe.
-    local = CRS.from_proj4(f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} +datum=WGS84 +units=m +no_defs")
+    pyproj = _pyproj()
+    local = pyproj.CRS.from_proj4(f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} +datum=WGS84 +units=m +no_defs")
+    wgs84 = _wgs84()
     return (
-        Transformer.from_crs(_WGS84, local, always_xy=True),
-        Transformer.from_crs(local, _WGS84, always_xy=True),
+        pyproj.Transformer.from_crs(wgs84, local, always_xy=True),
+        pyproj.Transformer.from_crs(local, wgs84, always_xy=True),
     )
 
 
@@ -114,7 +141,7 @@ class LocalFrame:
         _check_lat_lon(self.origin_lat_deg, self.origin_lon_deg, f"frame origin ({self.origin_name})")
         try:
             forward, inverse = _transformers(self.origin_lat_deg, self.origin_lon_deg)
-        except ProjError as exc:  # pragma: no cover - valid lat/lon always builds
+        except _proj_error() as exc:  # pragma: no cover - valid lat/lon always builds
             raise ProjectionError(f"cannot build a local frame at {self.origin_name}: {exc}") from exc
         # A frozen dataclass: the transformers are derived state, set once here.
         object.__setattr__(self, "_forward", forward)
@@ -129,7 +156,7 @@ class LocalFrame:
         _check_lat_lon(lat_deg, lon_deg, "position")
         try:
             x, y = self._forward.transform(lon_deg, lat_deg, errcheck=True)
-        except ProjError as exc:
+        except _proj_error() as exc:
             raise ProjectionError(f"cannot project ({lat_deg}, {lon_deg}): {exc}") from exc
         return float(x), float(y)
 
@@ -149,7 +176,7 @@ class LocalFrame:
             )
         try:
             lon, lat = self._inverse.transform(x_m, y_m, errcheck=True)
-        except ProjError as exc:  # pragma: no cover - every point inside the radius inverts
+        except _proj_error() as exc:  # pragma: no cover - every point inside the radius inverts
             raise ProjectionError(f"cannot unproject ({x_m}, {y_m}): {exc}") from exc
         return float(lat), _wrap_lon(float(lon))
 
@@ -163,7 +190,7 @@ class LocalFrame:
         lons = [lon for _, lon in positions]
         try:
             xs, ys = self._forward.transform(lons, lats, errcheck=True)
-        except ProjError as exc:
+        except _proj_error() as exc:
             raise ProjectionError(f"cannot project {len(positions)} positions: {exc}") from exc
         return [(float(x), float(y)) for x, y in zip(xs, ys, strict=True)]
 
@@ -178,7 +205,7 @@ class LocalFrame:
             lons, lats = self._inverse.transform(
                 [x for x, _ in points], [y for _, y in points], errcheck=True
             )
-        except ProjError as exc:  # pragma: no cover - every point inside the radius inverts
+        except _proj_error() as exc:  # pragma: no cover - every point inside the radius inverts
             raise ProjectionError(f"cannot unproject {len(points)} points: {exc}") from exc
         return [(float(lat), _wrap_lon(float(lon))) for lat, lon in zip(lats, lons, strict=True)]
 

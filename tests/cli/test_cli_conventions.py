@@ -219,3 +219,13 @@ def test_the_daemon_config_loads_light_and_keeps_the_flight_choices_of_the_rewri
     code = "import sys, quicknav_mav.daemon.config; print(sorted(m for m in sys.modules if m in {'pyproj', 'quicknav_mav.daemon.service', 'quicknav_mav.rewriting.engine'}))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_help_does_not_load_pyproj() -> None:
+    # pyproj is the package's largest import (70-110 ms); geo.frame loads it when a frame is made.
+    import subprocess
+    import sys
+
+    code = "import sys, quicknav_mav.cli as c; c.build_parser(); print('pyproj' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
