@@ -145,7 +145,9 @@ def test_a_daemon_process_notifies_the_socket_systemd_gives_it(tmp_path: Path, p
     mock = MockAutopilot(
         [port], RealClock(), mission=read_flight_plan(ROOT / "missions" / "example.plan").mission
     )
-    env = {**os.environ, "NOTIFY_SOCKET": path, "WATCHDOG_USEC": "2000000", "WATCHDOG_PID": ""}
+    # WatchdogSec=1: a ping is due every 0.5 s, so each once-a-second beat pings. (At 2 s the
+    # pings are due exactly one beat apart, and a beat a millisecond early waits for the next.)
+    env = {**os.environ, "NOTIFY_SOCKET": path, "WATCHDOG_USEC": "1000000", "WATCHDOG_PID": ""}
     with AutopilotThread(mock):
         proc = subprocess.Popen(
             [sys.executable, "-m", "quicknav_mav", "daemon", "--connect", f"udpout:127.0.0.1:{port.local_address[1]}",
@@ -158,7 +160,7 @@ def test_a_daemon_process_notifies_the_socket_systemd_gives_it(tmp_path: Path, p
         while time.monotonic() < deadline and not any(m.startswith("STATUS=last check") for m in got):
             time.sleep(0.2)
             got += _drain(sock)
-        time.sleep(3.0)  # the daemon just watching for 1.5 watchdog intervals: it pings every second
+        time.sleep(3.0)  # the daemon just watching for 3 s: it pings at every beat, once a second
         idle = _drain(sock)
         got += idle
         proc.send_signal(signal.SIGTERM)
