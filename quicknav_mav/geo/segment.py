@@ -29,21 +29,12 @@ BoxTuple = tuple[float, float, float, float]
 
 def hits_box(ax: float, ay: float, bx: float, by: float, box: BoxTuple, eps: float = PLAN_EPS_M) -> bool:
     """True when segment a-b meets the open box shrunk by ``eps`` metres (Liang-Barsky)."""
-    return box_interval(ax, ay, bx, by, box, eps) is not None
-
-
-def box_interval(
-    ax: float, ay: float, bx: float, by: float, box: BoxTuple, eps: float = PLAN_EPS_M
-) -> tuple[float, float] | None:
-    """The part of segment a-b (t in [0, 1]) inside the open box shrunk by ``eps`` metres, as
-    (t0, t1), or None when it stays out (Liang-Barsky). A segment of no length inside the box is
-    inside over the whole of [0, 1]."""
     xmin = box[0] + eps
     xmax = box[2] - eps
     ymin = box[1] + eps
     ymax = box[3] - eps
     if xmin >= xmax or ymin >= ymax:
-        return None
+        return False
     dx = bx - ax
     dy = by - ay
     # Each axis allows an open parameter interval (lo, hi); the segment is t in [0, 1].
@@ -51,7 +42,7 @@ def box_interval(
     hi = math.inf
     if dx == 0.0:
         if not xmin < ax < xmax:
-            return None
+            return False
     else:
         t1 = (xmin - ax) / dx
         t2 = (xmax - ax) / dx
@@ -61,7 +52,7 @@ def box_interval(
         hi = t2
     if dy == 0.0:
         if not ymin < ay < ymax:
-            return None
+            return False
     else:
         t1 = (ymin - ay) / dy
         t2 = (ymax - ay) / dy
@@ -71,9 +62,30 @@ def box_interval(
             lo = t1
         if t2 < hi:
             hi = t2
-    if lo < hi and lo < 1.0 and hi > 0.0:
-        return max(lo, 0.0), min(hi, 1.0)
-    return None
+    return lo < hi and lo < 1.0 and hi > 0.0
+
+
+def box_interval(
+    ax: float, ay: float, bx: float, by: float, box: BoxTuple, eps: float = PLAN_EPS_M
+) -> tuple[float, float] | None:
+    """The part of segment a-b (t in [0, 1]) inside the open box shrunk by ``eps`` metres, as
+    (t0, t1), or None when it stays out. A segment of no length inside the box is inside over
+    the whole of [0, 1]. ``hits_box`` is the same clip as a yes/no, kept apart because the
+    planners call it in their inner loop and it allocates nothing."""
+    lo, hi = 0.0, 1.0
+    for start, delta, low, high in (
+        (ax, bx - ax, box[0] + eps, box[2] - eps),
+        (ay, by - ay, box[1] + eps, box[3] - eps),
+    ):
+        if low >= high:
+            return None
+        if delta == 0.0:
+            if not low < start < high:
+                return None
+            continue
+        t1, t2 = sorted(((low - start) / delta, (high - start) / delta))
+        lo, hi = max(lo, t1), min(hi, t2)
+    return (lo, hi) if lo < hi else None
 
 
 def intercepted_half_diagonals(ax: float, ay: float, bx: float, by: float, box: BoxTuple) -> list[int]:
