@@ -18,6 +18,7 @@ from html import escape
 
 from . import __version__
 from .html_map import COLOURS, altitude_profile_svg, detour_views, mission_map
+from .mission.numbering import numbered_as, shown
 from .rewriting.result import LegOutcome, RewriteResult
 
 __all__ = ["HtmlEntry", "render_html_report"]
@@ -49,12 +50,14 @@ class HtmlEntry:
     result: RewriteResult
     output: str | None = None
     notes: tuple[str, ...] = ()
+    seq_offset: int = 0
+    """How the input numbers its items (``mission.numbering``)."""
 
 
 def _leg_row(leg: LegOutcome) -> str:
-    new = f"{leg.new_from_seq} -> {leg.new_to_seq}"
+    new = f"{shown(leg.new_from_seq)} -> {shown(leg.new_to_seq)}"
     if leg.inserted:
-        new += f" (inserted {leg.inserted[0].seq}-{leg.inserted[-1].seq})"
+        new += f" (inserted {shown(leg.inserted[0].seq)}-{shown(leg.inserted[-1].seq)})"
     cells = [
         escape(leg.label or f"{leg.from_seq} -> {leg.to_seq}"),
         escape(leg.kind.value),
@@ -151,9 +154,14 @@ def _section(index: int, entry: HtmlEntry) -> str:
     return "\n".join(parts)
 
 
+def _numbered_section(number: int, entry: HtmlEntry) -> str:
+    with numbered_as(entry.seq_offset):
+        return _section(number, entry)
+
+
 def render_html_report(entries: Sequence[HtmlEntry], title: str = "quicknav-mav conversion report") -> str:
     """The whole page for every converted input."""
-    sections = "\n".join(_section(i + 1, entry) for i, entry in enumerate(entries))
+    sections = "\n".join(_numbered_section(i + 1, entry) for i, entry in enumerate(entries))
     return (
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         '<meta name="viewport" content="width=device-width, initial-scale=1">'

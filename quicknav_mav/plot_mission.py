@@ -26,6 +26,7 @@ from .errors import ConfigError, ProjectionError
 from .geo.boxes import merge_rects
 from .html_map import map_points, plot_frame
 from .mission.legs import LegKind
+from .mission.numbering import shown
 from .mission.obstacles import PolygonShape
 from .plot_extras import MAX_INSETS, Label, Labels, add_map_furniture, draw_profile, inset_views
 from .rewriting.result import LegOutcome, LegStatus, RewriteResult
@@ -308,7 +309,7 @@ class _Panel:
             # Detours first: they are what the plot is about.
             self.labels.labels.insert(
                 sum(1 for label in self.labels.labels if label.style.get("fontweight") == "bold"),
-                Label(xy, str(point.seq), {"fontsize": 7.5, "fontweight": "bold", "color": "#c51b7d"}),
+                Label(xy, str(shown(point.seq)), {"fontsize": 7.5, "fontweight": "bold", "color": "#c51b7d"}),
             )
 
     def _arrow(self, kind: str, start: XY, end: XY) -> None:
@@ -348,7 +349,7 @@ class _Panel:
             self._line("item", [xy for _, xy in points], 4.5)
         self.labels.marks += [xy for _, xy in points]
         if len(points) <= _MAX_LABELS:
-            self.labels.labels += [Label(xy, str(seq), {"fontsize": 7.5}) for seq, xy in points]
+            self.labels.labels += [Label(xy, str(shown(seq)), {"fontsize": 7.5}) for seq, xy in points]
 
     def _finish(self) -> None:
         from matplotlib.lines import Line2D

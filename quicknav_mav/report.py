@@ -19,6 +19,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from .mission.numbering import offset, shown
 from .mission.obstacles import PolygonShape
 from .rewriting.flown import SEARCH_M
 from .rewriting.result import FlightSummary, LegFlight, LegOutcome, LegStatus, RewriteResult
@@ -51,6 +52,7 @@ def _leg_time_s(leg: LegOutcome, length_m: float) -> float:
 def _leg_dict(leg: LegOutcome) -> dict[str, Any]:
     return {
         "kind": leg.kind.value,
+        "label": leg.label,
         "from_seq": leg.from_seq,
         "to_seq": leg.to_seq,
         "via_seq": leg.via_seq,
@@ -206,6 +208,9 @@ def report_dict(
             for zone in result.zones
         ],
         "attributions": list(attributions),
+        # The texts (labels, messages) number items as the source does; the seq fields are the
+        # model's (home 0). -1: a .waypoints file without a home row, whose rows count from 0.
+        "text_seq_offset": offset(),
         "legs": [
             {**_leg_dict(leg), **({} if result.flight is None else {"flight": _flight_leg(flight)})}
             for leg, flight in zip(
@@ -309,19 +314,19 @@ def format_report(
             f"  flown as {summary.vehicle} ({summary.source}): {summary.violations} leg(s) closer than the "
             f"clearance; lever {summary.lever}, policy {summary.policy}"
         )
-    shown = [
+    visible = [
         leg
         for leg in result.legs
         if leg.status is not LegStatus.CLEAR or (summary is not None and not (flights[id(leg)] or _OK).ok)
     ]
-    if shown:
+    if visible:
         flown_head = f" {'flown m':>12}" if summary is not None else ""
         lines.append(
             f"  {'leg (input seqs)':<22} {'status':<10} {'obstacles':<28} {'new seqs':<13} {'before m':>9} {'after m':>9}"
             + flown_head
         )
-        for leg in shown:
-            seqs = [p.seq for p in leg.inserted]
+        for leg in visible:
+            seqs = [shown(p.seq) for p in leg.inserted]
             inserted = "-" if not seqs else (f"{seqs[0]}" if len(seqs) == 1 else f"{seqs[0]}-{seqs[-1]}")
             obstacles = ", ".join(leg.detected)
             if len(obstacles) > 28:
@@ -331,7 +336,7 @@ def format_report(
                 f"  {leg.label:<22} {leg.status.value:<10} {obstacles:<28} {inserted:<13} "
                 f"{leg.straight_length_m:>9.1f} {leg.length_m:>9.1f}" + flown
             )
-    clear = len(result.legs) - len(shown)
+    clear = len(result.legs) - len(visible)
     if clear:
         lines.append(f"  {clear} clear leg(s) not shown")
     added = totals["added_m"]
@@ -343,7 +348,7 @@ def format_report(
     )
     for gap in result.gaps:
         if not any(w.code == "leg-unchecked" and w.seq == gap.seq for w in result.warnings):
-            lines.append(f"  note: the leg into item {gap.seq} is not checked: {gap.reason}")
+            lines.append(f"  note: the leg into item {shown(gap.seq)} is not checked: {gap.reason}")
     for warning in result.warnings:
         lines.append(f"  warning [{warning.code}]: {warning.message}")
     lines.extend(_accuracy_lines(result))

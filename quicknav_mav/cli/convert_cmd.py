@@ -54,12 +54,14 @@ from ..formats import (
     read_fence,
     read_flight_plan,
 )
+from ..formats.files import WAYPOINTS_SUFFIXES
 from ..formats.obstacle_sources import ObstacleSources, sniff_file
 from ..formats.plan import dump_plan
-from ..formats.waypoints import dump_waypoints
+from ..formats.waypoints import dump_waypoints, row_offset
 from ..mission.fence import fence_zones
 from ..mission.model import FlightPlan, Mission
 from ..mission.nearby import Area
+from ..mission.numbering import numbered_as
 from ..mission.obstacles import ObstacleSet, Restriction
 from ..mission.obstacles import block_classes as parse_block_classes
 from ..rewrite import FENCE_POLICIES, FENCE_RULES, RewriteResult, rewrite_mission
@@ -329,6 +331,22 @@ def _one(
     flight: FlightOptions | None = None,
 ) -> Converted:
     plan = read_flight_plan(source, allow_unsupported=args.allow_unsupported)
+    # Texts number items as the input does: a .waypoints file without a home row by its rows.
+    seq_offset = row_offset(plan.mission) if source.suffix.lower() in WAYPOINTS_SUFFIXES else 0
+    with numbered_as(seq_offset):
+        converted = _rewritten(args, source, output, plan, shared, fence, flight)
+    return replace(converted, seq_offset=seq_offset)
+
+
+def _rewritten(
+    args: argparse.Namespace,
+    source: Path,
+    output: Path | None,
+    plan: FlightPlan,
+    shared: Obstacles,
+    fence: Mission | None,
+    flight: FlightOptions | None,
+) -> Converted:
     checked = fence if fence is not None else plan.fence
     own: ObstacleSet | None = None
     if args.obstacles_from_fence and checked.items:

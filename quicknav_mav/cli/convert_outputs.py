@@ -32,6 +32,7 @@ from ..formats.geojson import (
 from ..formats.obstacle_sources import SourceSummary
 from ..html_report import HtmlEntry, render_html_report
 from ..mission.model import FlightPlan
+from ..mission.numbering import numbered_as
 from ..mission.obstacles import ObstacleSet
 from ..plot import require_matplotlib
 from ..plot_mission import PLOT_FORMATS, render_mission_plot
@@ -54,6 +55,9 @@ class Converted:
     text: str | None
     losses: tuple[str, ...]
     sources: tuple[SourceSummary, ...] = ()
+    seq_offset: int = 0
+    """How the input numbers its items in every text: ``mission.numbering`` (-1: a
+    ``.waypoints`` file without a home row, whose rows count from 0)."""
 
 
 def _extras(args: argparse.Namespace) -> list[Named | None]:
@@ -205,18 +209,16 @@ def render_extras(args: argparse.Namespace, done: list[Converted]) -> list[tuple
     """The report, GeoJSON, HTML and plot files asked for, rendered."""
     extra: list[tuple[Path, bytes]] = []
     if args.report is not None:
-        reports = [
-            {
-                **report_dict(
+        reports = []
+        for d in done:
+            with numbered_as(d.seq_offset):
+                entry = report_dict(
                     d.result,
                     source=str(d.source),
                     output=str(d.output) if d.output else None,
                     attributions=d.obstacles.attributions,
-                ),
-                "obstacle_sources": [s.as_dict() for s in d.sources],
-            }
-            for d in done
-        ]
+                )
+            reports.append({**entry, "obstacle_sources": [s.as_dict() for s in d.sources]})
         extra.append((Path(args.report), dump_report_json(reports).encode()))
     if args.geojson is not None:
         extra.append((Path(args.geojson), render_geojson(done).encode()))
@@ -229,13 +231,18 @@ def render_extras(args: argparse.Namespace, done: list[Converted]) -> list[tuple
                 notes=tuple(f"{d.output} does not keep {loss}" for loss in d.losses)
                 + tuple(note for note in (numbering_note(d),) if note)
                 + tuple(f"obstacles: {s.line()}" for s in d.sources),
+                seq_offset=d.seq_offset,
             )
             for d in done
         ]
         extra.append((Path(args.html), render_html_report(entries).encode("utf-8")))
     if args.plot is not None:
         fmt = PLOT_FORMATS[Path(args.plot).suffix.lower()]
-        extra.append((Path(args.plot), render_mission_plot([(d.source.name, d.result) for d in done], fmt)))
+        # One figure for every input: its labels follow the inputs' numbering when they agree.
+        offsets = {d.seq_offset for d in done}
+        with numbered_as(offsets.pop() if len(offsets) == 1 else 0):
+            plot = render_mission_plot([(d.source.name, d.result) for d in done], fmt)
+        extra.append((Path(args.plot), plot))
     return extra
 
 
@@ -299,14 +306,13 @@ def _summary(done: list[Converted]) -> str:
 
 
 def numbering_note(item: Converted) -> str | None:
-    """For a .waypoints input without a home row (a PX4-style file), how the report's seqs map
-    to its rows: the model counts items from 1 after home, so item N is the file's row N - 1."""
-    mission = item.plan.mission
-    if item.source.suffix.lower() not in WAYPOINTS_SUFFIXES or mission.home is not None or not mission.items:
+    """For a .waypoints input without a home row (a PX4-style file), what the numbers mean: the
+    report numbers items by the file's rows, while the JSON's seq fields count from 1 after home."""
+    if item.seq_offset == 0:
         return None
     return (
-        f"{item.source} has no home row: the seqs in this report count its items from 1, as "
-        "QGroundControl and ArduPilot number them after home, so item N is the file's row N - 1"
+        f"{item.source} has no home row: this report numbers items by its rows (the first is row 0); "
+        "the seq fields of --report JSON count them from 1 after home, as QGroundControl and ArduPilot do"
     )
 
 
@@ -314,11 +320,11 @@ def print_results(done: list[Converted]) -> None:
     """The report of every input on stdout, then (several inputs) the summary table."""
     for item in done:
         output = str(item.output) if item.output else None
-        sys.stdout.write(
-            format_report(
+        with numbered_as(item.seq_offset):
+            text = format_report(
                 item.result, source=str(item.source), output=output, attributions=item.obstacles.attributions
             )
-        )
+        sys.stdout.write(text)
         for loss in item.losses:
             sys.stdout.write(f"  warning [conversion]: {item.output} does not keep {loss}\n")
         note = numbering_note(item)

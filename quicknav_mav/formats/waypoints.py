@@ -50,7 +50,7 @@ from ..mission.model import Command, Frame, Mission, MissionItem, MissionType
 from ..mission.validate import is_opaque_placeholder, shift_seq_references
 from .numbers import format_number, parse_float, parse_int
 
-__all__ = ["HEADER", "NO_HOME_MARKER", "dump_waypoints", "parse_waypoints", "placeholder_home"]
+__all__ = ["HEADER", "NO_HOME_MARKER", "dump_waypoints", "parse_waypoints", "placeholder_home", "row_offset"]
 
 HEADER = "QGC WPL 110"
 NO_HOME_MARKER = "# quicknav-mav: no home position; row 0 is a placeholder"
@@ -255,6 +255,16 @@ def parse_waypoints(
         return Mission(items=tuple(row.item for row in rows[1:]), home=home, mission_type=mission_type)
     # No home row: row INDEX is seq INDEX + 1, and seq references move with it.
     return Mission(items=tuple(shift_seq_references(row.item, +1) for row in rows), mission_type=mission_type)
+
+
+def row_offset(mission: Mission) -> int:
+    """A WPL file's row INDEX minus the model seq of the item on that row, for ``mission`` as
+    ``parse_waypoints`` read it (or ``dump_waypoints`` writes it): 0 with a home row or the
+    placeholder row, -1 for a file without one (row 0 holds the item at seq 1). The reports of
+    such a file number its items by its rows (``mission.numbering``)."""
+    if mission.home is None and mission.items and mission.items[0].command not in _HOME_COMMANDS:
+        return -1
+    return 0
 
 
 def _row_text(index: int, item: MissionItem) -> str:

@@ -66,6 +66,7 @@ from .jumps import (
     scan_kind,
 )
 from .model import HOME_SEQ, Command, Mission, Position, is_destination
+from .numbering import shown
 from .validate import is_opaque_placeholder
 
 __all__ = [
@@ -310,7 +311,7 @@ class _Explorer:
                     (
                         ("at", seq),
                         None,
-                        f"a landing sequence (DO_LAND_START at seq {seq}) starts from wherever the vehicle is when it "
+                        f"a landing sequence (DO_LAND_START at seq {shown(seq)}) starts from wherever the vehicle is when it "
                         "begins to land (ArduPilot AP_Mission::jump_to_landing_sequence on RTL or a failsafe, PX4's "
                         "land start)",
                     )
@@ -335,7 +336,7 @@ class _Explorer:
                 break
             seq, position = unreached
             reason = (
-                f"item {seq} is never reached in sequence (it follows a jump that always jumps, or the end of "
+                f"item {shown(seq)} is never reached in sequence (it follows a jump that always jumps, or the end of "
                 "the reachable mission): it flies only when the mission is set there (MISSION_SET_CURRENT), "
                 "from wherever the vehicle is then"
             )
@@ -399,23 +400,27 @@ class _Explorer:
         if item.command == Command.NAV_RETURN_TO_LAUNCH:
             home = self.home
             if home is None:
-                leg(None, f"{HOME_UNKNOWN_RTL} (RTL at seq {seq})", None, rtl=True)
-                return [(after, None, f"RTL at seq {seq} returns to a home this mission does not know")]
+                leg(None, f"{HOME_UNKNOWN_RTL} (RTL at seq {shown(seq)})", None, rtl=True)
+                return [
+                    (after, None, f"RTL at seq {shown(seq)} returns to a home this mission does not know")
+                ]
             leg(here, reason, home, rtl=True)
             return [(after, Here(HOME_SEQ, home), "")]
         if is_opaque_placeholder(item):
             kind = self.mission.blocks[item.block].kind if item.block is not None else "complex"
-            leg(None, f"item {seq} is a {kind} complex item whose flight path is not in the file", None)
+            leg(
+                None, f"item {shown(seq)} is a {kind} complex item whose flight path is not in the file", None
+            )
             return [
                 (
                     after,
                     None,
-                    f"it follows a {kind} complex item (seq {seq}) whose flight path is not in the file",
+                    f"it follows a {kind} complex item (seq {shown(seq)}) whose flight path is not in the file",
                 )
             ]
         position = self.positions[seq - 1]
         if position is None:
-            why = f"item {seq} ({item.name}) has no global position (frame {item.frame})"
+            why = f"item {shown(seq)} ({item.name}) has no global position (frame {item.frame})"
             leg(None, why, None)
             return [(after, None, why)]
         if is_zero_zero(position):
@@ -466,7 +471,7 @@ def explore(
     """
     if start is not None and start.seq > len(mission.items):
         raise InvalidMissionError(
-            f"the vehicle flies to item {start.seq}, but the mission has {len(mission.items)} items",
+            f"the vehicle flies to item {shown(start.seq)}, but the mission has {len(mission.items)} items",
             item=start.seq,
         )
     return _Explorer(mission, mission.home_position or home, autopilot, start).run()

@@ -46,6 +46,7 @@ from .flow import (
     resolve_jump,
 )
 from .model import HOME_SEQ, Mission, MissionItem, Position
+from .numbering import offset, shown
 
 __all__ = [
     "ARDUPILOT",
@@ -105,12 +106,15 @@ class Leg:
     @property
     def label(self) -> str:
         """``"2 -> 3"``, ``"5 -> 2 (jump 6)"``, ``"4 -> 2 (jump 5 -> 7)"``, ``"8 -> home (RTL 9)"``."""
-        to = "home" if self.to_seq == HOME_SEQ and self.kind is LegKind.RETURN else str(self.to_seq)
-        base = f"{self.from_seq} -> {to}"
+        # Numbers as the mission's source gives them (``mission.numbering``), home by name.
+        to = "home" if self.to_seq == HOME_SEQ and self.kind is LegKind.RETURN else str(shown(self.to_seq))
+        start = "home" if self.from_seq == HOME_SEQ and offset() else str(shown(self.from_seq))
+        base = f"{start} -> {to}"
         if self.kind is LegKind.JUMP:
-            return f"{base} (jump {' -> '.join(map(str, self.jumps or (self.via_seq,)))})"
-        if self.kind is LegKind.RETURN:
-            return f"{base} (RTL {self.via_seq})"
+            jumps = self.jumps or ((self.via_seq,) if self.via_seq is not None else ())
+            return f"{base} (jump {' -> '.join(str(shown(seq)) for seq in jumps)})"
+        if self.kind is LegKind.RETURN and self.via_seq is not None:
+            return f"{base} (RTL {shown(self.via_seq)})"
         return base
 
     @property

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from ..errors import AltitudeChoiceError
 from ..mission.model import HOME_SEQ, Frame
+from ..mission.numbering import shown
 from .result import LegOutcome, RewriteResult
 
 __all__ = ["DEFAULT_MAX_DESCENT_M", "check_altitude_choice"]
@@ -54,7 +55,7 @@ def check_altitude_choice(result: RewriteResult, max_descent_m: float) -> None:
     for leg in result.legs:
         if not leg.inserted:
             continue
-        label = f"leg {leg.from_seq} -> {leg.to_seq}"
+        label = f"leg {shown(leg.from_seq)} -> {shown(leg.to_seq)}"
         if _follows_terrain(result, leg) and any(p.frame not in _TERRAIN for p in leg.inserted):
             lowest = min(p.alt_m for p in leg.inserted)
             raise AltitudeChoiceError(

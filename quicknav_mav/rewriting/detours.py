@@ -20,6 +20,7 @@ from ..errors import QuicknavError
 from ..mission.edit import SeqMap
 from ..mission.legs import Leg, Legs, find_legs
 from ..mission.model import HOME_SEQ, Mission, MissionItem, Position
+from ..mission.numbering import shown
 from .planning import LegPlanning
 from .result import RewriteWarning
 from .semantics import (
@@ -180,7 +181,7 @@ def violations(
         for slot in culprits:
             found.setdefault(
                 slot,
-                f"avoidance points before item {slot} would also be flown on another path, leg {leg.label} of the "
+                f"avoidance points before item {shown(slot)} would also be flown on another path, leg {leg.label} of the "
                 f"rewritten mission, which would then cross obstacle(s) {', '.join(ids)}",
             )
     return found

@@ -26,6 +26,7 @@ from ..geo.frame import LocalFrame
 from ..mission.fence import FenceZone, fence_zones
 from ..mission.legs import Leg
 from ..mission.model import Mission, Position
+from ..mission.numbering import shown
 from .fence_check import FenceExit, FenceGeometry, FencePolicy, FenceRule
 from .result import LegOutcome, LegStatus, RewriteSettings, RewriteWarning
 
@@ -97,10 +98,10 @@ class FenceGuard:
         where = f"({lat:.7f}, {lon:.7f})"
         inserted = outcome.inserted
         if found.at_vertex and 0 < found.index <= len(inserted):
-            where = f"avoidance point seq {inserted[found.index - 1].seq} {where}"
+            where = f"avoidance point seq {shown(inserted[found.index - 1].seq)} {where}"
         elif found.at_vertex:
             seq = outcome.from_seq if found.index == 0 else outcome.to_seq
-            where = f"{'home' if seq == 0 else f'item {seq}'} {where}"
+            where = f"{'home' if seq == 0 else f'item {shown(seq)}'} {where}"
         if ours:
             return RewriteWarning(
                 code="detour-leaves-fence",

@@ -49,6 +49,7 @@ from ..mission.edit import remove_items
 from ..mission.flow import resolve_jump
 from ..mission.legs import ARDUPILOT, FlightStart
 from ..mission.model import AltFrame, Command, Mission, MissionItem, Position
+from ..mission.numbering import shown
 from ..mission.obstacles import ObstacleSet
 from ..mission.validate import seq_references
 from .altitude import blocks, home_altitude
@@ -366,7 +367,7 @@ def _check_flown_part(before: Mission, after: Mission, target: int) -> None:
         refs = seq_references(old)
         if not refs or old.with_changes(**{name: getattr(new, name) for name in refs}) != new:
             raise QuicknavError(
-                f"internal check failed: the in-flight re-plan changed item {seq}, which the vehicle has flown; "
+                f"internal check failed: the in-flight re-plan changed item {shown(seq)}, which the vehicle has flown; "
                 "please report this mission"
             )
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 from ..geo.frame import LocalFrame
 from ..mission.legs import HOME_UNKNOWN_RTL, HOME_UNKNOWN_START, LegGap, LegKind, Legs
 from ..mission.model import Mission
+from ..mission.numbering import shown
 from .altitude import HomeAltitude, relative_alt_m
 from .result import LegOutcome, RewriteWarning, SafeZone
 from .semantics import loiter_radius_m, loiter_warning
@@ -48,7 +49,7 @@ def home_warnings(gaps: tuple[LegGap, ...]) -> list[RewriteWarning]:
     seqs = [gap.seq for gap in gaps if gap.reason.startswith((HOME_UNKNOWN_START, HOME_UNKNOWN_RTL))]
     if not seqs:
         return []
-    named = ", ".join(f"item {seq}" for seq in seqs)
+    named = ", ".join(f"item {shown(seq)}" for seq in seqs)
     return [
         RewriteWarning(
             code="home-unknown",
@@ -76,7 +77,7 @@ def mission_warnings(
         warnings.append(
             RewriteWarning(
                 code="leg-unchecked",
-                message=f"the leg into item {gap.seq} is not checked: {gap.reason}",
+                message=f"the leg into item {shown(gap.seq)} is not checked: {gap.reason}",
                 seq=gap.seq,
             )
         )
@@ -105,7 +106,7 @@ def mission_warnings(
                 RewriteWarning(
                     code="fallback",
                     message=(
-                        f"leg {outcome.from_seq} -> {outcome.to_seq}: QuickNav's corner rule could not clear it; "
+                        f"leg {shown(outcome.from_seq)} -> {shown(outcome.to_seq)}: QuickNav's corner rule could not clear it; "
                         "the exact shortest path was used instead"
                     ),
                     seq=outcome.to_seq,
@@ -135,8 +136,8 @@ def mission_warnings(
 
 
 def _seqs(found: list[tuple[int, float]]) -> str:
-    shown = ", ".join(f"item {seq} ({alt:+g} m)" for seq, alt in found[:5])
-    return shown + (f" and {len(found) - 5} more" if len(found) > 5 else "")
+    listed = ", ".join(f"item {shown(seq)} ({alt:+g} m)" for seq, alt in found[:5])
+    return listed + (f" and {len(found) - 5} more" if len(found) > 5 else "")
 
 
 def altitude_warnings(mission: Mission, home_alt: HomeAltitude) -> list[RewriteWarning]:

@@ -25,6 +25,7 @@ from ..geo.segment import box_interval
 from ..geo.shapes import PLAN_EPS_M
 from ..mission.legs import Leg
 from ..mission.model import HOME_SEQ, Mission
+from ..mission.numbering import shown
 from .altitude import blocks, relative_alt_m
 from .result import RewriteWarning, SafeZone
 
@@ -40,8 +41,8 @@ def item_label(mission: Mission, seq: int) -> str:
         return "home"
     item = mission.item_at(seq)
     if item.x == 0.0 and item.y == 0.0 and item.has_location:
-        return f"item {seq} ({item.name} at 0, 0, i.e. where the vehicle is)"
-    return f"item {seq} ({item.name})"
+        return f"item {shown(seq)} ({item.name} at 0, 0, i.e. where the vehicle is)"
+    return f"item {shown(seq)} ({item.name})"
 
 
 class PlannerPool:
@@ -233,7 +234,8 @@ def plan_leg(
         else tuple(
             pool.zones[i].id
             for i in sorted(excluded)
-            if blocks(pool.zones[i].height_m, altitude) and pool.dips_into(i, start, goal, alt_start, alt_goal)
+            if blocks(pool.zones[i].height_m, altitude)
+            and pool.dips_into(i, start, goal, alt_start, alt_goal)
         )
     )
     detector = pool.get(pool.rank(altitude), skip, detour=False)
@@ -246,7 +248,9 @@ def plan_leg(
             "them or move the item out of their zone"
         )
         # The leg is named as crossing them: no "not checked" note besides.
-        kept = tuple(w for w in warnings if not (w.code == "climbs-over" and set(w.obstacle_ids) <= set(through)))
+        kept = tuple(
+            w for w in warnings if not (w.code == "climbs-over" and set(w.obstacle_ids) <= set(through))
+        )
         return LegPlanning(detection, None, altitude, kept, through_end_zone=reason)
     if detector is None:  # nothing tall enough here: no planner needed
         return LegPlanning(_straight(start, goal), None, altitude, tuple(warnings))

@@ -35,6 +35,7 @@ from ..geo.shapes import Box
 from ..mission.flow import deterministic_end, resolve_jump
 from ..mission.legs import Leg, LegKind, Legs
 from ..mission.model import Command, Mission
+from ..mission.numbering import shown
 from .result import RewriteWarning, SafeZone
 
 __all__ = [
@@ -103,7 +104,7 @@ def insertion_slot(mission: Mission, leg: Leg, legs: Legs, *, explain: bool = Tr
     if mission.item_at(leg.to_seq).command in _TAKEOFFS:
         return Refusal(
             "takeoff-crosses",
-            f"item {leg.to_seq} is a takeoff: avoidance waypoints before it would be flown before the vehicle "
+            f"item {shown(leg.to_seq)} is a takeoff: avoidance waypoints before it would be flown before the vehicle "
             "takes off (and ArduPilot takes off where it stands, ignoring the takeoff's position)",
         )
     refusals: list[Refusal] = []
@@ -112,8 +113,8 @@ def insertion_slot(mission: Mission, leg: Leg, legs: Legs, *, explain: bool = Tr
             refusals.append(
                 Refusal(
                     "flown-part",
-                    f"avoidance points before item {slot} would go into the part of the mission already flown, in "
-                    f"front of the item the vehicle flies to ({legs.first_slot}), and move it",
+                    f"avoidance points before item {shown(slot)} would go into the part of the mission already flown, in "
+                    f"front of the item the vehicle flies to ({shown(legs.first_slot)}), and move it",
                 )
             )
             continue
@@ -133,7 +134,7 @@ def insertion_slot(mission: Mission, leg: Leg, legs: Legs, *, explain: bool = Tr
             refusals.append(
                 Refusal(
                     "jump-not-rewritten" if leg.kind is LegKind.JUMP else "shared-destination",
-                    f"item {leg.to_seq} is also reached this way on "
+                    f"item {shown(leg.to_seq)} is also reached this way on "
                     f"{_others(legs, leg, slot) if explain else 'another leg'}, which a detour "
                     "planned for this leg would change",
                 )
@@ -142,7 +143,7 @@ def insertion_slot(mission: Mission, leg: Leg, legs: Legs, *, explain: bool = Tr
         return slot
     if refusals:
         return refusals[0]
-    return Refusal("shared-destination", f"no item before {leg.to_seq} is passed only on this leg")
+    return Refusal("shared-destination", f"no item before {shown(leg.to_seq)} is passed only on this leg")
 
 
 def _others(legs: Legs, leg: Leg, slot: int) -> str:
@@ -150,8 +151,8 @@ def _others(legs: Legs, leg: Leg, slot: int) -> str:
     names = [f"leg {other.label}" for other in legs.legs if slot in other.passes and other.start != leg.start]
     if legs.slots.unknown(slot):
         names.append("a leg from an unknown position (a landing sequence, an unknown start)")
-    shown = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
-    return shown or "another leg"
+    listed = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+    return listed or "another leg"
 
 
 def _undecided(mission: Mission, slot: int, leg: Leg, autopilot: int | None) -> str:
@@ -162,16 +163,16 @@ def _undecided(mission: Mission, slot: int, leg: Leg, autopilot: int | None) -> 
         repeat = mission.item_at(seq).param2
         if repeat == -1:
             return (
-                f"its jump (seq {seq}) repeats forever only on ArduPilot (PX4 keeps the count in 16 bits, so -1 may "
+                f"its jump (seq {shown(seq)}) repeats forever only on ArduPilot (PX4 keeps the count in 16 bits, so -1 may "
                 "fall through): a detour before it could be flown on the way to another item; rewriting it needs "
                 "the mission to be known as ArduPilot's (a .plan's firmwareType, or the vehicle)"
             )
         return (
-            f"its jump (seq {seq}) repeats {repeat:g} time(s): a detour before the jump would also be flown on the "
+            f"its jump (seq {shown(seq)}) repeats {repeat:g} time(s): a detour before the jump would also be flown on the "
             "last pass, and one before the target would change the jump's target, so the jump keeps its "
             "meaning only if you move the waypoints"
         )
-    return f"the program does not always go from seq {slot} to item {leg.to_seq}"
+    return f"the program does not always go from seq {shown(slot)} to item {shown(leg.to_seq)}"
 
 
 def camera_distances_by_seq(mission: Mission) -> list[float]:
@@ -197,8 +198,8 @@ def meaning_warnings(mission: Mission, leg: Leg, camera_m: float) -> list[Rewrit
                 RewriteWarning(
                     code="condition-distance",
                     message=(
-                        f"CONDITION_DISTANCE (seq {seq}) waits for {item.param1:g} m before the next NAV item, "
-                        f"which is now the first avoidance point of leg {leg.label}, not seq {leg.to_seq}"
+                        f"CONDITION_DISTANCE (seq {shown(seq)}) waits for {item.param1:g} m before the next NAV item, "
+                        f"which is now the first avoidance point of leg {leg.label}, not seq {shown(leg.to_seq)}"
                     ),
                     seq=seq,
                 )
@@ -208,7 +209,7 @@ def meaning_warnings(mission: Mission, leg: Leg, camera_m: float) -> list[Rewrit
                 RewriteWarning(
                     code="roi-next",
                     message=(
-                        f"DO_SET_ROI (seq {seq}) points the camera at the next waypoint, which is now an "
+                        f"DO_SET_ROI (seq {shown(seq)}) points the camera at the next waypoint, which is now an "
                         f"avoidance point of leg {leg.label}"
                     ),
                     seq=seq,
@@ -255,7 +256,7 @@ def acceptance_warnings(mission: Mission, leg: Leg, clearance_m: float) -> list[
                 RewriteWarning(
                     code="acceptance-radius",
                     message=(
-                        f"item {seq} (NAV_WAYPOINT) has an acceptance radius of {radius:g} m, more than the "
+                        f"item {shown(seq)} (NAV_WAYPOINT) has an acceptance radius of {radius:g} m, more than the "
                         f"clearance of {clearance_m:g} m: PX4 and ArduPlane count it reached that early and may "
                         f"cut the corner next to leg {leg.label}; use --clearance {radius:g}"
                     ),
@@ -290,7 +291,7 @@ def loiter_warning(
     return RewriteWarning(
         code="loiter-radius",
         message=(
-            f"item {seq} loiters on a {radius_m:g} m circle that reaches into obstacle(s) {', '.join(ids)}; "
+            f"item {shown(seq)} loiters on a {radius_m:g} m circle that reaches into obstacle(s) {', '.join(ids)}; "
             "loiter circles are not rewritten: move the loiter or shrink its radius"
         ),
         seq=seq,
@@ -311,7 +312,7 @@ def placement_warnings(
             RewriteWarning(
                 code="jump-detour",
                 message=(
-                    f"leg {leg.label}: the avoidance points go just before the DO_JUMP (seq {slot}), which repeats "
+                    f"leg {leg.label}: the avoidance points go just before the DO_JUMP (seq {shown(slot)}), which repeats "
                     "forever, so they are flown on every pass and its target is unchanged"
                 ),
                 seq=slot,
@@ -322,9 +323,9 @@ def placement_warnings(
             RewriteWarning(
                 code="jump-lands-in-leg",
                 message=(
-                    f"leg {leg.label}: a jump (seq {', '.join(map(str, targets[slot]))}) lands on seq {slot}, between "
-                    f"the leg's start and its destination, so the avoidance points go before seq {slot} and the "
-                    f"jump still flies straight to seq {leg.to_seq}; items {slot}..{leg.to_seq - 1} now run after the detour"
+                    f"leg {leg.label}: a jump (seq {', '.join(str(shown(t)) for t in targets[slot])}) lands on seq {shown(slot)}, between "
+                    f"the leg's start and its destination, so the avoidance points go before seq {shown(slot)} and the "
+                    f"jump still flies straight to seq {shown(leg.to_seq)}; items {shown(slot)}..{shown(leg.to_seq - 1)} now run after the detour"
                 ),
                 seq=slot,
             )
@@ -336,7 +337,7 @@ def placement_warnings(
                 code="block-entry-moved",
                 message=(
                     f"leg {leg.label} enters a complex item: its avoidance points go before the complex "
-                    f"item's first item (seq {slot}), so that item's leading commands now run after the detour"
+                    f"item's first item (seq {shown(slot)}), so that item's leading commands now run after the detour"
                 ),
                 seq=leg.to_seq,
             )
@@ -345,9 +346,9 @@ def placement_warnings(
         RewriteWarning(
             code="detour-moved",
             message=(
-                f"leg {leg.label}: item {leg.to_seq} is also entered from elsewhere (a landing sequence, a jump), so "
-                f"the avoidance points go before seq {slot}, which only this leg passes; items "
-                f"{slot}..{leg.to_seq - 1} now run after the detour"
+                f"leg {leg.label}: item {shown(leg.to_seq)} is also entered from elsewhere (a landing sequence, a jump), so "
+                f"the avoidance points go before seq {shown(slot)}, which only this leg passes; items "
+                f"{shown(slot)}..{shown(leg.to_seq - 1)} now run after the detour"
             ),
             seq=slot,
         )

@@ -197,7 +197,7 @@ def test_html_flag_is_documented(flag: str, capsys: pytest.CaptureFixture[str]) 
     assert flag in (ROOT / "docs" / "usage.md").read_text()
 
 
-def test_a_waypoints_file_without_a_home_row_says_how_seqs_map_to_its_rows(
+def test_a_waypoints_file_without_a_home_row_says_it_is_numbered_by_its_rows(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     frame = LocalFrame(*HOME)
@@ -209,7 +209,7 @@ def test_a_waypoints_file_without_a_home_row_says_how_seqs_map_to_its_rows(
     mission.write_text("\n".join(rows) + "\n")
     html = tmp_path / "r.html"
     assert main(["convert", str(mission), "--html", str(html)]) == 0
-    note = "has no home row: the seqs in this report count its items from 1"
+    note = "has no home row: this report numbers items by its rows (the first is row 0)"
     assert note in capsys.readouterr().out
     assert any(note in item for item in Page(html.read_text()).items)
     # A file with a home row is numbered as its rows are: no note.

@@ -16,13 +16,13 @@ from tests.rewrite.checks import check_rewrite
 from tests.rewrite.test_rewrite import TAKEOFF, at, do, mast, mission, obstacles
 
 LEG_FIELDS = {
-    "kind", "from_seq", "to_seq", "via_seq", "new_from_seq", "new_to_seq", "new_via_seq", "status",
+    "kind", "label", "from_seq", "to_seq", "via_seq", "new_from_seq", "new_to_seq", "new_via_seq", "status",
     "detected", "inserted", "straight_length_m", "length_m", "added_m", "speed_m_s",
     "straight_time_s", "time_s", "altitude_m", "fallback",
 }  # fmt: skip
 MISSION_FIELDS = {
     "input", "output", "planner", "altitude", "clearance_m", "autopilot", "rounding_margin_m", "speed", "frame",
-    "obstacles", "attributions", "legs", "unchecked", "totals", "fence", "warnings", "assumptions",
+    "obstacles", "attributions", "text_seq_offset", "legs", "unchecked", "totals", "fence", "warnings", "assumptions",
 }  # fmt: skip
 WARNING_FIELDS = {"code", "message", "seq", "obstacle_ids", "fence_zone_ids", "point"}
 
