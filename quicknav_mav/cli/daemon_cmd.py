@@ -57,7 +57,7 @@ log = logging.getLogger(__name__)
 # argparse dest -> settings key, for the flags that may also come from the config file.
 _FLAG_KEYS = (
     "connect", "obstacles", "obstacles_from_fence", "planner", "altitude", "max_descent", "clearance", "fence_policy",
-    "fence_rule", "poll_interval", "flight_model", "params", "flight_lever", "flight_policy",
+    "fence_rule", "poll_interval", "full_poll_interval", "flight_model", "params", "flight_lever", "flight_policy",
     "allow_armed", "once", "dry_run", "sysid", "compid", "target_system", "flavour", "signing_key",
     "signing_passphrase_file", "require_signing", "signing_state", "link_id", "once_timeout", "state_dir",
     "tlog", "block_class",
@@ -113,7 +113,16 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "--flight-policy", choices=FLIGHT_POLICIES, default=None, help="warn (default) or error"
     )
     p.add_argument(
-        "--poll-interval", type=float, metavar="S", help="fallback download period, seconds (default 5)"
+        "--poll-interval",
+        type=float,
+        metavar="S",
+        help="fallback check period, seconds (default 5): MISSION_COUNT, the list when it changed",
+    )
+    p.add_argument(
+        "--full-poll-interval",
+        type=float,
+        metavar="S",
+        help="full download-and-compare period where the vehicle gives no plan id (ArduPilot), seconds (default 15)",
     )
     p.add_argument("--config", metavar="FILE", help="YAML config file (see deploy/daemon.yaml)")
     p.add_argument(

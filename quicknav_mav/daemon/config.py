@@ -24,7 +24,8 @@ flight_model            vehicle     ``vehicle``: plan for the path the vehicle f
 params                  (none)      a parameter file (.param, .params) to use instead of the vehicle's own
 flight_lever            auto        ``auto``, ``grow``, ``fields`` or ``none`` (docs/flight.md)
 flight_policy           warn        ``warn`` or ``error``: a leg whose flown path stays closer than the clearance
-poll_interval           5           period of the fallback download-and-compare, s
+poll_interval           5           period of the fallback check, s (MISSION_COUNT; the list itself when it changed)
+full_poll_interval      15          period of the full fallback download-and-compare, s (vehicles without plan ids)
 mission_current_rate    2           MISSION_CURRENT rate asked of the autopilot on our port, Hz (0: ask nothing)
 idle                    0.5         quiet time on the mission protocol before reading, s
 allow_armed             false       an older name of in_flight (kept; it no longer rewrites a flying vehicle's whole mission)
@@ -131,6 +132,9 @@ class DaemonSettings:
     flight_lever: str = "auto"
     flight_policy: str = "warn"
     poll_interval: float = 5.0
+    full_poll_interval: float = 15.0
+    """Every this often the poll downloads the list whatever its MISSION_COUNT said, unless the
+    autopilot gives a plan id (PX4): ArduPilot's count alone misses an upload of the same length."""
     mission_current_rate: float = 2.0
     """Hz asked with MAV_CMD_SET_MESSAGE_INTERVAL (or REQUEST_DATA_STREAM); 0 asks nothing."""
     idle: float = 0.5
@@ -172,7 +176,15 @@ class DaemonSettings:
 IN_FLIGHT_ACTIONS = ("warn", "loiter", "rtl")
 
 _KEYS = tuple(f.name for f in fields(DaemonSettings))
-_PATH_KEYS = {"signing_key", "signing_passphrase_file", "signing_state", "state_dir", "tlog", "params", "flight_record"}
+_PATH_KEYS = {
+    "signing_key",
+    "signing_passphrase_file",
+    "signing_state",
+    "state_dir",
+    "tlog",
+    "params",
+    "flight_record",
+}
 _BOOL_KEYS = {"obstacles_from_fence", "allow_armed", "in_flight", "once", "dry_run", "require_signing"}
 _INT_RANGES = {
     "sysid": (1, 255),
@@ -183,6 +195,7 @@ _INT_RANGES = {
 }
 RANGES = {
     "poll_interval": (0.1, 3600.0),
+    "full_poll_interval": (0.1, 3600.0),
     "timeout": (0.05, 60.0),
     "item_timeout": (0.01, 60.0),
     "reconnect_after": (0.5, 3600.0),

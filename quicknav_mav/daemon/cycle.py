@@ -24,7 +24,8 @@ and (with ``--once``) the exit status. The safety rules live here:
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from datetime import UTC, datetime
 from functools import partial
@@ -45,6 +46,7 @@ from ..formats.obstacle_sources import ObstacleSources
 from ..mavlink.client import MissionClient, UploadReport
 from ..mavlink.home import request_home
 from ..mavlink.messages import MissionResult, StatusText
+from ..mavlink.probe import ListMark
 from ..mavlink.wire_items import Flavour
 from ..mission.legs import ARDUPILOT
 from ..mission.model import Mission, MissionType, Position
@@ -145,6 +147,11 @@ class CheckRunner:
         )
         """The flight model's parameters, read from the vehicle once on this connection."""
         self._began = (0.0, dict(client.phase_s))  # a check's start, and the transfer time so far
+        self._mission_mark: ListMark | None = None
+        """The last MISSION download's count and plan id (a light poll compares them)."""
+        self._items_read = 0
+        self._content: str | None = None
+        """The plan hash of the lists last read."""
         self._plan_s = 0.0
 
     def run(self, check: Check) -> CheckReport:
@@ -155,7 +162,15 @@ class CheckRunner:
         """
         self._began = (self.client.clock.monotonic(), dict(self.client.phase_s))
         try:
-            mission, fence = self._download_for(check)
+            with self._timed_poll(check):
+                changed = self._counts_changed(check)
+                if changed is not None and not changed:
+                    log.debug(
+                        "mission unchanged (MISSION_COUNT as last read)",
+                        extra={"event": "unchanged", "reasons": _reasons(check), "light": True},
+                    )
+                    return CheckReport(Outcome.UNCHANGED, items_before=self._items_read)
+                mission, fence = self._download(check, fence_changed=bool(changed))
         except (MissionResultError, RemoteProtocolError) as exc:
             self.watcher.retry()
             # DENIED to a read is the autopilot busy with someone else's transfer (a ground
@@ -178,7 +193,7 @@ class CheckRunner:
             recovered = recover_unfinished(self, pending, mission, fence)
             if recovered is not None:
                 return recovered
-        content = plan_hash(mission, fence)
+        content = self._content = plan_hash(mission, fence)
         if not self.watcher.is_new(content):
             log.debug("mission unchanged", extra={"event": "unchanged", "reasons": _reasons(check)})
             return CheckReport(Outcome.UNCHANGED, items_before=len(mission.items))
@@ -193,24 +208,52 @@ class CheckRunner:
         self._fence_refused = report.outcome in (Outcome.FENCE_BREACH, Outcome.NO_FENCE)
         return report
 
-    def _download_for(self, check: Check) -> tuple[Mission, Mission | None]:
-        """``_download``; for the timed poll alone without busy polling. The poll usually
-        finds the list it read last time, and nobody waits for it: polling the socket for each
-        item's answer would spend more CPU than the whole download otherwise costs (measured
-        against the mock with 752 items every 5 s: 2.3 % of a core instead of 1.4 %;
-        docs/performance.md). Alarms and uploads keep the configured ``busy_poll``."""
+    @contextmanager
+    def _timed_poll(self, check: Check) -> Iterator[None]:
+        """For the timed poll alone, no busy polling. The poll usually finds the list it read
+        last time, and nobody waits for it: polling the socket for each item's answer would
+        spend more CPU than the whole download otherwise costs (measured against the mock with
+        752 items every 5 s: 2.3 % of a core instead of 1.4 %; docs/performance.md). Alarms and
+        uploads keep the configured ``busy_poll``."""
         config = self.client.config
         if check.reasons != {Reason.POLL} or not config.busy_poll_s:
-            return self._download(check)
+            yield
+            return
         self.client.config = replace(config, busy_poll_s=0.0)
         try:
-            return self._download(check)
+            yield
         finally:
             self.client.config = config
 
-    def _download(self, check: Check) -> tuple[Mission, Mission | None]:
+    def _counts_changed(self, check: Check) -> bool | None:
+        """For a timed poll that may be light: whether a list's MISSION_COUNT (count, plan id)
+        differs from its last download's. None: the check downloads anyway.
+
+        A poll is light between two full ones (``Check.full``), and always where every list's
+        mark says what it holds: a plan id (PX4's CRC32 of the items changes with any item), or
+        a count of 0. ArduPilot gives no plan id, so an upload of the same length shows only in
+        the full poll's download; the count still catches every other upload where
+        MISSION_CURRENT does not stream. Three datagrams per list instead of two per item.
+        """
+        if check.reasons != {Reason.POLL} or self._fence_refused or self._mission_mark is None:
+            return None
+        if self._content is None or self.watcher.is_new(self._content):
+            return None  # the list last read was not dealt with (yet): read it again
+        marks = {MissionType.MISSION: self._mission_mark}
+        if self.fence.mark is not None and self.fence.unavailable is None:
+            marks[MissionType.FENCE] = self.fence.mark
+        if check.full and not all(m.opaque_id or not m.count for m in marks.values()):
+            return None
+        for mission_type, mark in marks.items():
+            if self.client.count(mission_type) != mark:
+                return True
+        return False
+
+    def _download(self, check: Check, *, fence_changed: bool = False) -> tuple[Mission, Mission | None]:
         started = self.client.clock.monotonic()
         mission = self.client.download(MissionType.MISSION)
+        self._mission_mark = ListMark(self.client.last_download_count, self.client.last_download_opaque_id)
+        self._items_read = len(mission.items)
         if self.inflight is not None:  # the time per item in-flight uploads are timed by
             self.inflight.measured(self.client.clock.monotonic() - started, len(mission.items) + 1)
         # The plan id of what was read is the MISSION_CURRENT baseline: an upload that lands
@@ -218,7 +261,13 @@ class CheckRunner:
         self.watcher.downloaded(MissionType.MISSION, self.client.last_download_opaque_id)
         flown = mission_hash(mission)
         last = self._last_read
-        if last is not None and last[0] == flown and not check.alarm and not self._fence_refused:
+        if (
+            last is not None
+            and last[0] == flown
+            and not check.alarm
+            and not self._fence_refused
+            and not fence_changed
+        ):
             # A timed poll that finds the list it read last time: the fence read with it still
             # stands, and a second download per poll would double the time the vehicle is busy
             # (PX4 ignores a ground station's MISSION_COUNT meanwhile). A fence change raises an

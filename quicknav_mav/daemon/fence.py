@@ -26,6 +26,7 @@ from ..errors import FenceBreachError, MissionResultError, RemoteProtocolError
 from ..mavlink.client import MissionClient
 from ..mavlink.codec import Flavour
 from ..mavlink.messages import MissionResult
+from ..mavlink.probe import ListMark
 from ..mission.model import Mission, MissionType
 from ..rewrite import RewriteResult, RewriteWarning
 
@@ -76,6 +77,8 @@ class VehicleFence:
         """The plan id of the last FENCE download (PX4: ``MISSION_CURRENT.fence_id``)."""
         self._timeouts = 0
         self._told: str | None = None
+        self.mark: ListMark | None = None
+        """The last FENCE download's MISSION_COUNT (count, plan id); None before one."""
 
     def read(self) -> Mission | None:
         """The vehicle's FENCE list (possibly empty), or None when it cannot be read.
@@ -103,6 +106,7 @@ class VehicleFence:
             return None
         self._timeouts = 0
         self.opaque_id = self.client.last_download_opaque_id
+        self.mark = ListMark(self.client.last_download_count, self.opaque_id)
         self._tell_once(fence)
         return fence
 

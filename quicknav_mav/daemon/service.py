@@ -183,6 +183,7 @@ class Daemon:
         self.watcher = MissionWatcher(
             now,
             poll_interval_s=settings.poll_interval,
+            full_poll_interval_s=settings.full_poll_interval,
             idle_s=settings.idle,
             autopilot=(settings.target_system or 1, AUTOPILOT_COMPONENT),
             own=(settings.sysid, settings.compid),

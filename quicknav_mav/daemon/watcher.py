@@ -14,10 +14,13 @@ order the watcher trusts them:
 3. ``MISSION_CURRENT.total`` changed, or ``mission_state`` moved in a way only a new list
    explains: to or from NO_MISSION, or back to NOT_STARTED from ACTIVE/PAUSED/COMPLETE. Flight
    progress (NOT_STARTED -> ACTIVE -> COMPLETE) is not an alarm.
-4. A periodic download compared by content hash: the fallback that always works (ArduPilot
-   keeps mission_id at 0 and sends the upload's ACK only on the uploading link).
+4. A periodic check: the fallback that always works (ArduPilot keeps mission_id at 0 and sends
+   the upload's ACK only on the uploading link). Every ``poll_interval_s``; it is *full* (the
+   list downloaded and compared by content hash) every ``full_poll_interval_s``, and in between
+   *light*: the service asks only for MISSION_COUNT and downloads when its count or plan id
+   differs from the last read (``Check.full``; ``daemon.cycle``).
 
-Any of 1-3 makes a check *pending*; 4 makes one *due* every ``poll_interval_s``. A check is
+Any of 1-3 makes a check *pending* (and full); 4 makes one *due* every ``poll_interval_s``. A check is
 handed out only when the transfer is idle: no mission-protocol traffic between others and the
 autopilot for ``idle_s``, and no other sender's upload open (one silent for ``stale_s`` counts
 as abandoned, as ArduPilot gives up after 8 s). ArduPilot answers DENIED to a download while it
@@ -101,6 +104,10 @@ class Check:
 
     reasons: frozenset[Reason]
     at: float
+    full: bool = True
+    """The list must be downloaded and compared. False only for a timed poll between two full
+    ones: the service may then ask for MISSION_COUNT first (a count or plan id that did not
+    change since the last read means the list did not, where the autopilot gives a plan id)."""
 
     @property
     def alarm(self) -> bool:
@@ -113,7 +120,9 @@ class MissionWatcher:
 
     Args:
         now: the clock reading at start, seconds.
-        poll_interval_s: period of the fallback download.
+        poll_interval_s: period of the fallback check.
+        full_poll_interval_s: period of the full fallback check (download and compare); the
+            polls between are light (``Check.full`` False). None: every poll is full.
         idle_s: quiet time on the mission protocol before a check is handed out.
         stale_s: an open upload by someone else silent this long counts as abandoned.
         autopilot: (sysid, compid) of the autopilot.
@@ -126,6 +135,7 @@ class MissionWatcher:
         now: float,
         *,
         poll_interval_s: float = 5.0,
+        full_poll_interval_s: float | None = None,
         idle_s: float = 0.5,
         stale_s: float = 10.0,
         autopilot: tuple[int, int] = (1, 1),
@@ -134,7 +144,10 @@ class MissionWatcher:
     ) -> None:
         if poll_interval_s <= 0 or idle_s < 0 or stale_s <= 0:
             raise ValueError("poll_interval_s and stale_s must be > 0 and idle_s >= 0")
+        if full_poll_interval_s is not None and full_poll_interval_s <= 0:
+            raise ValueError("full_poll_interval_s must be > 0")
         self.poll_interval_s = poll_interval_s
+        self.full_poll_interval_s = poll_interval_s if full_poll_interval_s is None else full_poll_interval_s
         self.idle_s = idle_s
         self.stale_s = stale_s
         self.autopilot = autopilot
@@ -143,6 +156,7 @@ class MissionWatcher:
         self._types = {int(MissionType.MISSION)} | ({int(MissionType.FENCE)} if watch_fence else set())
         self._pending: set[Reason] = {Reason.STARTUP}
         self._next_poll = now + poll_interval_s
+        self._next_full = now + self.full_poll_interval_s
         self._last_traffic: float | None = None
         self._uploads: dict[tuple[int, int, int], float] = {}
         self._total: int | None = None
@@ -253,8 +267,13 @@ class MissionWatcher:
             reasons.add(Reason.POLL)
         self._pending.clear()
         self._next_poll = now + self.poll_interval_s
+        # Due times are compared with a little slack: a poll woken at its deadline must not
+        # miss a full check due a rounding error later.
+        full = reasons != {Reason.POLL} or now >= self._next_full - 1e-6
+        if full:
+            self._next_full = now + self.full_poll_interval_s
         self.handed_out += 1
-        return Check(frozenset(reasons), now)
+        return Check(frozenset(reasons), now, full)
 
     def next_deadline(self, now: float) -> float:
         """When ``due`` may next return a check (for the service loop's wait)."""

@@ -61,6 +61,7 @@ from .link import BusyPolling, Clock, Link
 from .link_peer import AutopilotLink, download_config, upload_config
 from .messages import Heartbeat, Message, MissionAck, MissionItemInt, MissionResult
 from .outcome import FINAL_RESULTS, UploadReport, is_transient, with_note
+from .probe import CountMachine, ListMark
 from .protocol import TIMEOUT, ClearMachine, DownloadMachine, Machine, Step, TransferConfig, UploadMachine
 from .signing import LinkSigning
 from .verify import VerifyPolicy, compare_missions, expected_read_back, preflight
@@ -164,6 +165,8 @@ class MissionClient:
         self._verify_policy = verify_policy
         self.retries = 0
         self.last_download_opaque_id = 0
+        self.last_download_count = 0
+        """Items on the wire in the last successful download (ArduPilot's home included)."""
         self.phase_s: dict[str, float] = {}
         """Seconds of the clock spent in transfers so far, by phase ("download", "upload",
         "verify": the read-back, "clear"): the daemon logs the split of each rewrite from it."""
@@ -365,8 +368,26 @@ class MissionClient:
                 self.autopilot.settle(self.config.timeout_s)
                 continue
             self.last_download_opaque_id = machine.opaque_id
+            self.last_download_count = len(machine.items)
             return mission_from_wire(machine.items, flavour, mission_type)
         raise AssertionError("unreachable")  # pragma: no cover
+
+    def count(self, mission_type: MissionType = MissionType.MISSION) -> ListMark:
+        """How long the list on the vehicle is and its plan id, without reading its items.
+
+        MISSION_REQUEST_LIST and its MISSION_COUNT; the download is then closed with a
+        MISSION_ACK (``mavlink.probe``). Compared with ``last_download_count`` and
+        ``last_download_opaque_id`` it tells a poll whether the list may have changed.
+
+        Raises:
+            TransferTimeout, MissionResultError, LinkError.
+        """
+        _ = self.flavour  # the HEARTBEAT also says which MAVLink version to speak
+        self.autopilot.require_mavlink2(mission_type, "download")
+        machine = CountMachine(int(mission_type), config=self.config, **self._targets())
+        self._run(machine, machine.start(self.clock.monotonic()), "count")
+        assert machine.mark is not None
+        return machine.mark
 
     def clear(self, mission_type: MissionType = MissionType.MISSION) -> None:
         """Delete the list on the vehicle with MISSION_CLEAR_ALL (never part of an upload).

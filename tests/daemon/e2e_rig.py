@@ -33,7 +33,15 @@ from quicknav_mav.testing.mavsdk_peer import to_mavsdk
 
 from .helpers import HOME_LAT, HOME_LON, OBSTACLES, settings
 
-FAST = dict(poll_interval=0.3, idle=0.1, timeout=0.25, item_timeout=0.05, retries=6, reconnect_after=5.0)
+FAST = dict(
+    poll_interval=0.3,
+    full_poll_interval=0.9,
+    idle=0.1,
+    timeout=0.25,
+    item_timeout=0.05,
+    retries=6,
+    reconnect_after=5.0,
+)
 
 
 def wait_for(condition: Callable[[], bool], timeout_s: float, what: str) -> float:

@@ -61,7 +61,10 @@ OBSTACLES = ObstacleSet(
 
 
 def settings(**changes: Any) -> DaemonSettings:
-    base = DaemonSettings(connect="memory:", obstacles=("test",), poll_interval=1.0, idle=0.2)
+    # Polls sped up: a light one (MISSION_COUNT) a second, a full one every 2 s.
+    base = DaemonSettings(
+        connect="memory:", obstacles=("test",), poll_interval=1.0, full_poll_interval=2.0, idle=0.2
+    )
     return replace(base, **changes)
 
 

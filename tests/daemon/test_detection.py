@@ -3,24 +3,32 @@
 ArduCopter's SRn_EXT_STAT defaults to 0 (``GCS_MAVLink_Parameters.cpp``): on the companion's
 port no MISSION_CURRENT comes unless the companion asks. The daemon asks (SET_MESSAGE_INTERVAL,
 2 Hz by default), so a list of another length changes MISSION_CURRENT.total within half a
-second; a list of the same length is found by the poll, within ``poll_interval``. On the fake
+second; a list of the same length is found by the full poll, within ``full_poll_interval``
+(ArduPilot gives no plan id; PX4's MISSION_COUNT does, and every light poll compares it). On the fake
 clock these are exact times, not timings: what is checked is when the daemon reacts.
 """
 
 from __future__ import annotations
 
 import logging
+from typing import Any
 
 import pytest
 
 from quicknav_mav.daemon.cycle import Outcome
 from quicknav_mav.daemon.streams import StreamRequest
 from quicknav_mav.daemon.watcher import Reason
+from quicknav_mav.mavlink.client import MissionClient
 from quicknav_mav.mavlink.messages import CommandAck, CommandLong, OtherMessage
+from quicknav_mav.mission.model import MissionType
 
 from .helpers import CLEAR, CROSSING, OTHER_CROSSING, fake_rig
 
-DEFAULTS = {"poll_interval": 5.0, "idle": 0.5}  # the daemon's defaults (helpers.settings speeds them up)
+DEFAULTS = {
+    "poll_interval": 5.0,
+    "full_poll_interval": 15.0,
+    "idle": 0.5,
+}  # the daemon's defaults (helpers.settings speeds them up)
 
 
 def uploads_seen(daemon: object) -> list[tuple[float, frozenset[Reason]]]:
@@ -58,19 +66,74 @@ def test_without_asking_only_the_poll_notices_it() -> None:
         assert reasons == {Reason.POLL} and at - loaded > 2.0
 
 
-def test_a_list_of_the_same_length_is_noticed_within_the_poll_interval() -> None:
+def test_a_list_of_the_same_length_is_noticed_by_the_full_poll_on_ardupilot() -> None:
+    """ArduPilot's MISSION_COUNT has no plan id: between full polls a list of the same length
+    looks the same, so it is found by the next full poll, within ``full_poll_interval``."""
     assert len(CLEAR.items) == len(CROSSING.items)  # a clear list, then a crossing one as long
     with fake_rig(vehicle="copter", mission=CLEAR) as rig:
         daemon = rig.daemon(**DEFAULTS)
         loaded = rig.clock.monotonic() + 21.3
         rig.at_time(21.3, lambda: rig.mock.load(CROSSING))
-        rig.at_time(30.0, rig.stop.request)
+        rig.at_time(40.0, rig.stop.request)
         daemon.run()
         seen = uploads_seen(daemon)
         later = [(at, reasons) for at, reasons in seen if at >= loaded]
         assert later, seen
         at, reasons = later[0]
-        assert Reason.POLL in reasons and at - loaded <= DEFAULTS["poll_interval"]
+        assert reasons == {Reason.POLL} and at - loaded <= DEFAULTS["full_poll_interval"]
+
+
+def test_a_list_of_the_same_length_is_noticed_by_its_plan_id_on_px4() -> None:
+    """PX4's MISSION_COUNT carries the plan's CRC32: every light poll can tell. MISSION_CURRENT
+    (which carries it too) is stopped here so that only the poll can notice."""
+    assert len(CLEAR.items) == len(CROSSING.items)
+    with fake_rig("px4", mission=CLEAR) as rig:
+        daemon = rig.daemon(**DEFAULTS)
+
+        def silence() -> None:
+            for port in range(len(rig.mock.ports)):
+                rig.mock.streams.set_interval(port, 0, rig.clock.monotonic())
+
+        rig.at_time(3.0, silence)
+        loaded = rig.clock.monotonic() + 21.3
+        rig.at_time(21.3, lambda: rig.mock.load(CROSSING))
+        rig.at_time(30.0, rig.stop.request)
+        daemon.run()
+        later = [(at, reasons) for at, reasons in uploads_seen(daemon) if at >= loaded]
+        assert later, uploads_seen(daemon)
+        at, reasons = later[0]
+        assert reasons == {Reason.POLL} and at - loaded <= DEFAULTS["poll_interval"]
+
+
+@pytest.mark.parametrize(("flavour", "vehicle"), [("ardupilot", "copter"), ("px4", "px4-mc")])
+def test_an_unchanged_vehicle_is_asked_for_its_count_and_read_only_by_the_full_poll(
+    monkeypatch: pytest.MonkeyPatch, flavour: str, vehicle: str
+) -> None:
+    """60 s of polls every 5 s: ArduPilot's list is downloaded by the start-up check and the full
+    poll every 15 s (and its fence with it the first time); PX4's only at the start, its plan id
+    saying the rest."""
+    reads: list[tuple[MissionType, str]] = []
+    counts: list[MissionType] = []
+    download, count = MissionClient.download, MissionClient.count
+
+    def recording(self: MissionClient, mission_type: MissionType = MissionType.MISSION, **kwargs: Any) -> Any:
+        reads.append((mission_type, kwargs.get("phase", "download")))
+        return download(self, mission_type, **kwargs)
+
+    def counting(self: MissionClient, mission_type: MissionType = MissionType.MISSION) -> Any:
+        counts.append(mission_type)
+        return count(self, mission_type)
+
+    monkeypatch.setattr(MissionClient, "download", recording)
+    monkeypatch.setattr(MissionClient, "count", counting)
+    with fake_rig(flavour, vehicle=vehicle, mission=CLEAR) as rig:
+        daemon = rig.daemon(**DEFAULTS)
+        rig.at_time(62.0, rig.stop.request)
+        daemon.run()
+    missions = [r for r in reads if r[0] is MissionType.MISSION]
+    assert len(missions) == (1 + 4 if flavour == "ardupilot" else 1), reads  # full at 15, 30, 45, 60 s
+    assert counts.count(MissionType.MISSION) + len(missions) - 1 >= 11, counts  # a poll every 5 s
+    assert all(outcome is Outcome.UNCHANGED for outcome in [r.outcome for r in daemon.stats.outcomes][1:])
 
 
 # ---- the request itself --------------------------------------------------------------------------
@@ -124,7 +187,9 @@ def test_another_systems_ack_is_not_ours() -> None:
     assert request.handle(message) == [] and request.outcome is None
 
 
-def test_the_daemon_on_px4_falls_back_and_still_hears_mission_current(caplog: pytest.LogCaptureFixture) -> None:
+def test_the_daemon_on_px4_falls_back_and_still_hears_mission_current(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
     with fake_rig("px4", mission=CLEAR) as rig:
         daemon = rig.daemon(**DEFAULTS)
         rig.at_time(4.0, rig.stop.request)

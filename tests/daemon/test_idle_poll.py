@@ -22,15 +22,23 @@ from .helpers import CROSSING, fake_rig
 def test_only_the_timed_poll_downloads_without_busy_polling(monkeypatch: pytest.MonkeyPatch) -> None:
     seen: list[tuple[frozenset[Reason], float]] = []
     download = CheckRunner._download
+    count = MissionClient.count
 
-    def recording(self: CheckRunner, check: Any) -> Any:
+    def recording(self: CheckRunner, check: Any, **kwargs: Any) -> Any:
         seen.append((check.reasons, self.client.config.busy_poll_s))
-        return download(self, check)
+        return download(self, check, **kwargs)
+
+    counted: list[float] = []
+
+    def counting(self: MissionClient, *args: Any) -> Any:
+        counted.append(self.config.busy_poll_s)
+        return count(self, *args)
 
     monkeypatch.setattr(CheckRunner, "_download", recording)
+    monkeypatch.setattr(MissionClient, "count", counting)
     configs: list[float] = []
     with fake_rig(flavour="ardupilot", vehicle="copter", mission=CROSSING) as rig:
-        daemon = rig.daemon(busy_poll=0.002)
+        daemon = rig.daemon(busy_poll=0.002, full_poll_interval=2.0)
         rig.at_time(6.0, rig.stop.request)
         original_upload = MissionClient.upload
 
@@ -42,7 +50,8 @@ def test_only_the_timed_poll_downloads_without_busy_polling(monkeypatch: pytest.
         daemon.run()
     polls = [busy for reasons, busy in seen if reasons == {Reason.POLL}]
     others = [busy for reasons, busy in seen if reasons != {Reason.POLL}]
-    assert len(polls) >= 3 and others, seen  # a startup check, then a poll a second
+    assert len(polls) >= 2 and others, seen  # a startup check, then a full poll every 2 s
     assert set(polls) == {0.0}, seen
+    assert len(counted) >= 2 and set(counted) == {0.0}, counted  # the light polls in between
     assert set(others) == {0.002}, seen
     assert configs == [0.002]  # the rewrite's upload (after the startup check) polls as configured
