@@ -31,11 +31,39 @@ SUBCOMMAND_MODULES = (
     "replay_cmd",  # replay: mission transfers in a .tlog
 )
 
+# Each command's module and its one-line help, in the same order. The modules register their
+# commands with these lines; ``main`` lists every command from here and imports only the module
+# of the command given, so ``--help`` (and a mistyped command) loads no implementation.
+COMMANDS = {
+    "plan": ("plan_cmd", "plan routes around obstacles in local-metre scenario files"),
+    "convert": ("convert_cmd", "rewrite mission files around obstacles, or convert between .plan and .waypoints"),
+    "obstacles": (
+        "obstacles_cmd",
+        "build an obstacle index (.qno), or see what obstacle files hold near a mission",
+    ),
+    "download": ("transfer_cmd", "read a mission, fence or rally list from a vehicle into a file"),
+    "upload": ("transfer_cmd", "upload a .plan or .waypoints file to a vehicle, verified"),
+    "rewrite": ("transfer_cmd", "download the vehicle's mission, route it around obstacles, upload and verify it"),
+    "mock-autopilot": ("mock_cmd", "run an ArduPilot- or PX4-like autopilot that serves the mission protocol"),
+    "daemon": ("daemon_cmd", "companion-computer service: rewrite every mission uploaded to the autopilot"),
+    "replay": ("replay_cmd", "list and rebuild the mission transfers in a .tlog, and rewrite them"),
+}
+
+
+def command_help(name: str) -> str:
+    """The one-line help of command ``name`` (its module registers it with this)."""
+    return COMMANDS[name][1]
+
 PROG = "quicknav-mav"
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser with every subcommand registered."""
+def build_parser(command: str | None = None, *, full: bool = True) -> argparse.ArgumentParser:
+    """The argument parser with every subcommand registered.
+
+    With ``full=False`` only the module of ``command`` (none if it is not a command) is
+    imported and registered; every other command is listed with its help and no arguments of
+    its own, which is all that parsing a command line for ``command`` or ``--help`` needs.
+    """
     parser = argparse.ArgumentParser(
         prog=PROG,
         description="Rewrite MAVLink missions so that every leg flies around known obstacles.",
@@ -45,9 +73,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--log-json", action="store_true", help="log one JSON object per line on stderr")
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in SUBCOMMAND_MODULES:
-        module = importlib.import_module(f"{__name__}.{name}")
-        module.register(subparsers)
+    wanted = COMMANDS[command][0] if command in COMMANDS else None
+    registered: set[str] = set()
+    for name, (module_name, summary) in COMMANDS.items():
+        if module_name in registered:
+            continue
+        if full or module_name == wanted:
+            importlib.import_module(f"{__name__}.{module_name}").register(subparsers)
+            registered.add(module_name)
+        else:
+            subparsers.add_parser(name, help=summary, add_help=False)
     for sub in _sub_parsers(parser):
         _add_logging_options(sub)
     return parser
@@ -103,8 +138,11 @@ def one_line(text: str) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (the console script passes it to ``sys.exit``)."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = list(sys.argv[1:] if argv is None else argv)
+    # The global options take no value, so the first other word is the command.
+    command = next((word for word in words if not word.startswith("-")), None)
+    parser = build_parser(command, full=False)
+    args = parser.parse_args(words)
     args.verbose += getattr(args, "sub_verbose", 0)
     args.quiet = args.quiet or getattr(args, "sub_quiet", False)
     args.log_json = args.log_json or getattr(args, "sub_log_json", False)

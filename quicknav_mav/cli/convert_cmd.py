@@ -67,6 +67,7 @@ from ..mission.obstacles import block_classes as parse_block_classes
 from ..rewrite import FENCE_POLICIES, FENCE_RULES, RewriteResult, rewrite_mission
 from ..rewriting.flyable import FlightOptions, rewrite_flyable
 from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
+from . import command_help
 from .convert_outputs import Converted, Progress, output_paths, print_results, render_extras, write_outputs
 from .flight_options import add_flight_options, describe_params, flight_options
 from .shared_options import (
@@ -137,7 +138,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "convert",
         usage="quicknav-mav convert IN [IN ...] [-o OUT | --out-dir DIR | --in-place] [options]",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        help="rewrite mission files around obstacles, or convert between .plan and .waypoints",
+        help=command_help("convert"),
         description=(
             "Read missions (.plan, .waypoints), route every leg around the obstacles, check every\n"
             "leg against the geofence, and write them in the format the output suffix names.\n"

@@ -46,6 +46,7 @@ from ..mavlink.signing import SigningConfig, load_signing_config
 from ..mavlink.tlog import TlogWriter
 from ..mission.nearby import Area
 from ..mission.obstacles import ObstacleSet, block_classes
+from . import command_help
 from .file_guard import Named, check_files
 from .mavlink_options import add_fence_options, add_signing_options, stop_signals
 from .shared_options import add_altitude_options, add_block_class_option, add_id_option, add_planner_option
@@ -69,7 +70,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     """Add ``daemon``."""
     p = subparsers.add_parser(
         "daemon",
-        help="companion-computer service: rewrite every mission uploaded to the autopilot",
+        help=command_help("daemon"),
         description=(
             "Watch the autopilot on --connect; rewrite every new mission around the obstacles, upload "
             "it back (verified) and report with STATUSTEXT. Every flag can also be set in --config FILE "

@@ -43,6 +43,7 @@ from ..testing.autopilot_params import parse_param_overrides
 from ..testing.autopilot_runner import AutopilotThread
 from ..testing.autopilot_track import write_track
 from ..testing.faults import Faults, FaultyLink
+from . import command_help
 from .file_guard import Named, check_files, link_files
 from .mavlink_options import add_signing_options, signing_config, stop_signals
 from .shared_options import add_id_option
@@ -57,7 +58,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     modes = ", ".join(m.value for m in FailureMode)
     parser = subparsers.add_parser(
         "mock-autopilot",
-        help="run an ArduPilot- or PX4-like autopilot that serves the mission protocol",
+        help=command_help("mock-autopilot"),
         description="Serve the MAVLink mission protocol as ArduPilot or PX4 do, on one or more links, "
         "until interrupted. Point QGroundControl, MAVProxy, MAVSDK or quicknav-mav at it.",
     )

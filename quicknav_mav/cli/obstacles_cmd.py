@@ -45,6 +45,7 @@ from ..mission.obstacles import (
 )
 from ..rewrite import RewriteResult
 from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
+from . import command_help
 from .convert_cmd import add_obstacle_options, block_classes
 
 __all__ = ["register"]
@@ -54,7 +55,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     """Add the ``obstacles`` subcommand and its four actions."""
     parser = subparsers.add_parser(
         "obstacles",
-        help="build an obstacle index (.qno), or see what obstacle files hold near a mission",
+        help=command_help("obstacles"),
         description="Read obstacle files of any format: build a .qno index, or show what they hold.",
     )
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)

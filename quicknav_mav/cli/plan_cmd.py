@@ -21,6 +21,7 @@ from ..formats.files import read_text, write_bytes_atomic
 from ..formats.limits import MAX_SCENARIO_BYTES
 from ..formats.scenario import Scenario, parse_scenario
 from ..geo import RoutePlan, make_planner
+from . import command_help
 from .file_guard import Named, check_files
 from .shared_options import add_planner_option
 
@@ -47,7 +48,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     """Add the ``plan`` subcommand."""
     parser = subparsers.add_parser(
         "plan",
-        help="plan routes around obstacles in local-metre scenario files",
+        help=command_help("plan"),
         description=(
             "Plan each scenario's route around its obstacles and print a table (or JSON lines). "
             'Scenario: {"p": 1.0, "waypoints": [[x, y], ...], "obstacles": [[a, b], '

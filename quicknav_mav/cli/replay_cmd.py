@@ -26,6 +26,7 @@ from ..mavlink.tlog import TlogStats
 from ..mission.model import MissionType
 from ..mission.obstacles import ObstacleSet
 from ..rewrite import rewrite_mission
+from . import command_help
 from .convert_cmd import clearance_value
 from .shared_options import add_altitude_options, add_planner_option, altitude_choice
 
@@ -38,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     """Add ``replay``."""
     p = subparsers.add_parser(
         "replay",
-        help="list and rebuild the mission transfers in a .tlog, and rewrite them",
+        help=command_help("replay"),
         description=(
             "List every mission transfer in a recorded telemetry log (direction, mission type, item "
             "count, completed or not), rebuild the missions, and with --obstacles rewrite each one."

@@ -59,6 +59,7 @@ from ..mavlink.tlog import TlogWriter
 from ..mission.model import FlightPlan, Mission, MissionType, PlanSettings
 from ..mission.nearby import Area
 from ..mission.obstacles import ObstacleSet, block_classes
+from . import command_help
 from .file_guard import Named, check_files, link_files
 from .flight_options import add_flight_options, flight_report
 from .interrupt import Interrupted, guarded_upload, interrupt_signals
@@ -93,7 +94,7 @@ _FIRMWARE = {Flavour.ARDUPILOT: int(MavAutopilot.ARDUPILOTMEGA), Flavour.PX4: in
 def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     """Add ``download``, ``upload`` and ``rewrite``."""
     download = subparsers.add_parser(
-        "download", help="read a mission, fence or rally list from a vehicle into a file"
+        "download", help=command_help("download")
     )
     _link_options(download)
     download.add_argument(
@@ -104,7 +105,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     )
     download.set_defaults(handler=run_download)
 
-    upload = subparsers.add_parser("upload", help="upload a .plan or .waypoints file to a vehicle, verified")
+    upload = subparsers.add_parser("upload", help=command_help("upload"))
     _link_options(upload)
     upload.add_argument("file", metavar="FILE", help=".plan or .waypoints file")
     upload.add_argument(
@@ -115,7 +116,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     upload.set_defaults(handler=run_upload)
 
     rewrite = subparsers.add_parser(
-        "rewrite", help="download the vehicle's mission, route it around obstacles, upload and verify it"
+        "rewrite", help=command_help("rewrite")
     )
     _link_options(rewrite)
     rewrite.add_argument(

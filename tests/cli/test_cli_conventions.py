@@ -229,3 +229,49 @@ def test_help_does_not_load_pyproj() -> None:
     code = "import sys, quicknav_mav.cli as c; c.build_parser(); print('pyproj' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+HEAVY = ("quicknav_mav.cli.", "quicknav_mav.daemon", "quicknav_mav.mavlink", "quicknav_mav.rewriting",
+         "quicknav_mav.formats", "quicknav_mav.geo", "quicknav_mav.testing", "pymavlink", "pyproj", "yaml",
+         "matplotlib")  # fmt: skip
+
+
+def loaded_by(argv: list[str]) -> list[str]:
+    """The heavy modules a fresh interpreter has loaded after ``main(argv)``."""
+    code = (
+        "import sys\nfrom quicknav_mav.cli import main\ntry:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+        f"print(sorted(m for m in sys.modules if m.startswith({HEAVY!r}) and m != 'quicknav_mav.cli.logs'))"
+    )
+    done = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, check=True)
+    return eval(done.stdout.strip().splitlines()[-1])  # a list of module names, printed by repr
+
+
+def test_help_imports_no_command_module() -> None:
+    """``quicknav-mav --help`` lists every command from ``cli.COMMANDS`` and imports none of
+    their modules (it took 0.5-0.7 s when it built every parser; docs/performance.md)."""
+    assert loaded_by(["--help"]) == []
+    assert loaded_by(["no-such-command"]) == []
+
+
+def test_a_command_loads_its_own_module_only() -> None:
+    loaded = loaded_by(["plan", "--help"])
+    assert "quicknav_mav.cli.plan_cmd" in loaded
+    assert not [m for m in loaded if m.startswith("quicknav_mav.cli.") and m.endswith("_cmd") and "plan" not in m]
+
+
+def test_the_light_parser_says_what_the_full_one_says(capsys: pytest.CaptureFixture[str]) -> None:
+    full = build_parser()
+    assert build_parser("nothing", full=False).format_help() == full.format_help()
+    for name in cli.COMMANDS:
+        light = build_parser(name, full=False)
+        assert command_help_of(light, name) == command_help_of(full, name)
+    with pytest.raises(SystemExit):
+        main(["daemn"])
+    assert "invalid choice: 'daemn'" in capsys.readouterr().err
+
+
+def command_help_of(parser: argparse.ArgumentParser, name: str) -> str:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices[name].format_help()
+    raise AssertionError(name)
