@@ -54,6 +54,7 @@ from .feed_socket import FeedSocket
 from .inflight import InFlightReplanner
 from .journal import UploadJournal
 from .lifecycle import GuardLink, StopRequest
+from .memory import release_memory
 from .notify import empty_obstacles_text
 from .streams import StreamRequest
 from .systemd import NullNotifier, ServiceNotifier
@@ -455,6 +456,8 @@ class Daemon:
             return None
         self.stats.checks += 1
         report = replace(session.runner.run(check), at=check.at, reasons=check.reasons)
+        if report.outcome not in (Outcome.UNCHANGED, Outcome.RETRY):
+            release_memory()  # a rewrite ran: its garbage would keep the idle daemon at its peak
         self.stats.outcomes.append(report)
         self.notifier.status(f"last check: {report.outcome.value} ({report.items_before} items)")
         if report.outcome in (Outcome.ARMED, Outcome.DEFERRED):
