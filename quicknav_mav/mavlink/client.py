@@ -382,10 +382,8 @@ class MissionClient:
         Raises:
             TransferTimeout, MissionResultError, LinkError.
         """
-        _ = self.flavour  # the HEARTBEAT also says which MAVLink version to speak
-        self.autopilot.require_mavlink2(mission_type, "download")
         machine = CountMachine(int(mission_type), config=self.config, **self._targets())
-        self._run(machine, machine.start(self.clock.monotonic()), "count")
+        self._run_short(machine, mission_type, "download", machine.start, "count")
         assert machine.mark is not None
         return machine.mark
 
@@ -395,10 +393,16 @@ class MissionClient:
         Raises:
             TransferTimeout, MissionResultError, LinkError.
         """
-        _ = self.flavour  # the HEARTBEAT also says which MAVLink version to speak
-        self.autopilot.require_mavlink2(mission_type, "clear")
         machine = ClearMachine(int(mission_type), config=self.config, **self._targets())
-        self._run(machine, machine.start(self.clock.monotonic()), "clear")
+        self._run_short(machine, mission_type, "clear", machine.start, "clear")
+
+    def _run_short(
+        self, machine: Machine, mission_type: MissionType, what: str, start: Callable[[float], Step], phase: str
+    ) -> None:
+        """Run a one-exchange machine (count, clear) once the autopilot is known."""
+        _ = self.flavour  # the HEARTBEAT also says which MAVLink version to speak
+        self.autopilot.require_mavlink2(mission_type, what)
+        self._run(machine, start(self.clock.monotonic()), phase)
 
     def _current_seq(self, mission: Mission, flying: bool | None = None) -> int | None:
         """The wire seq to flag ``current``: 0 (as ground stations do), except to a PX4 vehicle
