@@ -18,8 +18,9 @@ seconds apart (at a random phase of the daemon's poll):
 
 * **another length**: every upload has a different item count from the list before it, so
   ``MISSION_CURRENT.total`` changes in the stream the daemon asked for. Target: median <= 2 s.
-* **same length**: every upload has the same count, other coordinates: only the daemon's poll
-  (a download every ``poll_interval``) finds it. Target: every one within the poll interval
+* **same length**: every upload has the same count, other coordinates: only the daemon's full
+  poll (a download every ``full_poll_interval``, unset every third ``poll_interval``; the polls
+  between read MISSION_COUNT only) finds it. Target: every one within the full poll interval
   (plus the download).
 """
 
@@ -117,7 +118,7 @@ def _case(
         time.sleep(rng.uniform(1.0, 6.0))  # a random phase of the daemon's 5 s poll
         client.upload(make_mission(count, offset=offset + k), verify=False)
         acked = time.time()
-        found = log.wait_for(acked, count, timeout_s=15.0)
+        found = log.wait_for(acked, count, timeout_s=25.0)  # the full poll: 15 s
         if found is None:
             out.append((float("inf"), "never"))
         else:
@@ -191,8 +192,8 @@ def main(argv: list[str] | None = None) -> int:
     print("| case | noticed | median s | min s | max s | target |")
     print("|---|---|---|---|---|---|")
     print(_row("another length", other, "median <= 2 s"))
-    print(_row("same length", same, "each <= poll interval 5 s + download"))
-    ok = statistics.median(t for t, _ in other) <= 2.0 and max(t for t, _ in same) <= 5.5
+    print(_row("same length", same, "each <= full poll interval 15 s + download"))
+    ok = statistics.median(t for t, _ in other) <= 2.0 and max(t for t, _ in same) <= 15.5
     return 0 if ok else 1
 
 

@@ -27,7 +27,7 @@ clearance: 2             # metres added around every obstacle (>= the waypoint r
 # fence_rule: auto       # auto | all (ArduPilot) | any (PX4; ArduPilot with FENCE_OPTIONS union)
 
 poll_interval: 5         # fallback check (MISSION_COUNT; the list when it changed), seconds
-full_poll_interval: 15   # full download-and-compare where there is no plan id (ArduPilot), seconds
+# full_poll_interval: 15 # full download-and-compare where there is no plan id (ArduPilot), seconds; unset: every third poll
 idle: 0.5                # quiet time on the mission protocol before reading, seconds
 allow_armed: false       # never touch the mission of an armed vehicle
 # once_timeout: 60       # with --once: give up (status 3) after this many seconds

@@ -123,7 +123,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "--full-poll-interval",
         type=float,
         metavar="S",
-        help="full download-and-compare period where the vehicle gives no plan id (ArduPilot), seconds (default 15)",
+        help="full download-and-compare period where the vehicle gives no plan id (ArduPilot), seconds (default: every third poll, 15)",
     )
     p.add_argument("--config", metavar="FILE", help="YAML config file (see deploy/daemon.yaml)")
     p.add_argument(

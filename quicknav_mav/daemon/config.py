@@ -25,7 +25,7 @@ params                  (none)      a parameter file (.param, .params) to use in
 flight_lever            auto        ``auto``, ``grow``, ``fields`` or ``none`` (docs/flight.md)
 flight_policy           warn        ``warn`` or ``error``: a leg whose flown path stays closer than the clearance
 poll_interval           5           period of the fallback check, s (MISSION_COUNT; the list itself when it changed)
-full_poll_interval      15          period of the full fallback download-and-compare, s (vehicles without plan ids)
+full_poll_interval      (3 polls)   period of the full fallback download-and-compare, s (vehicles without plan ids); 15 at the default poll
 mission_current_rate    2           MISSION_CURRENT rate asked of the autopilot on our port, Hz (0: ask nothing)
 idle                    0.5         quiet time on the mission protocol before reading, s
 allow_armed             false       an older name of in_flight (kept; it no longer rewrites a flying vehicle's whole mission)
@@ -87,8 +87,10 @@ __all__ = [
     "FENCE_POLICIES",
     "FENCE_RULES",
     "IN_FLIGHT_ACTIONS",
+    "FULL_POLL_EVERY",
     "DaemonSettings",
     "fence_required",
+    "full_poll_interval_s",
     "load_settings",
     "read_config_file",
 ]
@@ -132,9 +134,10 @@ class DaemonSettings:
     flight_lever: str = "auto"
     flight_policy: str = "warn"
     poll_interval: float = 5.0
-    full_poll_interval: float = 15.0
+    full_poll_interval: float | None = None
     """Every this often the poll downloads the list whatever its MISSION_COUNT said, unless the
-    autopilot gives a plan id (PX4): ArduPilot's count alone misses an upload of the same length."""
+    autopilot gives a plan id (PX4): ArduPilot's count alone misses an upload of the same length.
+    None: ``FULL_POLL_EVERY`` polls (``full_poll_interval_s``)."""
     mission_current_rate: float = 2.0
     """Hz asked with MAV_CMD_SET_MESSAGE_INTERVAL (or REQUEST_DATA_STREAM); 0 asks nothing."""
     idle: float = 0.5
@@ -407,3 +410,15 @@ def fence_required(settings: DaemonSettings) -> bool:
 def with_changes(settings: DaemonSettings, **changes: Any) -> DaemonSettings:
     """A copy with some settings replaced (tests and tools)."""
     return replace(settings, **changes)
+
+
+FULL_POLL_EVERY = 3
+"""Unset ``full_poll_interval``: every third poll is full (15 s at the default 5 s poll), so a
+faster poll also finds a same-length upload on ArduPilot sooner."""
+
+
+def full_poll_interval_s(settings: DaemonSettings) -> float:
+    """The period of the full poll: ``full_poll_interval``, or ``FULL_POLL_EVERY`` polls."""
+    if settings.full_poll_interval is not None:
+        return settings.full_poll_interval
+    return FULL_POLL_EVERY * settings.poll_interval

@@ -47,7 +47,7 @@ from ..mavlink.protocol import TransferConfig
 from ..mavlink.signing import LinkSigning, SigningConfig
 from ..mission.obstacles import ObstacleSet
 from .backoff import Backoff
-from .config import DaemonSettings
+from .config import DaemonSettings, full_poll_interval_s
 from .cycle import CheckReport, CheckRunner, Outcome
 from .feed import FeedEvent, ObstacleFeed
 from .feed_socket import FeedSocket
@@ -184,7 +184,7 @@ class Daemon:
         self.watcher = MissionWatcher(
             now,
             poll_interval_s=settings.poll_interval,
-            full_poll_interval_s=settings.full_poll_interval,
+            full_poll_interval_s=full_poll_interval_s(settings),
             idle_s=settings.idle,
             autopilot=(settings.target_system or 1, AUTOPILOT_COMPONENT),
             own=(settings.sysid, settings.compid),

@@ -12,6 +12,7 @@ from quicknav_mav.daemon.config import (
     FENCE_RULES,
     DaemonSettings,
     fence_required,
+    full_poll_interval_s,
     load_settings,
     read_config_file,
 )
@@ -60,6 +61,16 @@ def test_flags_override_the_file(tmp_path: Path) -> None:
         {"poll_interval": 1.5, "planner": None, "connect": "udpout:10.0.0.1:14550"}, config_path=path
     )
     assert s.poll_interval == 1.5 and s.planner == "shortest" and s.connect == "udpout:10.0.0.1:14550"
+
+
+def test_the_full_poll_is_every_third_poll_unless_set(tmp_path: Path) -> None:
+    base = {"connect": "udpin:0.0.0.0:14550", "obstacles": ["a.yaml"]}
+    assert full_poll_interval_s(load_settings(base)) == 15.0  # the default 5 s poll
+    assert full_poll_interval_s(load_settings({**base, "poll_interval": 0.5})) == 1.5
+    path = write(tmp_path, "connect: udpin:0.0.0.0:14550\nobstacles: a.yaml\nfull_poll_interval: 40\n")
+    assert full_poll_interval_s(load_settings({}, config_path=path)) == 40.0
+    with pytest.raises(ConfigError, match="full_poll_interval"):
+        load_settings({**base, "full_poll_interval": 0.0})
 
 
 def test_unknown_key_is_an_error_naming_the_key_and_file(tmp_path: Path) -> None:
