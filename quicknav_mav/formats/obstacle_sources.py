@@ -41,7 +41,6 @@ from ..mission.obstacles import (
 from ..mission.schedule import active_during, flight_window
 from .files import decode_text, file_fingerprint, iter_lines, read_bytes, read_head
 from .obstacle_geometry import unique_id
-from .obstacle_index import query_index
 from .obstacle_scan import Near, ScanResult
 from .obstacle_sniff import FORMATS, open_container, sniff_format
 from .obstacles import parse_obstacles
@@ -119,6 +118,9 @@ def scan_file(path: str, near: Near | None, kind: str | None = None) -> tuple[Sc
     if kind == "dof" or kind == "dof-change":
         return scan_dof(iter_lines(path), path=path, near=near), None
     if kind == "qno":
+        # sqlite3 only for an index: it keeps 1 MB resident in a daemon that reads none.
+        from .obstacle_index import query_index
+
         specs, total = query_index(path, near)
         result = ScanResult(format=FORMATS["qno"], read=total, obstacles=specs)
         result.drop("far from the route", total - len(specs))

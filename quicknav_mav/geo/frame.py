@@ -61,11 +61,6 @@ def _proj_error() -> type[Exception]:
 
 
 @lru_cache(maxsize=1)
-def _wgs84() -> object:
-    return _pyproj().CRS.from_epsg(4326)
-
-
-@lru_cache(maxsize=1)
 def _geod() -> object:
     return _pyproj().Geod(ellps="WGS84")
 
@@ -107,12 +102,21 @@ def _transformers(lat_deg: float, lon_deg: float) -> tuple[Transformer, Transfor
     # Building a pair costs tens of milliseconds, and one rewrite (planning for the flown path
     # re-plans several times) builds frames on the same origin over and over. pyproj keeps a
     # Transformer's PROJ object per thread, so a shared pair is safe.
+    #
+    # The pipelines are the ones ``Transformer.from_crs(EPSG:4326, aeqd, always_xy=True)``
+    # builds (its ``definition``), written out: from_crs looks both CRSs up in PROJ's proj.db,
+    # which keeps about 2 MB resident in the daemon for the rest of its life, and it prints the
+    # origin with 15 significant digits, where ``repr`` keeps every digit of the float given
+    # (the points move by under 1e-7 m; ``tests/geo/test_frame_pipeline.py``).
     pyproj = _pyproj()
-    local = pyproj.CRS.from_proj4(f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} +datum=WGS84 +units=m +no_defs")
-    wgs84 = _wgs84()
+    aeqd = f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} +x_0=0 +y_0=0 +ellps=WGS84"
     return (
-        pyproj.Transformer.from_crs(wgs84, local, always_xy=True),
-        pyproj.Transformer.from_crs(local, wgs84, always_xy=True),
+        pyproj.Transformer.from_pipeline(
+            f"+proj=pipeline +step +proj=unitconvert +xy_in=deg +xy_out=rad +step {aeqd}"
+        ),
+        pyproj.Transformer.from_pipeline(
+            f"+proj=pipeline +step +inv {aeqd} +step +proj=unitconvert +xy_in=rad +xy_out=deg"
+        ),
     )
 
 

@@ -99,7 +99,8 @@ def test_xml_entities_are_never_expanded(tmp_path: Path) -> None:
 def test_the_daemon_start_up_path_does_not_import_the_format_libraries() -> None:
     code = (
         "import sys, quicknav_mav.cli.daemon_cmd, quicknav_mav.cli.convert_cmd\n"
-        "print(sorted(m for m in ('fastkml', 'lxml', 'osmium', 'uas_standards', 'implicitdict') if m in sys.modules))"
+        "print(sorted(m for m in ('fastkml', 'lxml', 'osmium', 'uas_standards', 'implicitdict', 'sqlite3')"
+        " if m in sys.modules))"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"
