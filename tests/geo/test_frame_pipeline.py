@@ -30,7 +30,7 @@ def _reference(lat0: float, lon0: float) -> tuple[pyproj.Transformer, pyproj.Tra
 
 
 @settings(max_examples=200, deadline=None)
-@given(LAT, LON, st.floats(0.0, 2 * math.pi), st.floats(0.0, MAX_RADIUS_M))
+@given(LAT, LON, st.floats(0.0, 2 * math.pi), st.floats(0.0, MAX_RADIUS_M * 0.999))  # inside, after rounding
 def test_the_pipeline_frame_projects_as_the_crs_lookup_does(
     lat0: float, lon0: float, bearing: float, radius_m: float
 ) -> None:
