@@ -17,11 +17,12 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 from ..geo.shapes import Box, Point2
-from .fixed_wing import fixed_wing_regions
+from .fixed_wing import ROLL_LAG_S, fixed_wing_regions
 from .polygons import ConvexPolygon, signed_box_distance, signed_segment_box_distance
 from .profiles import FixedWingProfile, FlightProfile, Px4McProfile, SCurveProfile
 from .px4_mc import SETTLED, px4_mc_end_region, px4_mc_regions, settled, switch_radius_m
 from .scurve import scurve_regions
+from .skips import skipped_ahead
 from .turns import STRAIGHT_RAD, turn_at
 from .vehicles import Vehicle
 
@@ -181,6 +182,7 @@ def flight_envelope(
     offset = 0.0  # fixed wing: how far off its leg the aircraft may still be
     run = 0.0  # how far the path has run straight into points[i]
     arrival = SETTLED  # PX4: how the vehicle may reach points[i]
+    carried_turn = math.pi  # fixed wing: the heading change ``carried`` comes from
     for i in range(1, len(points) - 1):
         turn = turn_at(points[i - 1], points[i], points[i + 1])
         straight_before = i > 1 and _straight(points[i - 2], points[i - 1], points[i])
@@ -220,6 +222,10 @@ def flight_envelope(
                 carried=carried,
                 offset_in_m=offset,
                 run_in_m=run,
+                ahead=skipped_ahead(
+                    profile, points, [p.radius_m for p in path], i, speed_m_s=speed, lag_s=ROLL_LAG_S
+                ),
+                carried_turn_rad=carried_turn,
             )
         # What the next corner may inherit: the whole cut (PX4), or only the turning piece
         # (fixed wing: its return band along the leg is accounted for by ``offset``).
@@ -228,6 +234,7 @@ def flight_envelope(
             if isinstance(profile, FixedWingProfile) and turn is not None and turn.turn_rad >= STRAIGHT_RAD
             else regions
         )
+        carried_turn = math.pi if turn is None else turn.turn_rad
         corners.append(CornerEnvelope(index=i, regions=regions))
     end = px4_mc_end_region(points[-1], arrival) if len(points) > 1 else None
     if end is not None:

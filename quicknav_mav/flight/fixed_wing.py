@@ -27,22 +27,41 @@ Firmware:
   ``SWING`` of it.
 * **Gentle corners** (under 30 degrees) barely change the demand: the aircraft may also hold
   its heading for the roll lag and about one guidance distance past W, then converge back.
-* **Corners it cannot fly as turns** (a heading change over 135 degrees, a next leg shorter
-  than two turning circles, a corner reached while still turning from the last): the aircraft
-  may loop either way, so the bound is the circle of the switch distance plus a full turning
-  circle around W, and its hull with the next waypoint.
+* **Legs it skips** (``skips``): a next leg no longer than the switch distance at its end
+  plus the roll lag is over as soon as it begins. ArduPlane then turns towards the later legs'
+  lines (arcs towards their directions, the swing past them, the linear loop's excursion
+  across them), as one turn while the heading changes add up to 135 degrees at most.
+* **Reached still turning** (the last corner's turning piece reaches past this one's switch
+  point along the leg): a heading error of up to the last turn either way, so the turn is
+  also flown from headings that far off the leg.
+* **Corners it cannot fly as turns** (a heading change over 135 degrees, alone or with the
+  last corner's while still turning from it; a skip PX4 makes, or one onto more than 135
+  degrees): the aircraft may loop either way, so the bound is the circle of the switch
+  distance plus a full turning circle around W, and its hull with the next waypoint. A loop
+  reached while still in the last one is the same manoeuvre: its own size, joined to the last
+  one's circle (the offset one loop hands on is not added to the next, or the loops would
+  grow along every cluster of corners).
 """
 
 from __future__ import annotations
 
 import math
 
-from ..geo.shapes import Box, Point2
+from ..geo.shapes import Point2
 from .polygons import ConvexPolygon
 from .profiles import GRAVITY_M_S2, FixedWingProfile
-from .turns import STRAIGHT_RAD, Turn
+from .skips import Ahead, foot
+from .turns import STRAIGHT_RAD, Turn, turn_at
 
-__all__ = ["LINEAR_MARGIN", "SHARPEST_RAD", "SWING", "WIDEST", "fixed_wing_regions", "turn_radius_m"]
+__all__ = [
+    "LINEAR_MARGIN",
+    "ROLL_LAG_S",
+    "SHARPEST_RAD",
+    "SWING",
+    "WIDEST",
+    "fixed_wing_regions",
+    "turn_radius_m",
+]
 
 # The widest arc of a turn, as a multiple of the tightest one. The guidance's demand is full
 # while the heading error is large and falls as it comes round; 2 covers the turns the
@@ -107,12 +126,16 @@ def _arc_points(turn: Turn, start: Point2, radius: float) -> list[Point2]:
     return points
 
 
+_CIRCLE_SIDES = 16
+
+
 def _circle(center: Point2, radius: float) -> list[Point2]:
     """A 16-gon circumscribing the circle of ``radius`` around ``center``."""
-    grow = radius / math.cos(math.pi / 16)
+    grow = radius / math.cos(math.pi / _CIRCLE_SIDES)
+    step = 2 * math.pi / _CIRCLE_SIDES
     return [
-        Point2(center.x + grow * math.cos(k * math.pi / 8), center.y + grow * math.sin(k * math.pi / 8))
-        for k in range(16)
+        Point2(center.x + grow * math.cos(k * step), center.y + grow * math.sin(k * step))
+        for k in range(_CIRCLE_SIDES)
     ]
 
 
@@ -132,6 +155,8 @@ def fixed_wing_regions(
     carried: tuple[ConvexPolygon, ...],
     offset_in_m: float = 0.0,
     run_in_m: float | None = None,
+    ahead: Ahead | None = None,
+    carried_turn_rad: float = math.pi,
 ) -> tuple[tuple[ConvexPolygon, ...], float]:
     """The pieces a fixed-wing aircraft may occupy at ``turn``, beyond the legs.
 
@@ -145,6 +170,10 @@ def fixed_wing_regions(
             (the previous corner's return has not always died out).
         run_in_m: how far the path runs straight into W (the incoming leg and any legs before
             it on the same line); by default the incoming leg.
+        ahead: the legs past W the aircraft accepts at once (``envelope``); by default the
+            outgoing leg is taken as skipped onto a reversal.
+        carried_turn_rad: the heading change of the corner ``carried`` comes from (by default
+            taken as a full reversal).
 
     Returns:
         The pieces (the turning piece first, when there is one), and how far off the outgoing
@@ -167,17 +196,52 @@ def fixed_wing_regions(
     d = min(profile.switch_distance_m(speed_m_s, turn.turn_rad, item_radius_m), run)
     tightest = turn_radius_m(profile, speed_m_s)
     widest = WIDEST * tightest
-    previous_busy = any(
-        region.distance_to_box(_square(turn.w, d + widest)) == 0.0 and region.area_m2 > 0
-        for region in carried
+    # Still turning from the last corner when it reaches this one's switch point: the last
+    # corner's turning piece reaches past S along the incoming leg.
+    still_turning = any(region.area_m2 > 0 and _reach_along_m(region, turn) > -d for region in carried)
+    # Still finishing a gentle corner (under 30 degrees) is a heading error of that much, not a
+    # reason to loop: the turn is flown as one that much sharper.
+    # Still finishing a sharper one is a heading error of up to that much either way at S: the
+    # turn is flown from headings that far off the leg, unless both together make a reversal.
+    previous_busy = (
+        still_turning and carried_turn_rad >= GENTLE_RAD and (carried_turn_rad + turn.turn_rad > SHARPEST_RAD)
     )
-    if turn.turn_rad > SHARPEST_RAD or turn.length_out_m < 2 * widest or previous_busy:
+    heading_error = carried_turn_rad if still_turning else 0.0
+    # A next leg shorter than two widest turning circles leaves no room to settle after a real
+    # turn; after a gentle one (under 30 degrees) the aircraft is all but on it, unless the leg
+    # is so short that it is accepted at once (the switch distance and the roll lag).
+    # A leg so short that the aircraft accepts its end at once (within the switch distance and
+    # the roll lag) makes it head for the legs after it. After gentle corners (under 30 degrees
+    # together) that is one turn that much sharper, towards those legs' lines; otherwise the
+    # aircraft may have to loop.
+    skips = ahead if ahead is not None else Ahead(skipped=True, turn_rad=math.pi, lines=())
+    # (ArduPlane only: PX4's switch distance, tens of metres, skips a whole cluster of avoidance
+    # points at once, and the test-side NPFG model cuts across them by more than this bounds.)
+    gentle_skip = skips.skipped and profile.law == "l1" and turn.turn_rad + skips.turn_rad <= SHARPEST_RAD
+    cramped = skips.skipped and not gentle_skip
+    aims: list[Point2] = []  # where on the later legs' lines it may head
+    aimed = 0.0  # how far from B those lines run
+    if gentle_skip:
+        heading_error += skips.turn_rad
+        for a, b in skips.lines:
+            aims.extend(foot(p, a, b) for p in (turn.along_in(d), turn.w, far))
+            on_line = foot(far, a, b)
+            aimed = max(aimed, math.hypot(on_line.x - far.x, on_line.y - far.y))
+    if turn.turn_rad > SHARPEST_RAD or cramped or previous_busy:
         # A turn the aircraft cannot fly as a turn: a reversal, a next leg shorter than its
         # turning circle, or a corner it reaches still turning from the last one. It may loop
         # either way (L1 keeps the side it first chose, ``_prevent_indecision``): anywhere
         # within its switch distance plus a full turning circle of W, then on to B.
-        radius = d + 2 * widest + speed_m_s * ROLL_LAG_S + e_in
-        return (_balloon(turn, radius),), SWING * radius
+        # Reached while still in the last corner's loop, this is the same manoeuvre: the loop
+        # is its own size around W, and the last one's circle stays part of it. Adding the
+        # offset the last loop hands on would grow the loops along every cluster of corners.
+        in_loop = still_turning and any(_is_loop(region) for region in carried)
+        radius = d + 2 * widest + speed_m_s * ROLL_LAG_S + (0.0 if previous_busy or in_loop else e_in)
+        # The loop itself goes first: it is where the aircraft may still be turning when it
+        # reaches the next corner (the hull with B's circle is only converging onto the leg).
+        loop = ConvexPolygon.hull_of(_circle(turn.w, radius))
+        joined = tuple(ConvexPolygon.hull_of([*region.ring, *loop.ring]) for region in carried if in_loop)
+        return (loop, _balloon(turn, radius), *joined), SWING * radius
     # The bank builds through the roll loop's lag, so the turn itself begins between the switch
     # point and ROLL_LAG_S of flight later (past W when the switch is that close to it), from
     # wherever within the incoming offset the aircraft is.
@@ -186,14 +250,55 @@ def fixed_wing_regions(
         for back in (d, d - speed_m_s * ROLL_LAG_S)
         for side in ((0.0, e_in, -e_in) if e_in > 0 else (0.0,))
     ]
-    # A gentle corner is turned gently: the demand is the saturated one times sin(heading
-    # error), so the arc may be as wide as the tightest one over sin(theta).
-    gentle = tightest / max(turn.sin_turn, 1e-3) if turn.turn_rad < math.pi / 2 else widest
-    radii = (tightest, max(widest, gentle))
+    variants = _headings(turn, carried_turn_rad if still_turning and carried_turn_rad >= GENTLE_RAD else 0.0)
+    arcs = [
+        (variant, start, radius)
+        for variant in variants
+        for start in starts
+        for radius in _radii(variant, tightest, widest)
+    ]
     turn_points: list[Point2] = [turn.w]
-    for start in starts:
-        for radius in radii:
-            turn_points.extend(_arc_points(turn, start, radius))
+    if turn.turn_rad < math.pi / 2:
+        # The guidance follows the next leg's line, not its segment: switched d before W, the
+        # aircraft may first ease towards that line where it runs outside the corner, d sin(theta)
+        # off the incoming leg at S.
+        turn_points.append(turn.along_in(d, inner_m=-d * turn.sin_turn - e_in))
+    turn_points.extend(aims)
+    # Heading for a later leg's line, it turns towards that line's direction instead.
+    for a, b in skips.lines if gentle_skip else ():
+        length = math.hypot(b.x - a.x, b.y - a.y)
+        towards = turn_at(
+            turn.along_in(turn.length_in_m),
+            turn.w,
+            Point2(turn.w.x + (b.x - a.x) / length, turn.w.y + (b.y - a.y) / length),
+        )
+        if towards is None or towards.turn_rad < STRAIGHT_RAD:
+            continue
+        nx, ny = -(b.y - a.y) / length, (b.x - a.x) / length
+        # It moves on to that line within the switch distance of the line's start, so up to
+        # that much further back than S.
+        early = min(d + math.hypot(a.x - turn.w.x, a.y - turn.w.y), run)
+        sides = (0.0, e_in, -e_in) if e_in > 0 else (0.0,)
+        for start in starts + [turn.along_in(early, inner_m=side) for side in sides]:
+            for radius in _radii(towards, tightest, widest):
+                arc = _arc_points(towards, start, radius)
+                turn_points.extend(arc)
+                # ... and swings past that line by SWING of where it arrives off it.
+                end = arc[-1]
+                on_line = foot(end, a, b)
+                aims.append(
+                    Point2(on_line.x + SWING * (on_line.x - end.x), on_line.y + SWING * (on_line.y - end.y))
+                )
+        # Below the bank limit, the linear loop's excursion across that line.
+        excursion = _linear_excursion_m(profile, speed_m_s, min(towards.turn_rad, math.pi / 2))
+        for p in (turn.w, far):
+            on_line = foot(p, a, b)
+            aims.extend(
+                Point2(on_line.x + sign * excursion * nx, on_line.y + sign * excursion * ny)
+                for sign in (1.0, -1.0)
+            )
+    for variant, start, radius in arcs:
+        turn_points.extend(_arc_points(variant, start, radius))
     pieces = [ConvexPolygon.hull_of(turn_points)]
     # After the turn: from each arc's end, the guidance's return onto the next leg, which
     # swings past it by at most SWING of the offset it starts from and may not have died out
@@ -201,8 +306,8 @@ def fixed_wing_regions(
     n_in = turn.inner_normal_out()
     post: list[Point2] = [turn.w, far]
     residual = 0.0
-    for start, radius in ((a, r) for a in starts for r in radii):
-        end = _arc_points(turn, start, radius)[-1]
+    for variant, start, radius in arcs:
+        end = _arc_points(variant, start, radius)[-1]
         along = (end.x - turn.w.x) * turn.u2[0] + (end.y - turn.w.y) * turn.u2[1]
         offset = (end.x - turn.w.x) * n_in[0] + (end.y - turn.w.y) * n_in[1]  # + inside, - outside
         side = 1.0 if offset >= 0 else -1.0
@@ -219,23 +324,25 @@ def fixed_wing_regions(
         # loop, of natural frequency 2 pi / period and damping zeta, carries the aircraft out
         # by at most V sin(theta) / omega exp(-zeta phi / sqrt(1 - zeta^2)),
         # phi = atan(sqrt(1 - zeta^2) / zeta), before it comes back (LINEAR_MARGIN on top).
-        excursion = _linear_excursion_m(profile, speed_m_s, turn.turn_rad)
+        excursion = _linear_excursion_m(profile, speed_m_s, min(turn.turn_rad + heading_error, math.pi / 2))
         post.append(turn.point(inner_m=-excursion))
         post.append(turn.point(ahead_m=turn.length_out_m, inner_m=-excursion))
         post.append(turn.point(ahead_m=turn.length_out_m, inner_m=SWING * excursion))
         residual = max(residual, excursion)
+    post.extend(aims)
+    residual = max(residual, aimed)
     pieces.append(ConvexPolygon.hull_of(post))
     if turn.turn_rad < GENTLE_RAD:
         # A gentle corner barely moves the demand: the aircraft may hold its heading for the roll
         # lag and about one guidance distance past W before it is back on the leg.
-        ahead = speed_m_s * ROLL_LAG_S + profile.guidance_distance_m(speed_m_s)
+        past_m = speed_m_s * ROLL_LAG_S + profile.guidance_distance_m(speed_m_s)
         pieces.append(
             ConvexPolygon.hull_of(
                 [
                     turn.w,
-                    turn.along_in(-ahead),
+                    turn.along_in(-past_m),
                     turn.point(
-                        ahead_m=min(turn.length_out_m, ahead + profile.guidance_distance_m(speed_m_s))
+                        ahead_m=min(turn.length_out_m, past_m + profile.guidance_distance_m(speed_m_s))
                     ),
                 ]
             )
@@ -251,5 +358,43 @@ def _linear_excursion_m(profile: FixedWingProfile, speed_m_s: float, turn_rad: f
     return LINEAR_MARGIN * speed_m_s * math.sin(turn_rad) / omega * peak
 
 
-def _square(center: Point2, half: float) -> Box:
-    return Box(center.x - half, center.y - half, center.x + half, center.y + half)
+def _radii(turn: Turn, tightest: float, widest: float) -> tuple[float, float]:
+    """The tightest and widest arcs of ``turn``. A gentle corner is turned gently: the demand
+    is the saturated one times sin(heading error), so the arc may be as wide as the tightest
+    one over sin(theta)."""
+    gentle = tightest / max(turn.sin_turn, 1e-3) if turn.turn_rad < math.pi / 2 else widest
+    return tightest, max(widest, gentle)
+
+
+def _headings(turn: Turn, error_rad: float) -> list[Turn]:
+    """``turn``, and where the aircraft reaches it up to ``error_rad`` off the incoming leg's
+    heading either way, the same corner as turned from those headings."""
+    out = [turn]
+    if error_rad <= 0:
+        return out
+    for sign in (1.0, -1.0):
+        c, s = math.cos(sign * error_rad), math.sin(sign * error_rad)
+        ux = c * turn.u1[0] - s * turn.u1[1]
+        uy = s * turn.u1[0] + c * turn.u1[1]
+        before = Point2(turn.w.x - ux * turn.length_in_m, turn.w.y - uy * turn.length_in_m)
+        variant = turn_at(before, turn.w, turn.point(ahead_m=turn.length_out_m))
+        if variant is not None and variant.turn_rad >= STRAIGHT_RAD:
+            out.append(variant)
+    return out
+
+
+def _is_loop(region: ConvexPolygon) -> bool:
+    """True for a loop's circle (``_circle``): its vertices all equally far from their mean."""
+    if len(region.ring) != _CIRCLE_SIDES:
+        return False
+    cx = sum(x for x, _ in region.ring) / _CIRCLE_SIDES
+    cy = sum(y for _, y in region.ring) / _CIRCLE_SIDES
+    radii = [math.hypot(x - cx, y - cy) for x, y in region.ring]
+    return max(radii) - min(radii) <= 1e-6 * max(max(radii), 1.0)
+
+
+def _reach_along_m(region: ConvexPolygon, turn: Turn) -> float:
+    """How far past W, along the incoming leg, ``region`` reaches (negative: short of W)."""
+    ux, uy = turn.u1
+    wx, wy = turn.w.x, turn.w.y
+    return max((x - wx) * ux + (y - wy) * uy for x, y in region.ring)

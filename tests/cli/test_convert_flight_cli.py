@@ -88,8 +88,11 @@ def test_firmware_defaults_are_said_so_and_a_leg_flown_too_close_is_warned(
     )
     out = capsys.readouterr().out
     assert out.startswith("flight model: ArduPlane with the firmware defaults (no parameters given)")
-    assert "warning [flown-clearance]: leg 1 -> 3: the detour as the firmware flies it comes" in out
-    assert re.search(r"^\s+1 -> 3\s.*\s-?\d+\.\d\d!", out, re.MULTILINE)  # "!" marks a leg flown too close
+    # The tree's detour turns off at its box's corner, tighter than a plane can fly.
+    assert "warning [flown-clearance]: leg 7 -> 8: the detour as the firmware flies it comes" in out
+    assert re.search(r"^\s+7 -> 8\s.*\s-?\d+\.\d\d!", out, re.MULTILINE)  # "!" marks a leg flown too close
+    # The mast's detour on the first leg is made flyable by growing it.
+    assert re.search(r"^\s+1 -> 3\s.*\s\d+\.\d\d grow$", out, re.MULTILINE)
 
 
 def test_policy_error_refuses_in_one_line_and_writes_nothing(
@@ -105,7 +108,7 @@ def test_policy_error_refuses_in_one_line_and_writes_nothing(
     err = capsys.readouterr().err
     assert status == 2
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and "leg 1 -> 3:" in lines[0] and "refused (--flight-policy error)" in lines[0], (
+    assert len(lines) == 1 and "leg 5 -> 7:" in lines[0] and "refused (--flight-policy error)" in lines[0], (
         err
     )
     assert sorted(p.name for p in work.iterdir()) == before

@@ -25,6 +25,28 @@ def polylines(
     return points
 
 
+@st.composite
+def detour_paths(draw: st.DrawFn, *, speed_m_s: float) -> list[tuple[float, float]]:
+    """A path shaped like a rewritten mission: long legs (3-15 s of flight) joined by clusters
+    of one to three avoidance points a sidestep of up to 40 m off the line and 2-40 m apart,
+    each cluster followed by a turn of up to 120 degrees (rounded to 1 mm)."""
+    heading = draw(st.floats(0, 2 * math.pi))
+    points = [(0.0, 0.0)]
+
+    def step(forward: float, side: float) -> None:
+        x, y = points[-1]
+        cos, sin = math.cos(heading), math.sin(heading)
+        points.append((x + forward * cos - side * sin, y + forward * sin + side * cos))
+
+    for _ in range(draw(st.integers(1, 3))):
+        step(draw(st.floats(3 * speed_m_s, 15 * speed_m_s)), 0.0)
+        for _ in range(draw(st.integers(1, 3))):
+            step(draw(st.floats(2, 40)), draw(st.floats(-40, 40)))
+        heading += math.radians(draw(st.floats(-120, 120)))
+    step(draw(st.floats(3 * speed_m_s, 15 * speed_m_s)), 0.0)
+    return [(round(x, 3), round(y, 3)) for x, y in points]
+
+
 copter_params = st.fixed_dictionaries(
     {
         "WPNAV_RADIUS": st.floats(50, 1000),  # 0.5 to 10 m, in cm
