@@ -54,6 +54,7 @@ from .skips import Ahead, foot
 from .turns import STRAIGHT_RAD, Turn, turn_at
 
 __all__ = [
+    "CLOSING",
     "LINEAR_MARGIN",
     "ROLL_LAG_S",
     "SHARPEST_RAD",
@@ -139,11 +140,43 @@ def _circle(center: Point2, radius: float) -> list[Point2]:
     ]
 
 
-def _balloon(turn: Turn, radius: float) -> ConvexPolygon:
-    """The circle of ``radius`` around W and, on the next waypoint, the circle of ``SWING`` of
-    it: an aircraft that loops may still be converging onto the leg when it reaches B."""
+# How fast, at least, an aircraft far off its leg closes on it, as a share of the distance it
+# flies: L1 captures at up to 45 degrees (``AP_L1_Control::update_waypoint``: Nu1 capped at
+# asin(0.7071)), NPFG heads straight at a path more than its track error bound away
+# (``NPFG::bearingVec``); 0.5 leaves room for turning onto that heading.
+CLOSING = 0.5
+
+
+def _settling_m(profile: FixedWingProfile, speed_m_s: float, offset_m: float) -> float:
+    """How far an aircraft ``offset_m`` off its leg flies before the offset has died out: the
+    capture at CLOSING of the distance down to the guidance distance, then one guidance period
+    of the linear loop (whose first swing past the leg comes within it)."""
+    capture = max(offset_m - profile.guidance_distance_m(speed_m_s), 0.0) / CLOSING
+    return capture + speed_m_s * profile.period_s
+
+
+def _left_m(profile: FixedWingProfile, speed_m_s: float, offset_m: float, run_m: float) -> float:
+    """How far off its leg an aircraft ``offset_m`` off it may still be after ``run_m`` metres:
+    all of it until it has settled (``_settling_m``); from then on the linear loop's envelope,
+    at most min(offset, guidance distance) exp(-zeta omega t) / sqrt(1 - zeta^2) with t the
+    time since, times LINEAR_MARGIN."""
+    settle = _settling_m(profile, speed_m_s, offset_m)
+    if run_m <= settle:
+        return offset_m
+    zeta = min(max(profile.damping, 0.05), 0.999)
+    omega = 2 * math.pi / profile.period_s
+    decay = (
+        LINEAR_MARGIN * math.exp(-zeta * omega * (run_m - settle) / speed_m_s) / math.sqrt(1 - zeta * zeta)
+    )
+    return min(offset_m, min(offset_m, profile.guidance_distance_m(speed_m_s)) * decay)
+
+
+def _balloon(turn: Turn, radius: float, far_radius: float) -> ConvexPolygon:
+    """The circle of ``radius`` around W and, on the next waypoint, the circle of
+    ``far_radius``: an aircraft that loops may still be converging onto the leg when it
+    reaches B."""
     far = turn.point(ahead_m=turn.length_out_m)
-    return ConvexPolygon.hull_of(_circle(turn.w, radius) + _circle(far, SWING * radius))
+    return ConvexPolygon.hull_of(_circle(turn.w, radius) + _circle(far, far_radius))
 
 
 def fixed_wing_regions(
@@ -241,7 +274,8 @@ def fixed_wing_regions(
         # reaches the next corner (the hull with B's circle is only converging onto the leg).
         loop = ConvexPolygon.hull_of(_circle(turn.w, radius))
         joined = tuple(ConvexPolygon.hull_of([*region.ring, *loop.ring]) for region in carried if in_loop)
-        return (loop, _balloon(turn, radius), *joined), SWING * radius
+        far_radius = _left_m(profile, speed_m_s, SWING * radius, max(turn.length_out_m - radius, 0.0))
+        return (loop, _balloon(turn, radius, far_radius), *joined), far_radius
     # The bank builds through the roll loop's lag, so the turn itself begins between the switch
     # point and ROLL_LAG_S of flight later (past W when the switch is that close to it), from
     # wherever within the incoming offset the aircraft is.
@@ -313,9 +347,20 @@ def fixed_wing_regions(
         side = 1.0 if offset >= 0 else -1.0
         size = abs(offset)
         swing = SWING * size
-        residual = max(residual, size, swing)
         post.append(end)
         post.append(turn.point(ahead_m=along, inner_m=-side * swing))
+        # The return dies out along a long enough leg: the band keeps its width until the
+        # aircraft has settled, then narrows to what is left at B.
+        settled = along + _settling_m(profile, speed_m_s, size)
+        left = _left_m(profile, speed_m_s, size, turn.length_out_m - along)
+        if left < size:
+            residual = max(residual, left)
+            post.append(turn.point(ahead_m=settled, inner_m=side * size))
+            post.append(turn.point(ahead_m=settled, inner_m=-side * swing))
+            post.append(turn.point(ahead_m=turn.length_out_m, inner_m=side * left))
+            post.append(turn.point(ahead_m=turn.length_out_m, inner_m=-side * left))
+            continue
+        residual = max(residual, size, swing)
         post.append(turn.point(ahead_m=turn.length_out_m, inner_m=side * size))
         post.append(turn.point(ahead_m=turn.length_out_m, inner_m=-side * swing))
     if turn.turn_rad < math.pi / 2:
@@ -326,9 +371,14 @@ def fixed_wing_regions(
         # phi = atan(sqrt(1 - zeta^2) / zeta), before it comes back (LINEAR_MARGIN on top).
         excursion = _linear_excursion_m(profile, speed_m_s, min(turn.turn_rad + heading_error, math.pi / 2))
         post.append(turn.point(inner_m=-excursion))
-        post.append(turn.point(ahead_m=turn.length_out_m, inner_m=-excursion))
-        post.append(turn.point(ahead_m=turn.length_out_m, inner_m=SWING * excursion))
-        residual = max(residual, excursion)
+        left = _left_m(profile, speed_m_s, excursion, turn.length_out_m)
+        if left < excursion:
+            settled = _settling_m(profile, speed_m_s, excursion)
+            post.append(turn.point(ahead_m=settled, inner_m=-excursion))
+            post.append(turn.point(ahead_m=settled, inner_m=SWING * excursion))
+        post.append(turn.point(ahead_m=turn.length_out_m, inner_m=-left))
+        post.append(turn.point(ahead_m=turn.length_out_m, inner_m=min(SWING * excursion, left)))
+        residual = max(residual, left)
     post.extend(aims)
     residual = max(residual, aimed)
     pieces.append(ConvexPolygon.hull_of(post))

@@ -23,7 +23,7 @@ from quicknav_mav.mission.legs import LegKind
 from quicknav_mav.rewriting.flyable import FlightOptions, rewrite_flyable
 
 from .kinematic_fixed_wing import fly_fixed_wing
-from .strategies import detour_paths, plane_params, px4_fw_params
+from .strategies import detour_paths, plane_params, polylines, px4_fw_params
 from .test_envelope_contains_track import SETTINGS, TOL_M, _polyline_distance
 
 
@@ -57,6 +57,42 @@ def test_plane_track_over_detours_stays_in_the_envelope(data: st.DataObject, par
 def test_px4_fixed_wing_track_over_detours_stays_in_the_envelope(data: st.DataObject, params: dict) -> None:
     speed = params["FW_AIRSPD_TRIM"]
     path = data.draw(detour_paths(speed_m_s=speed))
+    track = fly_fixed_wing(
+        path,
+        law="npfg",
+        speed=speed,
+        period=params["NPFG_PERIOD"],
+        damping=params["NPFG_DAMPING"],
+        roll_limit_deg=params["FW_R_LIM"],
+        radius=params["NAV_ACC_RAD"],
+    )
+    assert _outside(track, path, Vehicle.PX4_FW, params) == []
+
+
+@SETTINGS
+@given(data=st.data(), params=plane_params)
+def test_plane_track_over_long_legs_stays_in_the_envelope(data: st.DataObject, params: dict) -> None:
+    """Legs of 8-60 s of flight: long enough for the return after a turn or a loop to die out
+    (the band narrows to what is left at the next waypoint)."""
+    speed = params["AIRSPEED_CRUISE"]
+    path = data.draw(polylines(min_leg_m=8 * speed, max_leg_m=60 * speed, corners=4, max_turn_deg=175))
+    track = fly_fixed_wing(
+        path,
+        law="l1",
+        speed=speed,
+        period=params["NAVL1_PERIOD"],
+        damping=params["NAVL1_DAMPING"],
+        roll_limit_deg=params["ROLL_LIMIT_DEG"],
+        radius=params["WP_RADIUS"],
+    )
+    assert _outside(track, path, Vehicle.PLANE, params) == []
+
+
+@SETTINGS
+@given(data=st.data(), params=px4_fw_params)
+def test_px4_fixed_wing_track_over_long_legs_stays_in_the_envelope(data: st.DataObject, params: dict) -> None:
+    speed = params["FW_AIRSPD_TRIM"]
+    path = data.draw(polylines(min_leg_m=8 * speed, max_leg_m=60 * speed, corners=4, max_turn_deg=175))
     track = fly_fixed_wing(
         path,
         law="npfg",
