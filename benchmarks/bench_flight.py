@@ -149,6 +149,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks --only flight")
     parser.add_argument("--quick", action="store_true", help="two Table 1 rows and two corpus missions")
     parser.add_argument("--seed", type=int, default=1, help="the Table 1 scenes' seed (default 1)")
+    parser.add_argument(
+        "--vehicles",
+        default=",".join(v.value for v in VEHICLES),
+        help="comma-separated vehicle types (default all: copter,rover,px4-mc,plane,px4-fw)",
+    )
+    parser.add_argument("--repeats", type=int, default=None, help="timing runs per row (default 3; 1 with --quick)")
     args, _ = parser.parse_known_args(list(argv) if argv is not None else None)
     rows = (0, 3) if args.quick else range(len(TABLE1))
     names = CORPUS_MISSIONS[:2] if args.quick else CORPUS_MISSIONS
@@ -166,10 +172,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "| scene | vehicle | polyline m | flyable m | cost % | too close (polyline) | too close (flyable) | ms |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    totals = {vehicle: _Totals() for vehicle in VEHICLES}
+    vehicles = [Vehicle(name.strip()) for name in args.vehicles.split(",") if name.strip()]
+    repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
+    totals = {vehicle: _Totals() for vehicle in vehicles}
     for scene in scenes:
-        for vehicle in VEHICLES:
-            print(_row(scene, vehicle, 1 if args.quick else 3, totals[vehicle]), flush=True)
+        for vehicle in vehicles:
+            print(_row(scene, vehicle, repeats, totals[vehicle]), flush=True)
     print("\nPer vehicle type, over every scene:\n")
     print(
         "| vehicle | scenes | polyline m | flyable m | cost % | too close (polyline) | too close (flyable) |"

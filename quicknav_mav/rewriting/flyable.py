@@ -49,6 +49,14 @@ GROW_STEP_M = 0.1
 MAX_GROWTH_M = 64.0
 MAX_ROUNDS = 8
 
+# Rounds in a row that growing may not help a leg before it stops growing. A plane's cut comes
+# from turns tens of metres wide: a detour grown by less moves the corners without clearing
+# them (the example's hangar detour clears at 50 m, after 14 and 28 m did nothing), so the
+# growth keeps doubling once more.
+_STALLS = 2
+_STALLS_FIXED_WING = 3
+_FIXED_WING = (Vehicle.PLANE, Vehicle.PX4_FW)
+
 # The field each firmware honours at a waypoint that stops the cut: (param, value, lever name).
 _FIELD_LEVER: dict[Vehicle, tuple[str, float, str]] = {
     Vehicle.COPTER: ("param1", 1.0, "hold"),
@@ -158,6 +166,7 @@ def rewrite_flyable(
     best_growth: dict[LegKey, float] = {}  # the most growth tried per leg
     stalls: dict[LegKey, int] = {}  # rounds in a row growing did not improve a leg
     field_lever = _FIELD_LEVER.get(flight.params.vehicle)
+    stall_limit = _STALLS_FIXED_WING if flight.params.vehicle in _FIXED_WING else _STALLS
     result = rewrite(source, obstacles, leg_margins_m=margins, **options)
     speed = _cruise(profile, result.original)
     measured = _measure(result, profile, speed)
@@ -174,7 +183,7 @@ def rewrite_flyable(
             margin = margins.get(key, 0.0)
             if key in grown_last:
                 stalls[key] = stalls.get(key, 0) + 1 if now <= grown_last[key] + 1e-6 else 0
-                if stalls[key] >= 2 or margin >= MAX_GROWTH_M:
+                if stalls[key] >= stall_limit or margin >= MAX_GROWTH_M:
                     exhausted.add(key)  # growing does not help: the cut is not where the detour is
             may_field = field_lever is not None and key not in tried
             may_grow = key not in exhausted and (flight.lever != "fields" or key in tried)
