@@ -95,12 +95,24 @@ class FlightEnvelope:
     def leg_count(self) -> int:
         return max(len(self.points) - 1, 0)
 
+    def corners_at(self, leg: int) -> Iterator[CornerEnvelope]:
+        """The corners at both ends of leg ``leg`` (points[leg] -> points[leg + 1]).
+
+        ``flight_envelope`` puts the corner of points[i] at ``corners[i - 1]`` (and where a
+        PX4 multicopter stops, the end's after them), so this looks there first instead of
+        walking every corner of a long path for every leg."""
+        for index in (leg, leg + 1):
+            at = index - 1
+            if 0 <= at < len(self.corners) and self.corners[at].index == index:
+                yield self.corners[at]
+            else:
+                yield from (corner for corner in self.corners if corner.index == index)
+
     def pieces_of_leg(self, leg: int) -> Iterator[ConvexPolygon]:
         """The corner pieces that belong to leg ``leg`` (points[leg] -> points[leg + 1]): those
         of the corners at both of its ends."""
-        for corner in self.corners:
-            if corner.index in (leg, leg + 1):
-                yield from corner.regions
+        for corner in self.corners_at(leg):
+            yield from corner.regions
 
     def contains(self, point: Point2, tol_m: float = 1e-6) -> bool:
         """True when ``point`` lies on a leg or in a corner piece (within ``tol_m`` metres)."""

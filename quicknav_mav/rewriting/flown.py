@@ -154,6 +154,15 @@ def _envelopes(
     return out
 
 
+def _union(boxes: Sequence[Box]) -> Box:
+    return Box(
+        min(b.xmin for b in boxes),
+        min(b.ymin for b in boxes),
+        max(b.xmax for b in boxes),
+        max(b.ymax for b in boxes),
+    )
+
+
 def _runs(flown: list[_Flown]) -> list[list[int]]:
     """The legs in mission order, joined into runs where one ends where the next starts."""
     runs: list[list[int]] = []
@@ -238,14 +247,21 @@ def flown_clearances(
         best: float | None = None
         best_zone: str | None = None
         cut = 0
-        for envelope, i in contexts[k] + _envelopes(flown, k, preds, succs, ending_at, profile, speed_m_s):
-            cut = max(cut, sum(1 for c in envelope.corners if c.index in (i, i + 1) and c.cut))
-            bounds = envelope.leg_bounds(i)
-            for z in index.near(bounds, reach):
+        views = contexts[k] + _envelopes(flown, k, preds, succs, ending_at, profile, speed_m_s)
+        bounds = [envelope.leg_bounds(i) for envelope, i in views]
+        # One index query for all the leg's contexts (they overlap almost entirely), then each
+        # context keeps the zones within reach of its own bounds.
+        candidates = index.near(_union(bounds), reach)
+        for (envelope, i), own in zip(views, bounds, strict=True):
+            cut = max(cut, sum(1 for c in envelope.corners_at(i) if c.cut))
+            xmin, ymin, xmax, ymax = own.xmin - reach, own.ymin - reach, own.xmax + reach, own.ymax + reach
+            for z in candidates:
                 zone = index.zones[z]
+                box = zone.box
+                if box.xmin > xmax or box.xmax < xmin or box.ymin > ymax or box.ymax < ymin:
+                    continue
                 if z in skip or not blocks(zone.height_m, altitude):
                     continue
-                box = zone.box
                 if best is not None and -min(box.xmax - box.xmin, box.ymax - box.ymin) / 2 >= best:
                     continue  # even through its centre it would not come closer than ``best``
                 gap = envelope.leg_distance_to_box(i, box)
@@ -262,8 +278,8 @@ def flown_clearances(
         ends = members - {outcome.new_from_seq} if outcome.new_to_seq != outcome.new_from_seq else members
         mine = [
             k
-            for k, f in enumerate(flown)
-            if f.leg.from_seq in starts
+            for k in sorted(k for seq in starts for k in starting_at.get(seq, ()))
+            if (f := flown[k]).leg.from_seq in starts
             and f.leg.to_seq in ends
             and (f.leg.kind is outcome.kind or (bool(outcome.inserted) and f.leg.kind is LegKind.TRANSIT))
         ]

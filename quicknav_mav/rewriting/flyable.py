@@ -206,15 +206,19 @@ def rewrite_flyable(
             break
         result = _rewrite_within(rewrite, source, obstacles, margins, before, exhausted, options)
         candidate = _measure(_apply_fields(result, fields), profile, speed)
-        without = _measure(
-            _apply_fields(result, {k: v for k, v in fields.items() if k not in fresh}), profile, speed
-        )
-        # A field lever stays only where it made its leg better.
-        for outcome, plain, fielded in zip(result.legs, without, candidate, strict=True):
-            key = _key(outcome)
-            if key in fresh and plain is not None and fielded is not None and not _better(fielded, plain):
-                fields.pop(key)
-        measured = _measure(_apply_fields(result, fields), profile, speed)
+        measured = candidate
+        if fresh:
+            without = _measure(
+                _apply_fields(result, {k: v for k, v in fields.items() if k not in fresh}), profile, speed
+            )
+            # A field lever stays only where it made its leg better.
+            before_pop = len(fields)
+            for outcome, plain, fielded in zip(result.legs, without, candidate, strict=True):
+                key = _key(outcome)
+                if key in fresh and plain is not None and fielded is not None and not _better(fielded, plain):
+                    fields.pop(key)
+            if len(fields) != before_pop:
+                measured = _measure(_apply_fields(result, fields), profile, speed)
         _remember(best, result, measured, margins)
     # A leg no lever brought to the clearance keeps the growth that came closest (none, when
     # growing never helped): a longer detour that still cuts in is no better.
