@@ -12,6 +12,7 @@ import re
 import pytest
 
 from quicknav_mav.daemon.cycle import Outcome
+from quicknav_mav.rewriting.flyable import MAX_GROWTH_M
 
 from .e2e_rig import e2e_rig, mavsdk_gcs, wait_for
 from .helpers import CROSSING, OBSTACLES, OTHER_CROSSING
@@ -77,7 +78,9 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, vehicle: st
         items = gcs.download()
         points = avoidance_points(items, flavour)
         assert len(points) > len(CROSSING.items)
-        assert any(near_obstacle(p, "tower") for p in points)
+        # A plane's detour may be grown by up to MAX_GROWTH_M for its turns (docs/flight.md).
+        reach = 40.0 + (MAX_GROWTH_M if vehicle in ("plane", "px4-fw") else 0.0)
+        assert any(near_obstacle(p, "tower", within_m=reach) for p in points)
         # The ground station is told, through the autopilot's routing, by the daemon itself.
         # (A STATUSTEXT is sent once, so on the lossy link it may be the one frame lost.)
         if not loss:
@@ -98,7 +101,7 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, vehicle: st
         )
         points = avoidance_points(gcs.download(), flavour)
         assert len(points) > len(OTHER_CROSSING.items)
-        assert any(near_obstacle(p, "mast") for p in points)
+        assert any(near_obstacle(p, "mast", within_m=reach) for p in points)
 
         # Nothing happens when nothing changed: several more checks, no more uploads.
         checks, uploads = daemon.stats.checks, daemon.stats.count(Outcome.UPLOADED)
