@@ -24,85 +24,58 @@ from quicknav_mav.rewriting.flyable import FlightOptions, rewrite_flyable
 
 from .kinematic_fixed_wing import fly_fixed_wing
 from .strategies import detour_paths, plane_params, polylines, px4_fw_params
-from .test_envelope_contains_track import SETTINGS, TOL_M, _polyline_distance
+from .test_envelope_contains_track import SETTINGS, _outside, _polyline_distance
 
 
-def _outside(
-    track: list[tuple[float, float]], path: list[tuple[float, float]], vehicle: Vehicle, params: dict
-) -> list:
-    profile = profile_of(VehicleParams.from_mapping(vehicle, params, source="test"))
-    envelope = flight_envelope([PathPoint(Point2(*p)) for p in path], profile)
-    return [p for p in track if not envelope.contains(Point2(*p), TOL_M)]
+def _fly(vehicle: Vehicle, params: dict, path: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The test-side model's track of ``path``: L1 with ArduPlane's names, NPFG with PX4's."""
+    if vehicle is Vehicle.PLANE:
+        names = ("AIRSPEED_CRUISE", "NAVL1_PERIOD", "NAVL1_DAMPING", "ROLL_LIMIT_DEG", "WP_RADIUS")
+    else:
+        names = ("FW_AIRSPD_TRIM", "NPFG_PERIOD", "NPFG_DAMPING", "FW_R_LIM", "NAV_ACC_RAD")
+    speed, period, damping, roll, radius = (params[name] for name in names)
+    law = "l1" if vehicle is Vehicle.PLANE else "npfg"
+    return fly_fixed_wing(
+        path, law=law, speed=speed, period=period, damping=damping, roll_limit_deg=roll, radius=radius
+    )
+
+
+def _speed(vehicle: Vehicle, params: dict) -> float:
+    return float(params["AIRSPEED_CRUISE" if vehicle is Vehicle.PLANE else "FW_AIRSPD_TRIM"])
 
 
 @SETTINGS
 @given(data=st.data(), params=plane_params)
 def test_plane_track_over_detours_stays_in_the_envelope(data: st.DataObject, params: dict) -> None:
-    speed = params["AIRSPEED_CRUISE"]
-    path = data.draw(detour_paths(speed_m_s=speed))
-    track = fly_fixed_wing(
-        path,
-        law="l1",
-        speed=speed,
-        period=params["NAVL1_PERIOD"],
-        damping=params["NAVL1_DAMPING"],
-        roll_limit_deg=params["ROLL_LIMIT_DEG"],
-        radius=params["WP_RADIUS"],
-    )
-    assert _outside(track, path, Vehicle.PLANE, params) == []
+    path = data.draw(detour_paths(speed_m_s=_speed(Vehicle.PLANE, params)))
+    assert _outside(_fly(Vehicle.PLANE, params, path), path, Vehicle.PLANE, params) == []
 
 
 @SETTINGS
 @given(data=st.data(), params=px4_fw_params)
 def test_px4_fixed_wing_track_over_detours_stays_in_the_envelope(data: st.DataObject, params: dict) -> None:
-    speed = params["FW_AIRSPD_TRIM"]
-    path = data.draw(detour_paths(speed_m_s=speed))
-    track = fly_fixed_wing(
-        path,
-        law="npfg",
-        speed=speed,
-        period=params["NPFG_PERIOD"],
-        damping=params["NPFG_DAMPING"],
-        roll_limit_deg=params["FW_R_LIM"],
-        radius=params["NAV_ACC_RAD"],
-    )
-    assert _outside(track, path, Vehicle.PX4_FW, params) == []
+    path = data.draw(detour_paths(speed_m_s=_speed(Vehicle.PX4_FW, params)))
+    assert _outside(_fly(Vehicle.PX4_FW, params, path), path, Vehicle.PX4_FW, params) == []
+
+
+def _long_legs(speed: float) -> st.SearchStrategy[list[tuple[float, float]]]:
+    """Legs of 8-60 s of flight: long enough for the return after a turn or a loop to die out
+    (the band narrows to what is left at the next waypoint)."""
+    return polylines(min_leg_m=8 * speed, max_leg_m=60 * speed, corners=4, max_turn_deg=175)
 
 
 @SETTINGS
 @given(data=st.data(), params=plane_params)
 def test_plane_track_over_long_legs_stays_in_the_envelope(data: st.DataObject, params: dict) -> None:
-    """Legs of 8-60 s of flight: long enough for the return after a turn or a loop to die out
-    (the band narrows to what is left at the next waypoint)."""
-    speed = params["AIRSPEED_CRUISE"]
-    path = data.draw(polylines(min_leg_m=8 * speed, max_leg_m=60 * speed, corners=4, max_turn_deg=175))
-    track = fly_fixed_wing(
-        path,
-        law="l1",
-        speed=speed,
-        period=params["NAVL1_PERIOD"],
-        damping=params["NAVL1_DAMPING"],
-        roll_limit_deg=params["ROLL_LIMIT_DEG"],
-        radius=params["WP_RADIUS"],
-    )
-    assert _outside(track, path, Vehicle.PLANE, params) == []
+    path = data.draw(_long_legs(_speed(Vehicle.PLANE, params)))
+    assert _outside(_fly(Vehicle.PLANE, params, path), path, Vehicle.PLANE, params) == []
 
 
 @SETTINGS
 @given(data=st.data(), params=px4_fw_params)
 def test_px4_fixed_wing_track_over_long_legs_stays_in_the_envelope(data: st.DataObject, params: dict) -> None:
-    speed = params["FW_AIRSPD_TRIM"]
-    path = data.draw(polylines(min_leg_m=8 * speed, max_leg_m=60 * speed, corners=4, max_turn_deg=175))
-    track = fly_fixed_wing(
-        path,
-        law="npfg",
-        speed=speed,
-        period=params["NPFG_PERIOD"],
-        damping=params["NPFG_DAMPING"],
-        roll_limit_deg=params["FW_R_LIM"],
-        radius=params["NAV_ACC_RAD"],
-    )
-    assert _outside(track, path, Vehicle.PX4_FW, params) == []
+    path = data.draw(_long_legs(_speed(Vehicle.PX4_FW, params)))
+    assert _outside(_fly(Vehicle.PX4_FW, params, path), path, Vehicle.PX4_FW, params) == []
 
 
 # A mission's worth of corners: a detour round a small box on every leg (8 m sides, 2-4 m
