@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -232,6 +232,7 @@ class InFlightReplanner:
                 self.send_text(too_late_text(plan.obstacle_ids, target, action=action))
             log.warning("in flight: %s; the mission is left as it is", timing.why,
                         extra={"event": "inflight_too_late", "target_seq": target, "obstacles": list(plan.obstacle_ids), **fields})  # fmt: skip
+            self._record_blocked("too-late", target, plan.obstacle_ids)
             return CheckReport(Outcome.IMPOSSIBLE, items_before=before, items_after=before)
         return self._upload(mission, fence, plan, plan_ms, fields)
 
@@ -333,6 +334,7 @@ class InFlightReplanner:
                 exc,
                 extra={"event": "inflight_upload_failed", "error": str(exc)},
             )
+            self._record_blocked("upload-failed", target, plan.obstacle_ids)
             return CheckReport(Outcome.RETRY, items_before=len(mission.items))
         except LinkClosed:
             raise  # the journal stays: the next connection finds out what the vehicle holds
@@ -381,9 +383,12 @@ class InFlightReplanner:
             log.warning("in flight: %s", problem.message, extra={
                 "event": "inflight_blocked", "code": problem.code, "item": problem.seq,
                 "obstacles": list(problem.obstacle_ids)})  # fmt: skip
-            if self.record is not None:
-                self.record({"kind": "blocked", "code": problem.code, "item": problem.seq,
-                             "obstacles": list(problem.obstacle_ids)})  # fmt: skip
+            self._record_blocked(problem.code, problem.seq, problem.obstacle_ids)
+
+    def _record_blocked(self, code: str, item: int | None, obstacle_ids: Sequence[str]) -> None:
+        """A refusal in the flight record: a problem's code, ``too-late`` or ``upload-failed``."""
+        if self.record is not None:
+            self.record({"kind": "blocked", "code": code, "item": item, "obstacles": list(obstacle_ids)})
 
     def _act(self, key: str) -> str | None:
         """Take the configured action once per situation; its name, or None for ``warn``."""

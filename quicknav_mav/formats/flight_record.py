@@ -14,6 +14,9 @@ daemon appends lines through ``files.LineLog`` (``flight_record`` setting), and
 * ``blocked``: ``code``, ``item``, ``obstacles``: what a re-plan could not make clear.
 
 A line that is not a JSON object (a partial last line after a crash) is skipped and counted.
+Read for a report (``parse_flight_record(text, path=...)``), a line of a known kind must also
+hold the fields the report draws from, of the right type: otherwise one ``UserInputError``
+names the file, the line and the field.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ import json
 import math
 from dataclasses import dataclass, field
 from typing import Any
+
+from ..errors import UserInputError
 
 __all__ = ["FlightRecord", "dump_record_line", "parse_flight_record"]
 
@@ -52,12 +57,60 @@ class FlightRecord:
     skipped: int = 0
 
 
-def parse_flight_record(text: str) -> FlightRecord:
-    """Every line of a flight record (unknown kinds are ignored, for newer writers)."""
+_NUMBER = (int, float)
+_REQUIRED: dict[str, tuple[tuple[str, str], ...]] = {
+    # kind: (field, what it must be): "number", "number?" (or null), "text", "text?", "route", "list"
+    "position": (("t", "number"), ("lat", "number"), ("lon", "number")),
+    "obstacle": (
+        ("t", "number"),
+        ("op", "text"),
+        ("id", "text?"),
+        ("lat", "number?"),
+        ("lon", "number?"),
+        ("half_size_m", "number?"),
+    ),  # fmt: skip
+    "replan": (("t", "number"), ("latency_s", "number"), ("before", "route"), ("after", "route")),
+    "blocked": (("t", "number"), ("code", "text"), ("item", "number?"), ("obstacles", "list")),
+}
+
+
+def _fits(value: Any, what: str) -> bool:
+    if what.endswith("?") and value is None:
+        return True
+    what = what.rstrip("?")
+    if what == "number":
+        return isinstance(value, _NUMBER) and not isinstance(value, bool) and math.isfinite(value)
+    if what == "text":
+        return isinstance(value, str)
+    if what == "list":
+        return isinstance(value, list)
+    return isinstance(value, list) and all(  # a route: [seq, lat, lon] rows
+        isinstance(row, list) and len(row) == 3 and all(_fits(v, "number") for v in row) for row in value
+    )
+
+
+def _check(event: dict[str, Any], path: str, line: int) -> None:
+    for name, what in _REQUIRED.get(str(event.get("kind")), ()):
+        if not _fits(event.get(name), what):
+            shown = {"number": "a number", "text": "a string", "list": "a list",
+                     "route": "a list of [seq, lat, lon]"}[what.rstrip("?")]  # fmt: skip
+            missing = "missing" if name not in event else f"{json.dumps(event[name])[:40]} is not {shown}"
+            raise UserInputError(f"{event['kind']} line: {missing}", path=path, line=line, field=name)
+
+
+def parse_flight_record(text: str, *, path: str | None = None) -> FlightRecord:
+    """Every line of a flight record (unknown kinds are ignored, for newer writers).
+
+    With ``path`` (a report reading it), each line of a known kind is checked too.
+
+    Raises:
+        UserInputError: only with ``path``: a line of a known kind lacks a field or has one of
+            the wrong type (names the path, the line and the field).
+    """
     record = FlightRecord()
     lists = {"position": record.positions, "obstacle": record.obstacles, "replan": record.replans,
              "blocked": record.blocked}  # fmt: skip
-    for line in text.splitlines():
+    for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
         try:
@@ -70,5 +123,7 @@ def parse_flight_record(text: str) -> FlightRecord:
             continue
         target = lists.get(str(event.get("kind")))
         if target is not None:
+            if path is not None:
+                _check(event, path, number)
             target.append(event)
     return record
