@@ -29,6 +29,7 @@ SUBCOMMAND_MODULES = (
     "mock_cmd",  # mock-autopilot
     "daemon_cmd",  # daemon
     "replay_cmd",  # replay: mission transfers in a .tlog
+    "inflight_report_cmd",  # inflight-report: a flight record summarised and drawn
 )
 
 # Each command's module and its one-line help, in the same order. The modules register their

@@ -108,12 +108,14 @@ def fly_fake(
     vehicle_mission: Mission | None = None,
     loss: float = 0.0,
     seed: int = 1,
+    record: Callable[[dict[str, object]], None] | None = None,
     **changes: Any,
 ) -> FlightRun:
     """One case on the fake clock; ``at(rig)`` runs when the trigger fires instead of the
     obstacle (for the tests that do something else at that moment). ``loss``: that share of
     the frames on the companion's link is dropped, both ways, the whole flight long (the
-    re-upload included)."""
+    re-upload included). ``record`` takes the flight record's lines (stamped with the rig's
+    wall time)."""
     chosen = CASES[case]
     flight = replace(FLIGHT_FAKE, fly=True)
     with fake_rig(
@@ -126,6 +128,9 @@ def fly_fake(
             rig.companion_links[0] = lossy
         options = {"in_flight": True, "clearance": CLEARANCE_M, "poll_interval": 5.0, **changes}
         daemon = rig.daemon(ObstacleSet(), **options)
+        if record is not None:
+            keep = record
+            daemon.record = lambda event: keep({"t": round(daemon.wall_time(), 3), **event})
         run = FlightRun(rig.mock, daemon, lossy=lossy)
 
         def watch() -> None:
@@ -150,9 +155,17 @@ def fly_fake(
 
 
 def fly_udp(
-    vehicle: str, case: str, *, loss: float = 0.0, speedup: float = 5.0, seed: int = 1, **changes: Any
+    vehicle: str,
+    case: str,
+    *,
+    loss: float = 0.0,
+    speedup: float = 5.0,
+    seed: int = 1,
+    record: Callable[[dict[str, object]], None] | None = None,
+    **changes: Any,
 ) -> FlightRun:
-    """One case over loopback UDP on real time (see the module docstring)."""
+    """One case over loopback UDP on real time (see the module docstring); ``record`` takes the
+    daemon's flight record lines (``--flight-record``)."""
     chosen = CASES[case]
     clock = RealClock()
     companion_udp = UdpLink.listen("127.0.0.1", 0)
@@ -180,6 +193,7 @@ def fly_udp(
         clock=clock,
         stop=StopRequest(),
         feed=feed,
+        record=record,
     )
     errors: list[BaseException] = []
 
