@@ -8,12 +8,13 @@ counts it); the vehicle flies three items fewer before.
 Narrow or widen with ``--items 10,100``, ``--loss 0,0.1``, ``--trials N``, ``--vehicle
 copter|plane|px4-mc``, ``--timeout S``.
 
-One vehicle: a ``MockAutopilot`` flying its mission (``--fly``, 1 m/s, so that it stays on its
-first legs for the whole run) in a thread of this process, and the daemon (``daemon --in-flight``
+One vehicle: a ``MockAutopilot`` flying its mission (``--fly``, 0.2 m/s, so that even an hour's
+run flies under 800 m of its line) in a thread of this process, and the daemon (``daemon --in-flight``
 with its live obstacle feed on ``udp:127.0.0.1:0``) in another, on their defaults except the
 step timeouts (``--timeout``, default 50 ms, as ``bench_transfer``). The mission is a straight
 line of waypoints 30 m apart; a trial reports, through the feed socket, a 10 m obstacle on the
-leg between the 6th and 7th waypoints (well ahead of the vehicle), then removes it and waits for
+leg that starts two waypoints after the one the vehicle flies to (well ahead of it, wherever it
+is by then; on the 10-item line, at most its last leg), then removes it and waits for
 the daemon to take its detour back (untimed) before the next trial. At a loss level the vehicle
 drops that fraction of the frames on the companion's port, each direction (seeded
 ``FaultyLink``).
@@ -57,6 +58,8 @@ from quicknav_mav.testing.faults import Faults, FaultyLink
 HOME_LAT, HOME_LON = -35.363262, 149.165237
 M_LAT = 1 / 111_000  # about one metre of latitude, degrees
 SPACING_M = 30.0
+SPEED_M_S = 0.2
+"""Slow, so that a run of an hour flies under 800 m: the obstacle always has legs ahead to go on."""
 ALT_M = 20.0
 
 
@@ -99,7 +102,7 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
     if loss:
         drop = Faults(drop=loss)
         companion = FaultyLink(companion_udp, clock, outbound=drop, inbound=drop, seed=seed)
-    flight = FlightSettings(speed_m_s=1.0, climb_m_s=5.0, fly=True)
+    flight = FlightSettings(speed_m_s=SPEED_M_S, climb_m_s=5.0, fly=True)
     # ``items`` is the re-planned list's size on the wire, home included (ArduPilot's capacity
     # counts it): two avoidance points more than the vehicle flies, so the 700 row fits 700.
     mission = line_mission(items - 3, px4=px4)
@@ -126,7 +129,15 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
     sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sender.settimeout(5.0)
     result = Trials([], [], 0)
-    obstacle_lat = HOME_LAT + 5.5 * SPACING_M * M_LAT  # between the 6th and 7th waypoints
+    points = items - 4  # the waypoints of the line (takeoff, home and two avoidance points aside)
+    flying = mock.flight
+    assert flying is not None
+
+    def obstacle_lat() -> float:
+        # Waypoint k is seq k + 2: the leg from two waypoints after the vehicle's target (well
+        # ahead of it, never a leg it has flown, however long the run), or the last leg.
+        k = min(flying.current_wire_seq(), points - 2)
+        return HOME_LAT + (k + 0.5) * SPACING_M * M_LAT
 
     def send(message: dict[str, object]) -> None:
         sender.sendto(json.dumps(message).encode(), address)
@@ -145,8 +156,9 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
         limit = 30.0 + items * 0.2
         for _ in range(trials):
             before_ack, before_ok = accepted(), verified()
+            lat = obstacle_lat()
             started = time.perf_counter()
-            send({"op": "add", "obstacle": {"id": "bench", "lat": obstacle_lat, "lon": HOME_LON, "half_size_m": 10}})
+            send({"op": "add", "obstacle": {"id": "bench", "lat": lat, "lon": HOME_LON, "half_size_m": 10}})
             if not _wait(_more(accepted, before_ack), limit):
                 result.failed += 1
             else:
