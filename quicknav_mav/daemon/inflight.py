@@ -44,6 +44,7 @@ from ..mission.legs import ARDUPILOT
 from ..mission.model import Mission, Position
 from ..mission.obstacles import ObstacleSet
 from ..rewriting.current_item import with_current
+from ..rewriting.flyable import FlightOptions
 from ..rewriting.inflight import InFlightPlan, InFlightProblem, InFlightStatus, VehicleFix, replan_in_flight
 from .config import DEFAULT_FENCE_POLICY, DaemonSettings
 from .fence import fence_rule_for
@@ -124,6 +125,9 @@ class InFlightReplanner:
         self.own_seqs: frozenset[int] = frozenset()
         self.own_hash: str | None = None
         self.pending: _Pending | None = None
+        self.flight: Callable[[], FlightOptions | None] | None = None
+        """The flight model's options (``CheckRunner.flight``: the vehicle's parameters, read once
+        per connection); None or returning None: straight legs."""
         self.uploads = 0
         self._told: set[str] = set()
         self._acted: set[str] = set()
@@ -181,6 +185,7 @@ class InFlightReplanner:
             why = "not flying the mission" if not state.flying_mission else "no recent position or target"
             return self._wait(mission, fence, content, obstacles, home, now, why, for_state=True)
         own = self.own_seqs if self.own_hash == mission_hash(mission) else frozenset()
+        flight = self.flight() if self.flight is not None else None  # read before the clock starts
         started = time.perf_counter()
         plan = replan_in_flight(
             mission,
@@ -189,6 +194,7 @@ class InFlightReplanner:
             own_seqs=own,
             vehicle_home=home,
             clearance_m=self.settings.clearance,
+            flight=flight,
             **self._options(fence),
         )
         plan_ms = (time.perf_counter() - started) * 1000.0
@@ -216,6 +222,8 @@ class InFlightReplanner:
             restarts_from_storage=has_change_detector(self.client.target.vehicle),
         )
         fields = {
+            # What the plan was made for: the flight model's vehicle, or straight legs.
+            "flight_model": plan.result.flight.vehicle if plan.result and plan.result.flight else "off",
             "estimate_s": round(timing.estimate_s, 3),
             "deadline_s": None if timing.deadline_s is None else round(timing.deadline_s, 3),
         }

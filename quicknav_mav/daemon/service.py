@@ -606,6 +606,8 @@ class Daemon:
             journal=self.journal,
             inflight=session.inflight,
         )
+        if session.inflight is not None:  # re-planned in flight for the path flown, as before take-off
+            session.inflight.flight = session.runner.flight.options
         self.notifier.status(f"autopilot found: system {heartbeat.src_system}, {flavour.value} numbering")
         log.info(
             "autopilot found: system %d, %s numbering",

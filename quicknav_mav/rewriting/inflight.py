@@ -37,6 +37,7 @@ from typing import Any
 from ..errors import (
     AltitudeChoiceError,
     FenceBreachError,
+    FlightClearanceError,
     PlannerLimitError,
     PlanningError,
     ProjectionError,
@@ -54,6 +55,7 @@ from ..mission.obstacles import ObstacleSet
 from ..mission.validate import seq_references
 from .altitude import blocks, home_altitude
 from .engine import rewrite_mission
+from .flyable import FlightOptions, rewrite_flyable
 from .result import LegStatus, RewriteResult, SafeZone
 from .zones import safe_zones
 
@@ -172,6 +174,7 @@ def replan_in_flight(
     own_seqs: frozenset[int] = frozenset(),
     vehicle_home: Position | None = None,
     clearance_m: float = 0.0,
+    flight: FlightOptions | None = None,
     **options: Any,
 ) -> InFlightPlan:
     """Re-plan what ``vehicle_list`` has left to fly from ``fix``, around ``obstacles``.
@@ -184,6 +187,9 @@ def replan_in_flight(
             inserted (taken back when not flown yet).
         vehicle_home: the vehicle's home, when the list has none (PX4).
         clearance_m: extra growth of every zone, metres.
+        flight: the flight model (the vehicle's parameters, lever, policy): the legs still to
+            fly are planned for the path the vehicle flies (``rewriting.flyable``), as before
+            take-off; None: straight legs.
         options: passed to ``rewrite_mission`` (planner, altitude, target, autopilot, fence,
             fence_policy, fence_rule, home_alt_m).
 
@@ -230,14 +236,20 @@ def replan_in_flight(
         )
     to_seq = _base_to_vehicle(count, unflown)
     try:
-        result = rewrite_mission(
-            base,
-            obstacles,
-            clearance_m=clearance_m,
-            vehicle_home=vehicle_home,
-            flight_start=FlightStart(target, fix.position),
-            **options,
-        )
+        flight_start = FlightStart(target, fix.position)
+        if flight is None:
+            result = rewrite_mission(
+                base, obstacles, clearance_m=clearance_m, vehicle_home=vehicle_home,
+                flight_start=flight_start, **options,
+            )  # fmt: skip
+        else:
+            result = rewrite_flyable(
+                base, obstacles, flight=flight, clearance_m=clearance_m, vehicle_home=vehicle_home,
+                flight_start=flight_start, **options,
+            )  # fmt: skip
+    except FlightClearanceError as exc:  # ``flight_policy: error``: a leg ahead flies too close
+        seq = to_seq.get(exc.item) if isinstance(exc.item, int) else None
+        return _blocked(vehicle_list, target, InFlightProblem("flown-clearance", exc.message, seq))
     except WaypointInObstacleError as exc:
         seq = to_seq.get(exc.item) if isinstance(exc.item, int) else None
         return _blocked(

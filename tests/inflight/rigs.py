@@ -47,8 +47,8 @@ from .flying import (
 FLIGHT_FAKE = FlightSettings(speed_m_s=SPEED_M_S, climb_m_s=5.0)
 UDP_DAEMON = dict(
     poll_interval=5.0, idle=0.1, timeout=0.25, item_timeout=0.05, retries=8, reconnect_after=5.0,
-    # The in-flight re-plan does not use the flight model yet; reading the vehicle's parameters
-    # over the lossy link would only hold the daemon's first check up.
+    # Straight legs: reading the vehicle's parameters over the lossy link would hold the daemon's
+    # first check up; the flight model in flight is tested on the fake clock (test_flight_model).
     flight_model="off",
 )
 
