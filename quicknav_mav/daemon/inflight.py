@@ -209,7 +209,10 @@ class InFlightReplanner:
             self.watcher.handled(content)
             self._problems(plan, content, act=True)
             return CheckReport(Outcome.IMPOSSIBLE, items_before=before, items_after=before)
-        estimate = upload_estimate_s(
+        # The vehicle flies on while the plan is made (the flight model makes that longer: about
+        # 1.5 s for 700 items): that time comes before the upload's.
+        planning_s = max(self.client.clock.monotonic() - now, 0.0)
+        estimate = planning_s + upload_estimate_s(
             len(plan.mission.items) + 1, self.per_item_s, fixed_s=self.settings.item_timeout
         )
         timing = decide(
@@ -225,6 +228,7 @@ class InFlightReplanner:
             # What the plan was made for: the flight model's vehicle, or straight legs.
             "flight_model": plan.result.flight.vehicle if plan.result and plan.result.flight else "off",
             "estimate_s": round(timing.estimate_s, 3),
+            "planning_s": round(planning_s, 3),
             "deadline_s": None if timing.deadline_s is None else round(timing.deadline_s, 3),
         }
         if timing.decision is Decision.WAIT:
