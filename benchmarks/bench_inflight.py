@@ -15,7 +15,9 @@ step timeouts (``--timeout``, default 50 ms, as ``bench_transfer``). The mission
 line of waypoints 30 m apart; a trial reports, through the feed socket, a 10 m obstacle on the
 leg that starts two waypoints after the one the vehicle flies to (well ahead of it, wherever it
 is by then; on the 10-item line, at most its last leg), then removes it and waits for
-the daemon to take its detour back (untimed) before the next trial. At a loss level the vehicle
+the daemon to take its detour back (untimed) before the next trial. Trials start once the
+vehicle has climbed through its takeoff and the daemon has seen it fly to the next item (during
+the climb a re-plan rightly waits: that was every row's first, ~3 s, trial). At a loss level the vehicle
 drops that fraction of the frames on the companion's port, each direction (seeded
 ``FaultyLink``).
 
@@ -151,6 +153,10 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
 
     try:
         ready = _wait(lambda: daemon.vehicle is not None and daemon.vehicle.flying_mission and daemon.vehicle.fix is not None, 30.0)
+        # Past its takeoff: until the climb completes the vehicle flies to the takeoff item, which
+        # it is at, and a re-plan rightly waits for it to move on (the first trial took ~3 s).
+        ready = ready and _wait(lambda: flying.current_wire_seq() >= 3 and daemon.vehicle is not None
+                                and daemon.vehicle.wire_seq == flying.current_wire_seq(), 30.0)  # fmt: skip
         if not ready:
             raise RuntimeError("the daemon never saw the vehicle fly its mission")
         limit = 30.0 + items * 0.2
