@@ -39,6 +39,7 @@ import json
 import os
 import socket
 import statistics
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -160,17 +161,24 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
         if not ready:
             raise RuntimeError("the daemon never saw the vehicle fly its mission")
         limit = 30.0 + items * 0.2
-        for _ in range(trials):
+        # The daemon answers the feed from its loop, after any transfer under way (a 700-item
+        # list at 10 % loss takes a while): wait for the answer as long as for the re-plan.
+        sender.settimeout(limit)
+        for trial in range(trials):
             before_ack, before_ok = accepted(), verified()
             lat = obstacle_lat()
             started = time.perf_counter()
             send({"op": "add", "obstacle": {"id": "bench", "lat": lat, "lon": HOME_LON, "half_size_m": 10}})
+            on_vehicle_s = None
             if not _wait(_more(accepted, before_ack), limit):
                 result.failed += 1
             else:
-                result.on_vehicle_s.append(time.perf_counter() - started)
+                on_vehicle_s = time.perf_counter() - started
+                result.on_vehicle_s.append(on_vehicle_s)
                 if _wait(_more(verified, before_ok), limit):
                     result.verified_s.append(time.perf_counter() - started)
+            said = "failed" if on_vehicle_s is None else f"on vehicle {on_vehicle_s * 1000:.0f} ms"
+            print(f"# trial {trial + 1}: {said}", file=sys.stderr, flush=True)  # progress of a long row
             before_ok = verified()
             send({"op": "remove", "id": "bench"})
             _wait(_more(verified, before_ok), limit)  # the detour taken back, untimed
