@@ -48,6 +48,10 @@ COMMANDS = {
     "mock-autopilot": ("mock_cmd", "run an ArduPilot- or PX4-like autopilot that serves the mission protocol"),
     "daemon": ("daemon_cmd", "companion-computer service: rewrite every mission uploaded to the autopilot"),
     "replay": ("replay_cmd", "list and rebuild the mission transfers in a .tlog, and rewrite them"),
+    "inflight-report": (
+        "inflight_report_cmd",
+        "summarise and draw a flight record: the track, each re-plan, when obstacles appeared",
+    ),
 }
 
 

@@ -26,6 +26,7 @@ from ..inflight_map import flight_map_svg, render_flight_html
 from ..inflight_report import TrackFix, build_story, summary_text
 from ..mavlink.messages import OtherMessage
 from ..mavlink.tlog import TlogStats, iter_tlog
+from . import command_help
 
 __all__ = ["register", "run"]
 
@@ -37,7 +38,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     """Add ``inflight-report``."""
     p = subparsers.add_parser(
         "inflight-report",
-        help="summarise and draw a flight record: the track, each re-plan, when obstacles appeared",
+        help=command_help("inflight-report"),
         description=(
             "Read the daemon's flight record (daemon --flight-record FILE) and print what happened in "
             "flight: when each obstacle appeared, moved or went, each re-plan with its latency, each "
