@@ -19,7 +19,8 @@ area, clear of its waypoints: about one leg in fifteen crosses one.
 
 Target (issue 14): 700 items with 1,000 nearby obstacles rewritten and re-uploaded verified in
 under 1 s end to end on the 2-core VM.
-Usage: ``python -m benchmarks --only onboard [--items 700] [--obstacles 1000] [--rounds 3]``.
+Usage: ``python -m benchmarks --only onboard [--items 700] [--obstacles 1000] [--rounds 3]
+[--flight-model vehicle|off]``.
 """
 
 from __future__ import annotations
@@ -89,10 +90,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--items", type=int, default=700)
     parser.add_argument("--obstacles", type=int, default=1000)
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument(
+        "--flight-model", choices=("vehicle", "off"), default="vehicle",
+        help="the daemon's --flight-model: plan for the flown path (default) or straight legs",
+    )  # fmt: skip
     args, _ = parser.parse_known_args(argv)
     logging.getLogger("quicknav_mav").setLevel(logging.ERROR)
     print(f"command: python -m benchmarks --only onboard --items {args.items} --obstacles {args.obstacles} "
-          f"--rounds {args.rounds}")  # fmt: skip
+          f"--rounds {args.rounds} --flight-model {args.flight_model}")  # fmt: skip
     operator = lawnmower(args.items - 1)
     rows = []
     with tempfile.TemporaryDirectory(prefix="qn-onboard-") as tmp:
@@ -110,7 +115,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         with log_path.open("wb") as log:
             daemon = subprocess.Popen(
                 [*cli(), "daemon", "--connect", f"udpout:127.0.0.1:{daemon_port}", "--obstacles", str(obstacles),
-                 "--state-dir", str(directory / "state"), "--altitude", "leg", "-v", "--log-json"],
+                 "--state-dir", str(directory / "state"), "--altitude", "leg", "-v", "--log-json",
+                 "--flight-model", args.flight_model],
                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log,
             )  # fmt: skip
         link = UdpLink.connect("127.0.0.1", gcs_port)
