@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 
 from quicknav_mav.errors import InvalidMissionError
 from quicknav_mav.mission.model import ComplexBlock, Mission, MissionItem, MissionType
@@ -54,7 +54,8 @@ def test_valid_mission_passes() -> None:
     validate_mission(Mission(items=(wp(), wp(), jump(1, -1)), home=wp()))
 
 
-@settings(max_examples=100)
+# Generating a mission is slow under load; the health check would fail the run for the machine.
+@settings(max_examples=100, suppress_health_check=[HealthCheck.too_slow])
 @given(missions())
 def test_generated_missions_pass(mission: Mission) -> None:
     validate_mission(mission)
