@@ -16,8 +16,11 @@ from hypothesis import strategies as st
 
 from quicknav_mav.geo.frame import MAX_RADIUS_M, LocalFrame
 
-LAT = st.floats(-89.0, 89.0, allow_nan=False)
-LON = st.floats(-180.0, 180.0, allow_nan=False)
+# Origins as missions hold them (degE7): PROJ's CRS lookup prints an origin with a fixed number of
+# decimals, so a float such as 9.47e-10 degrees becomes 0 there while the frame keeps it; on
+# degE7 values both are exact, and any difference left is the pipeline's.
+LAT = st.integers(-890_000_000, 890_000_000).map(lambda e7: e7 / 1e7)
+LON = st.integers(-1_800_000_000, 1_800_000_000).map(lambda e7: e7 / 1e7)
 
 
 def _reference(lat0: float, lon0: float) -> tuple[pyproj.Transformer, pyproj.Transformer]:
