@@ -106,8 +106,9 @@ def _transformers(lat_deg: float, lon_deg: float) -> tuple[Transformer, Transfor
     # The pipelines are the ones ``Transformer.from_crs(EPSG:4326, aeqd, always_xy=True)``
     # builds (its ``definition``), written out: from_crs looks both CRSs up in PROJ's proj.db,
     # which keeps about 2 MB resident in the daemon for the rest of its life, and it prints the
-    # origin with 15 significant digits, where ``repr`` keeps every digit of the float given
-    # (the points move by under 1e-7 m; ``tests/geo/test_frame_pipeline.py``).
+    # origin with a fixed number of decimals, where ``repr`` keeps every digit of the float
+    # given. On a degE7 origin (every mission's) the two are the same frame
+    # (``tests/geo/test_frame_pipeline.py``); on others the lookup moved the origin, this does not.
     pyproj = _pyproj()
     aeqd = f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} +x_0=0 +y_0=0 +ellps=WGS84"
     return (
