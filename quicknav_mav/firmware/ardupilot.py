@@ -18,6 +18,7 @@ in ``NOT_READ`` (newer commands whose storage layout was not read: accepted and 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 from enum import Enum
@@ -54,6 +55,7 @@ INVALID_PARAM5_X, INVALID_PARAM6_Y, INVALID_PARAM7 = 10, 11, 12
 _ABSOLUTE_FRAMES = frozenset({0, 2, 5})  # GLOBAL, MISSION, GLOBAL_INT: relative_alt = 0
 _RELATIVE_FRAMES = frozenset({3, 6})
 _TERRAIN_FRAMES = frozenset({10, 11})
+_STORED_FRAMES = _ABSOLUTE_FRAMES | _RELATIVE_FRAMES | _TERRAIN_FRAMES  # every frame a location keeps
 
 
 class Keep(Enum):
@@ -194,12 +196,16 @@ def refusal(item: WireItem, vehicle: Vehicle, version: Version) -> Refused | Non
     """
     spec = COMMANDS.get(item.command)
     nan_ok = spec.nan_ok if spec is not None else frozenset()
-    for index, value in enumerate((item.param1, item.param2, item.param3, item.param4), start=1):
-        if math.isinf(value) or (math.isnan(value) and index not in nan_ok):
-            kind = "infinite" if math.isinf(value) else "NaN"
-            return Refused(
-                INVALID_PARAM[index - 1], f"param{index}", f"{kind} is refused by sanity_check_params"
-            )
+    params = (item.param1, item.param2, item.param3, item.param4)
+    # A finite sum means four finite params (an inf or NaN makes the sum inf or NaN): the
+    # usual item skips the checks one by one.
+    if not math.isfinite(sum(params)):
+        for index, value in enumerate(params, start=1):
+            if math.isinf(value) or (math.isnan(value) and index not in nan_ok):
+                kind = "infinite" if math.isinf(value) else "NaN"
+                return Refused(
+                    INVALID_PARAM[index - 1], f"param{index}", f"{kind} is refused by sanity_check_params"
+                )
     if item.command == 0:
         return Refused(INVALID, "command", "command 0 is reserved")
     if spec is None:
@@ -216,7 +222,7 @@ def refusal(item: WireItem, vehicle: Vehicle, version: Version) -> Refused | Non
         return Refused(INVALID_PARAM6_Y, "y", "longitude beyond +-180 degrees (check_lng)")
     if math.isnan(item.z) or abs(item.z) >= LOCATION_ALT_MAX_M:
         return Refused(INVALID_PARAM7, "z", "altitude NaN or beyond +-83 km (24-bit cm)")
-    if item.frame not in _ABSOLUTE_FRAMES | _RELATIVE_FRAMES | _TERRAIN_FRAMES:
+    if item.frame not in _STORED_FRAMES:
         return Refused(UNSUPPORTED_FRAME, "frame", "only global frames (0, 2, 3, 5, 6, 10, 11) are stored")
     return None
 
@@ -283,6 +289,7 @@ def _read_back_cm(centimetres: int, terrain: bool) -> float:
     return f32(centimetres / 100.0)
 
 
+@functools.lru_cache(maxsize=4096)  # pure, and altitudes repeat through a mission
 def stored_altitude_m(z: float, terrain: bool = False) -> float:
     """An altitude as ArduPilot reads it back: ``int32(z * 100.0f)`` cm, then ``/ 100.0f``.
 

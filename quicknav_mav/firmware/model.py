@@ -18,6 +18,7 @@ Only MISSION lists are modelled (FENCE and RALLY storage is the mock's, ``docs/f
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass, field
 
 from . import ardupilot, px4
@@ -61,10 +62,11 @@ class Target:
 
     vehicle: Vehicle
     version: tuple[int, int] | None = None
+    firmware: Firmware = field(init=False, repr=False, compare=False)
+    """The vehicle's firmware, worked out once (every per-item rule asks for it)."""
 
-    @property
-    def firmware(self) -> Firmware:
-        return self.vehicle.firmware
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "firmware", self.vehicle.firmware)
 
     @property
     def release(self) -> tuple[int, int]:
@@ -181,14 +183,24 @@ def _why(item: WireItem, name: str, target: Target) -> str:
     return "reads back as 1"  # fmt: skip
 
 
+_CHANGE_NAMES = ("command", "frame", "param1", "param2", "param3", "param4", "x", "y", "z", "autocontinue")
+_CHANGED_FIELDS = operator.attrgetter(*_CHANGE_NAMES)
+
+
 def changes(item: WireItem, target: Target, mission_type: int = 0) -> list[Change]:
     """Every field ``target`` keeps differently from ``item`` (frame synonyms 0/5, 3/6, 10/11 are
     not a change; neither is ``current``)."""
     kept = stored(item, target, mission_type)
+    sent_fields, kept_fields = _CHANGED_FIELDS(item), _CHANGED_FIELDS(kept)
+    if sent_fields == kept_fields:
+        # Equal field by field (NaN only when it is the very same object): nothing changed, the
+        # usual item; the loop below looks only at what differs (run per item before upload).
+        return []
     out: list[Change] = []
-    for name in ("command", "frame", "param1", "param2", "param3", "param4", "x", "y", "z", "autocontinue"):
-        sent_value = float(getattr(item, name))
-        kept_value = float(getattr(kept, name))
+    for name, sent, kept_field in zip(_CHANGE_NAMES, sent_fields, kept_fields, strict=True):
+        if sent == kept_field:
+            continue
+        sent_value, kept_value = float(sent), float(kept_field)
         if name == "frame" and _FRAME_SYNONYMS.get(int(sent_value), int(sent_value)) == _FRAME_SYNONYMS.get(
             int(kept_value), int(kept_value)
         ):

@@ -64,7 +64,9 @@ def crc16_mcrf4xx(data: bytes | bytearray, crc_extra: int) -> int:
     """
     if _mcrf4xx is None:  # pragma: no cover - an older pymavlink without fastcrc
         return _crc16_hqx(data, crc_extra)
-    crc: int = _mcrf4xx(bytes(data) + _EXTRA[crc_extra])
+    # The register carries over (no final xor), so the CRC_EXTRA byte continues the data's
+    # checksum: no copy of the frame to append one byte.
+    crc: int = _mcrf4xx(_EXTRA[crc_extra], _mcrf4xx(data))
     return crc
 
 

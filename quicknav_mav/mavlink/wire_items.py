@@ -99,6 +99,11 @@ _F32_MAX = 3.4028234663852886e38  # the largest float32: anything within packs w
 
 def shortest_f32(value: float) -> float:
     """The shortest decimal that rounds to the same float32 as ``value``."""
+    if type(value) is float and value.is_integer() and -_F32_INTEGERS <= value <= _F32_INTEGERS:
+        return value  # a float32 already, and its own shortest (the usual 0 and 1 params)
+    known = _SHORTEST.get(value)
+    if known is not None:  # a float32 seen before (every key is one): a value off the wire
+        return known
     if not math.isfinite(value):
         return value
     target = f32(value)

@@ -65,6 +65,16 @@ def test_float32_values_decode_to_their_shortest_decimal(value: float) -> None:
     assert shortest_f32(shortest) == shortest
 
 
+@settings(max_examples=200, deadline=None)
+@given(value=st.floats(-3.4e38, 3.4e38))
+def test_the_shortest_decimal_is_the_same_from_the_cache(value: float) -> None:
+    # A float64 first, then its float32 (remembered now), then the float64 again: one answer.
+    first = shortest_f32(value)
+    assert f32(first) == f32(value)
+    assert shortest_f32(f32(value)) == first == shortest_f32(value)
+    assert shortest_f32(float(int(value))) == f32(float(int(value))) or abs(value) > 2**24
+
+
 def test_typed_decimals_come_back_as_typed() -> None:
     item = wp(47.3977419, 8.5455938, 12.3, param1=0.1, param4=-33.3)
     back = item_from_wire(through_bytes(item_to_wire(item, 1, **T)))
