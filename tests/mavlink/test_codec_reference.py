@@ -29,10 +29,8 @@ from quicknav_mav.mavlink.messages import (
     MissionRequest,
     MissionRequestList,
 )
+from tests.mavlink.test_codec_fast import i32, u8, u16
 
-u8 = st.integers(0, 255)
-u16 = st.integers(0, 65535)
-i32 = st.integers(-(2**31), 2**31 - 1)
 # Zeros often, so that MAVLink 2's trimming of trailing zero bytes is exercised at every length.
 f32s = st.one_of(st.just(0.0), st.floats(width=32, allow_nan=True, allow_infinity=True))
 small = st.one_of(st.just(0), u8)
