@@ -82,6 +82,11 @@ class Refused:
     why: str
 
 
+def _roi_mode(param1: float) -> int:
+    """param1 as PX4's ``(int)`` cast reads an ROI mode; -1 (no mode) where C leaves it undefined."""
+    return int(param1) if math.isfinite(param1) else -1
+
+
 def refusal(item: WireItem, mission_type: int = 0) -> Refused | None:
     """What ``parse_mavlink_mission_item`` (and ``handle_mission_item``) answers instead of storing."""
     command = item.command
@@ -94,7 +99,9 @@ def refusal(item: WireItem, mission_type: int = 0) -> Refused | None:
                 if command in MISSION_FRAME_COMMANDS
                 else "PX4 does not take this command with a position",
             )
-        if command in (_NAV_ROI, _DO_SET_ROI) and int(item.param1) not in (_MAV_ROI_LOCATION, _MAV_ROI_NONE):
+        # PX4 casts param1 with ``(int)``: for NaN or an infinity that is undefined in C (0 on an
+        # ARM flight controller, INT_MIN on x86 SITL), so an unset ROI mode is taken as refused.
+        if command in (_NAV_ROI, _DO_SET_ROI) and _roi_mode(item.param1) not in (_MAV_ROI_LOCATION, _MAV_ROI_NONE):
             return Refused(
                 INVALID_PARAM1, "param1", "with a position PX4 takes only ROI_LOCATION (3) or ROI_NONE (0)"
             )
@@ -108,7 +115,7 @@ def refusal(item: WireItem, mission_type: int = 0) -> Refused | None:
                 else "PX4 does not take this command in frame 2",
             )
         if command in (_NAV_ROI, _DO_SET_ROI):
-            mode = int(item.param1) if math.isfinite(item.param1) else -1
+            mode = _roi_mode(item.param1)
             if mode not in (_MAV_ROI_NONE, _MAV_ROI_WPNEXT, _MAV_ROI_WPINDEX):
                 return Refused(INVALID_PARAM1, "param1", "in frame 2 PX4 takes only ROI modes 0, 1 and 2")
     else:
