@@ -173,6 +173,9 @@ RULES: tuple[Rule, ...] = (
     Rule("px4-roi", _PX4, "DO_SET_ROI with a position takes only ROI_LOCATION or ROI_NONE; WPNEXT is "
          "INVALID_PARAM1", PX4_MISSION, "parse_mavlink_mission_item", "1.14, 1.15 read",
          _wp(command=201, param1=1.0), refused=(6, "param1")),
+    Rule("px4-roi-unset", _PX4, "an ROI mode left unset (NaN) or infinite: PX4's (int) cast of param1 is undefined "
+         "in C (0 on ARM, INT_MIN on x86 SITL), so the model takes it as refused", PX4_MISSION,
+         "parse_mavlink_mission_item", "1.14, 1.15 read", _wp(command=201, param1=math.nan), refused=(6, "param1")),
     Rule("px4-rtl-global", _PX4, "NAV_RETURN_TO_LAUNCH is taken only in frame 2: with a position it is UNSUPPORTED",
          PX4_MISSION, "parse_mavlink_mission_item", "1.14, 1.15 read", _wp(command=20), refused=(3, "command")),
     Rule("px4-autocontinue", _PX4, "autocontinue is a one-bit field: 2 reads back as 0", PX4_MISSION,
