@@ -20,19 +20,7 @@ from collections.abc import Sequence
 from ..errors import EXIT_USER, QuicknavError
 from .logs import configure_logging
 
-# Subcommand modules, in the order ``--help`` lists them.
-SUBCOMMAND_MODULES = (
-    "plan_cmd",  # plan: the planner on local-metre scenarios
-    "convert_cmd",  # convert: files in, rewritten files out
-    "obstacles_cmd",  # obstacles: import an index, see what obstacle files hold
-    "transfer_cmd",  # download, upload, rewrite --connect: talk to a vehicle
-    "mock_cmd",  # mock-autopilot
-    "daemon_cmd",  # daemon
-    "replay_cmd",  # replay: mission transfers in a .tlog
-    "inflight_report_cmd",  # inflight-report: a flight record summarised and drawn
-)
-
-# Each command's module and its one-line help, in the same order. The modules register their
+# Each command's module and its one-line help, in the order ``--help`` lists them. The modules register their
 # commands with these lines; ``main`` lists every command from here and imports only the module
 # of the command given, so ``--help`` (and a mistyped command) loads no implementation.
 COMMANDS = {
