@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import subprocess
 from collections.abc import Iterator
@@ -58,6 +59,25 @@ def _state_directory(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]
             os.environ.pop(key, None)
         else:
             os.environ[key] = value
+
+
+@pytest.fixture(autouse=True)
+def _root_logging() -> Iterator[None]:
+    """The command line's log handler taken off the root logger after each test.
+
+    A command run in process (``main([...])``) puts a handler on the ``sys.stderr`` of that
+    moment, which is the test's capture file; left in place it would outlive the test, and a
+    daemon thread of a later test logging through it would write to a closed file.
+    """
+    from quicknav_mav.cli.logs import HANDLER_NAME
+
+    root = logging.getLogger()
+    level = root.level
+    yield
+    for handler in list(root.handlers):
+        if handler.get_name() == HANDLER_NAME:
+            root.removeHandler(handler)
+    root.setLevel(level)
 
 
 @pytest.fixture

@@ -30,6 +30,10 @@ class JsonLineFormatter(logging.Formatter):
         return json.dumps(entry, sort_keys=False)
 
 
+HANDLER_NAME = "quicknav-mav"
+"""The name of the handler ``configure_logging`` installs (so that it can be found again)."""
+
+
 def configure_logging(*, verbose: int = 0, quiet: bool = False, json_lines: bool = False) -> None:
     """Configure the root logger once, on stderr."""
     if quiet:
@@ -41,6 +45,7 @@ def configure_logging(*, verbose: int = 0, quiet: bool = False, json_lines: bool
     else:
         level = logging.WARNING
     handler = logging.StreamHandler(sys.stderr)
+    handler.set_name(HANDLER_NAME)
     if json_lines:
         handler.setFormatter(JsonLineFormatter())
     else:

@@ -87,14 +87,19 @@ class E2ERig:
         self.daemons.append((daemon, thread))
         return daemon
 
-    def rewritten_after_ground_station(self) -> bool:
-        """True once the vehicle's latest accepted upload is the daemon's, after the GCS's last.
+    def rewritten_after_ground_station(self, daemon: Daemon) -> bool:
+        """True once the vehicle's latest accepted upload is the daemon's, after the GCS's last,
+        and the daemon has finished the check that made it.
 
         (A ground station that retries an upload whose final ACK it lost may overwrite a rewrite
-        the daemon already made; the daemon then rewrites that upload again.)
+        the daemon already made; the daemon then rewrites that upload again. The vehicle holds
+        the daemon's upload before the daemon has read it back and counted it: a test that
+        counted the daemon's uploads at that moment would count one too few.)
         """
         accepted = [peer.compid for _, peer, result in self.mock.completed if result == 0]
-        return bool(accepted) and accepted[-1] == 191 and 190 in accepted
+        landed = bool(accepted) and accepted[-1] == 191 and 190 in accepted
+        # checks counts every check begun, outcomes every check ended (read after the landing)
+        return landed and daemon.stats.checks == len(daemon.stats.outcomes)
 
     def uploads_by_companion(self) -> int:
         return sum(1 for _, peer, result in self.mock.completed if peer.compid == 191 and result == 0)

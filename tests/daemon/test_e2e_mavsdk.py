@@ -17,9 +17,12 @@ from quicknav_mav.rewriting.flyable import MAX_GROWTH_M
 from .e2e_rig import e2e_rig, mavsdk_gcs, wait_for
 from .helpers import CROSSING, OBSTACLES, OTHER_CROSSING
 
-DETECT_S = 2.0
-LOSSY_BUDGET_S = 10.0
-TEXT_S = 2.0
+# Hang guards, not timings: how soon the daemon notices and rewrites an upload is measured by
+# ``python -m benchmarks --only detection`` (docs/daemon.md) and, on the fake clock, exactly by
+# tests/daemon/test_detection.py; a real-time budget of 2 s here failed on a loaded machine.
+CLEAN_GUARD_S = 20.0
+LOSSY_GUARD_S = 40.0
+TEXT_GUARD_S = 10.0
 REWRITTEN = re.compile(r"^QuickNav: (\d+) avoidance points?, \+(\d+) m$")
 DAEMON_COMPONENT = 191
 
@@ -59,19 +62,19 @@ def rewrite_texts(gcs) -> list[re.Match[str]]:
     ids=["ardupilot-clean", "ardupilot-loss10", "px4-clean", "px4-loss10", "plane-clean", "rover-clean",
          "px4-fw-clean"],
 )  # fmt: skip
-def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, vehicle: str, loss: float) -> None:
+def test_mavsdk_upload_is_rewritten(flavour: str, vehicle: str, loss: float) -> None:
     with (
         e2e_rig(flavour, loss=loss, vehicle=vehicle) as rig,
         mavsdk_gcs(rig.gcs_port, attempts=6 if loss else 1) as gcs,
     ):
         daemon = rig.start_daemon()
-        wait_for(lambda: daemon.stats.checks >= 1, 5.0, "the daemon's first check")
+        wait_for(lambda: daemon.stats.checks >= 1, 15.0, "the daemon's first check")
         gcs.upload(CROSSING, flavour)
-        # On a clean link within 2 s. With 10% loss each way ArduPilot's own 1 s re-request
-        # paces every lost item, and a lost final ACK costs the client one upload attempt.
-        budget = LOSSY_BUDGET_S if loss else DETECT_S
+        # With 10% loss each way ArduPilot's own 1 s re-request paces every lost item, and a
+        # lost final ACK costs the client one upload attempt.
+        budget = LOSSY_GUARD_S if loss else CLEAN_GUARD_S
         wait_for(
-            lambda: daemon.stats.count(Outcome.UPLOADED) >= 1 and rig.rewritten_after_ground_station(),
+            lambda: daemon.stats.count(Outcome.UPLOADED) >= 1 and rig.rewritten_after_ground_station(daemon),
             budget,
             "the rewrite",
         )
@@ -84,7 +87,7 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, vehicle: st
         # The ground station is told, through the autopilot's routing, by the daemon itself.
         # (A STATUSTEXT is sent once, so on the lossy link it may be the one frame lost.)
         if not loss:
-            wait_for(lambda: len(rewrite_texts(gcs)) >= 1, TEXT_S, "the daemon's STATUSTEXT at MAVSDK")
+            wait_for(lambda: len(rewrite_texts(gcs)) >= 1, TEXT_GUARD_S, "the daemon's STATUSTEXT at MAVSDK")
             told = rewrite_texts(gcs)[0]
             rewrite = next(r for r in daemon.stats.outcomes if r.outcome is Outcome.UPLOADED)
             assert int(told.group(1)) == rewrite.inserted > 0
@@ -94,7 +97,7 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, vehicle: st
         gcs.upload(OTHER_CROSSING, flavour)
         wait_for(
             lambda: (
-                daemon.stats.count(Outcome.UPLOADED) > first_rewrites and rig.rewritten_after_ground_station()
+                daemon.stats.count(Outcome.UPLOADED) > first_rewrites and rig.rewritten_after_ground_station(daemon)
             ),
             budget,
             "the second rewrite",
@@ -106,7 +109,7 @@ def test_mavsdk_upload_is_rewritten_within_two_seconds(flavour: str, vehicle: st
         # Nothing happens when nothing changed: several more checks, no more uploads.
         checks, uploads = daemon.stats.checks, daemon.stats.count(Outcome.UPLOADED)
         stored = len(rig.mock.completed)
-        wait_for(lambda: daemon.stats.checks >= checks + 3, 5.0, "three more checks")
+        wait_for(lambda: daemon.stats.checks >= checks + 3, 15.0, "three more checks")
         assert daemon.stats.count(Outcome.UPLOADED) == uploads
         assert len(rig.mock.completed) == stored  # nothing was uploaded meanwhile
         if not loss:
@@ -117,4 +120,4 @@ def test_mavsdk_hears_the_daemon_heartbeat_through_the_autopilot() -> None:
     """On a real vehicle a ground station sees the companion as a component of the vehicle."""
     with e2e_rig("ardupilot") as rig, mavsdk_gcs(rig.gcs_port) as gcs:
         rig.start_daemon()
-        wait_for(lambda: DAEMON_COMPONENT in gcs.heartbeat_components(), 3.0, "the daemon's HEARTBEAT")
+        wait_for(lambda: DAEMON_COMPONENT in gcs.heartbeat_components(), 15.0, "the daemon's HEARTBEAT")

@@ -56,13 +56,13 @@ def test_a_signed_daemon_works_with_a_signed_mock(flavour: str) -> None:
     with e2e_rig(flavour, mission=CLEAR, signing=signed()) as rig:
         states = rig.mock.signing
         daemon = rig.start_daemon(signing=SigningConfig(key=KEY, link_id=1))
-        wait_for(lambda: daemon.stats.checks >= 1, 5.0, "the signed daemon's first check")
+        wait_for(lambda: daemon.stats.checks >= 1, 15.0, "the signed daemon's first check")
         gcs = ground_station(rig.gcs_port, KEY, flavour=flavour)
         try:
             gcs.upload(CROSSING)
         finally:
             gcs.connection.close()
-        wait_for(lambda: daemon.stats.count(Outcome.UPLOADED) >= 1, 3.0, "the rewrite over signed links")
+        wait_for(lambda: daemon.stats.count(Outcome.UPLOADED) >= 1, 20.0, "the rewrite over signed links")
         assert held_items(rig.mock) > len(CROSSING.items)
         assert states[1].counters.good > 0 and states[1].counters.rejected == 0
         assert daemon.signing is not None and daemon.signing.counters.good > 0

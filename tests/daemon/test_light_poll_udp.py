@@ -39,7 +39,7 @@ def test_a_same_length_upload_by_another_ground_station_is_rewritten(flavour: st
             gcs.upload(CROSSING, verify=False)
             uploaded_at = daemon.stats.checks
             wait_for(
-                lambda: daemon.stats.count(Outcome.UPLOADED) >= 1 and rig.rewritten_after_ground_station(),
+                lambda: daemon.stats.count(Outcome.UPLOADED) >= 1 and rig.rewritten_after_ground_station(daemon),
                 FULL_POLL_S + 5.0,
                 "the rewrite of the same-length upload",
             )

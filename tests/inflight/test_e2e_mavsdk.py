@@ -70,13 +70,13 @@ def test_mavsdk_sees_the_in_flight_re_plan_and_its_statustext(flavour: str, vehi
         wait_for(lambda: rig.uploads_by_companion() >= 1, 10.0, "the in-flight re-plan")
         wait_for(
             lambda: any(t.startswith("QuickNav: re-planned") for t in gcs.texts_from(DAEMON_COMPONENT)),
-            5.0,
+            15.0,
             "the daemon's STATUSTEXT at MAVSDK",
         )
         if flavour == "px4":
             new_id = rig.mock.opaque_id()
             assert new_id != before_id
-            wait_for(lambda: new_id in mission_ids, 5.0, "MISSION_CURRENT with the new mission id at MAVSDK")
+            wait_for(lambda: new_id in mission_ids, 15.0, "MISSION_CURRENT with the new mission id at MAVSDK")
         else:
             items = gcs.download()
             assert len(items) == len(flown.items) + 1 + 2  # home, the items, two avoidance points
