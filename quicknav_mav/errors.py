@@ -47,6 +47,7 @@ from os import PathLike
 
 __all__ = [
     "AltitudeChoiceError",
+    "BlockedLegError",
     "ConfigError",
     "FenceBreachError",
     "FenceFormatError",
@@ -213,6 +214,19 @@ class PlanningError(QuicknavError):
     """Planning failed for a reason in the input geometry."""
 
     exit_status = EXIT_USER
+
+
+class BlockedLegError(PlanningError):
+    """A leg still crosses an obstacle (or was not checked) after the rewrite, and
+    ``--blocked-policy`` refuses that (``rewriting.blocked_guard``).
+
+    Attributes:
+        obstacle_ids: the obstacles the first blocked leg crosses (none: only unchecked legs).
+    """
+
+    def __init__(self, message: str, *, obstacle_ids: tuple[str, ...] = (), **where: object) -> None:
+        self.obstacle_ids = obstacle_ids
+        super().__init__(message, **where)  # type: ignore[arg-type]
 
 
 class NoPathError(PlanningError):

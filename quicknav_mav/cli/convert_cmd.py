@@ -7,6 +7,7 @@
         [--at TIME] [--block-class CLASS ...] [--turn-allowance M]
         [--altitude 10|leg] [--clearance M] [--allow-unsupported]
         [--fence FILE] [--fence-policy error|warn|strict] [--fence-rule auto|all|any]
+        [--blocked-policy warn|error|strict]
         [--report FILE] [--plot FILE] [--geojson FILE]
 
 Order of work, so that a user mistake never leaves a partial result: read every input and
@@ -65,6 +66,7 @@ from ..mission.numbering import numbered_as
 from ..mission.obstacles import ObstacleSet, Restriction
 from ..mission.obstacles import block_classes as parse_block_classes
 from ..rewrite import FENCE_POLICIES, FENCE_RULES, RewriteResult, rewrite_mission
+from ..rewriting.blocked_guard import refuse_blocked
 from ..rewriting.flyable import FlightOptions, rewrite_flyable
 from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
 from . import command_help
@@ -73,6 +75,7 @@ from .flight_options import add_flight_options, describe_params, flight_options
 from .shared_options import (
     add_altitude_options,
     add_block_class_option,
+    add_blocked_policy_option,
     add_planner_option,
     altitude_choice,
     finite_value,
@@ -204,6 +207,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "keeps early turns out of the zones)",
     )
     add_obstacle_options(around)
+    add_blocked_policy_option(around, default="warn")
     around.add_argument(
         "--home-alt",
         type=lambda text: finite_value(text, "home's altitude in metres AMSL"),
@@ -380,6 +384,7 @@ def _rewritten(
         else:
             obstacles = shared.fetch(None, 0.0, own)
             result = rewrite(plan, obstacles, **options)
+        refuse_blocked(result, args.blocked_policy)
         rewritten = _known_types(result.plan or FlightPlan(mission=result.mission), args)
         text = None if output is None else dump_flight_plan(rewritten, output)
     except QuicknavError as exc:

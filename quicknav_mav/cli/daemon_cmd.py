@@ -49,7 +49,13 @@ from ..mission.obstacles import ObstacleSet, block_classes
 from . import command_help
 from .file_guard import Named, check_files
 from .mavlink_options import add_fence_options, add_signing_options, stop_signals
-from .shared_options import add_altitude_options, add_block_class_option, add_id_option, add_planner_option
+from .shared_options import (
+    add_altitude_options,
+    add_block_class_option,
+    add_blocked_policy_option,
+    add_id_option,
+    add_planner_option,
+)
 
 __all__ = ["build_daemon", "register", "run"]
 
@@ -59,6 +65,7 @@ log = logging.getLogger(__name__)
 _FLAG_KEYS = (
     "connect", "obstacles", "obstacles_from_fence", "planner", "altitude", "max_descent", "clearance", "fence_policy",
     "fence_rule", "poll_interval", "full_poll_interval", "flight_model", "params", "flight_lever", "flight_policy",
+    "blocked_policy",
     "allow_armed", "once", "dry_run", "sysid", "compid", "target_system", "flavour", "signing_key",
     "signing_passphrase_file", "require_signing", "signing_state", "link_id", "once_timeout", "state_dir",
     "tlog", "block_class",
@@ -101,6 +108,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "--clearance", type=float, metavar="M", help="extra margin around every obstacle, metres (default 0)"
     )
     add_fence_options(p)
+    add_blocked_policy_option(p, default=None)
     flight = p.add_argument_group("the path the vehicle flies (docs/flight.md)")
     flight.add_argument(
         "--flight-model", choices=["vehicle", "off"], default=None,

@@ -25,7 +25,7 @@ import argparse
 import math
 from typing import Any
 
-from ..daemon.config import PLANNERS
+from ..daemon.config import BLOCKED_POLICIES, PLANNERS
 from ..mission.obstacles import BLOCK_CLASSES, block_classes
 
 __all__ = [
@@ -34,6 +34,7 @@ __all__ = [
     "PLANNERS",
     "add_altitude_options",
     "add_block_class_option",
+    "add_blocked_policy_option",
     "add_id_option",
     "add_planner_option",
     "altitude_choice",
@@ -68,6 +69,22 @@ def add_block_class_option(parser: argparse.ArgumentParser | argparse._ArgumentG
         metavar="CLASS",
         help=f"a geozone restriction class that blocks (repeatable): {', '.join(BLOCK_CLASSES[:-1])} or "
         "all; default PROHIBITED only",
+    )
+
+
+BLOCKED_POLICY_HELP = (
+    "warn (default): rewrite what can be, name each leg that still crosses an obstacle (an RTL leg, "
+    "a finite jump, a survey) or could not be checked; error: refuse when a leg still crosses; strict: "
+    "refuse also when a leg could not be checked"
+)
+
+
+def add_blocked_policy_option(
+    parser: argparse.ArgumentParser | argparse._ArgumentGroup, *, default: str | None
+) -> None:
+    """``--blocked-policy`` (``rewriting.blocked_guard``): the same words in every command."""
+    parser.add_argument(
+        "--blocked-policy", choices=BLOCKED_POLICIES, default=default, help=BLOCKED_POLICY_HELP
     )
 
 

@@ -38,6 +38,7 @@ from ..daemon.config import DEFAULT_FENCE_POLICY
 from ..daemon.fence import VehicleFence, fence_rule_for
 from ..daemon.lifecycle import GuardLink, StopRequest
 from ..errors import (
+    BlockedLegError,
     ConfigError,
     FenceBreachError,
     LinkTimeout,
@@ -72,6 +73,7 @@ from .mavlink_options import (
 from .shared_options import (
     add_altitude_options,
     add_block_class_option,
+    add_blocked_policy_option,
     add_id_option,
     add_planner_option,
     altitude_choice,
@@ -133,6 +135,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         "--clearance", type=float, default=0.0, metavar="M", help="extra clearance around zones, m"
     )
     add_fence_options(rewrite)
+    add_blocked_policy_option(rewrite, default="warn")
     add_flight_options(rewrite)
     rewrite.add_argument(
         "--flight-model", choices=["vehicle", "off"], default="vehicle",
@@ -423,6 +426,7 @@ def run_rewrite(args: argparse.Namespace) -> int:
     )
     from ..daemon.notify import unchecked_from_home  # the planner stack, only when needed
     from ..report import format_report
+    from ..rewriting.blocked_guard import refuse_blocked
     from ..rewriting.current_item import resume_at
     from ..rewriting.flyable import rewrite_flyable
     from .flight_options import vehicle_flight
@@ -487,6 +491,12 @@ def run_rewrite(args: argparse.Namespace) -> int:
                 result, source=f"the vehicle on {args.connect}", attributions=obstacles.attributions
             )
         )
+        try:
+            refuse_blocked(result, args.blocked_policy)
+        except BlockedLegError as exc:
+            _write_report(args, {**report, "upload": None, "blocked_refused": exc.message})
+            exc.message = f"nothing uploaded, the vehicle keeps its mission: {exc.message}"
+            raise
         if not result.changed or args.dry_run:
             report["upload"] = None
             _write_report(args, report)

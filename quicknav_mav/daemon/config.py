@@ -24,6 +24,7 @@ flight_model            vehicle     ``vehicle``: plan for the path the vehicle f
 params                  (none)      a parameter file (.param, .params) to use instead of the vehicle's own
 flight_lever            auto        ``auto``, ``grow``, ``fields`` or ``none`` (docs/flight.md)
 flight_policy           warn        ``warn`` or ``error``: a leg whose flown path stays closer than the clearance
+blocked_policy          warn        ``warn``, ``error`` (a leg still crosses) or ``strict`` (or is unchecked): not uploaded
 poll_interval           5           period of the fallback check, s (MISSION_COUNT; the list itself when it changed)
 full_poll_interval      (3 polls)   period of the full fallback download-and-compare, s (vehicles without plan ids); 15 at the default poll
 mission_current_rate    2           MISSION_CURRENT rate asked of the autopilot on our port, Hz (0: ask nothing)
@@ -84,6 +85,7 @@ from ..formats.limits import MAX_CONFIG_BYTES
 from ..mission.obstacles import block_classes
 
 __all__ = [
+    "BLOCKED_POLICIES",
     "FENCE_POLICIES",
     "FENCE_RULES",
     "IN_FLIGHT_ACTIONS",
@@ -107,6 +109,8 @@ DEFAULT_FENCE_POLICY = "error"
 FLIGHT_LEVERS = ("auto", "grow", "fields", "none")
 FLIGHT_POLICIES = ("warn", "error")
 """``rewriting.flyable``'s (a test keeps them equal), here for the same reason."""
+BLOCKED_POLICIES = ("warn", "error", "strict")
+"""``rewriting.blocked_guard``'s (a test keeps them equal), here for the same reason."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -133,6 +137,9 @@ class DaemonSettings:
     params: str | None = None
     flight_lever: str = "auto"
     flight_policy: str = "warn"
+    blocked_policy: str = "warn"
+    """``rewriting.blocked_guard``: a rewrite that leaves a leg crossing (``error``) or unchecked
+    (``strict``) is not uploaded; the vehicle keeps its mission and the ground station is told."""
     poll_interval: float = 5.0
     full_poll_interval: float | None = None
     """Every this often the poll downloads the list whatever its MISSION_COUNT said, unless the
@@ -358,6 +365,7 @@ def _checked(key: str, value: Any, source: str | None) -> Any:  # noqa: PLR0911,
         ("flight_model", ("vehicle", "off")),
         ("flight_lever", FLIGHT_LEVERS),
         ("flight_policy", FLIGHT_POLICIES),
+        ("blocked_policy", BLOCKED_POLICIES),
     ):
         if key == choice_key and (isinstance(value, bool) or value not in choices):
             if isinstance(value, bool):  # YAML 1.1 reads an unquoted off/no/on/yes as a boolean

@@ -53,6 +53,7 @@ from ..mission.model import Mission, MissionType, Position
 from ..mission.nearby import Area, area_around
 from ..mission.obstacles import ObstacleSet
 from ..rewrite import RewriteResult, rewrite_mission
+from ..rewriting.blocked_guard import refuse_blocked
 from ..rewriting.current_item import resume_at
 from ..rewriting.flyable import rewrite_flyable
 from ..rewriting.near import NEAR_MARGIN_M, rewrite_near
@@ -387,6 +388,7 @@ class CheckRunner:
         planning = self.client.clock.monotonic()
         try:
             result = self._rewrite(mission, fence, policy, home)
+            refuse_blocked(result, self.settings.blocked_policy)
         except FenceBreachError as exc:
             return self._refused_by_fence(mission, fence, content, exc, home)
         except (UserInputError, PlanningError) as exc:

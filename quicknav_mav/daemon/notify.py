@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from ..errors import (
     AltitudeChoiceError,
+    BlockedLegError,
     ConfigError,
     FenceFormatError,
     InvalidMissionError,
@@ -78,6 +79,9 @@ def failure_text(error: QuicknavError) -> StatusText:
         text = f"QuickNav: {item} inside {ids}; unchanged"
     elif isinstance(error, NoPathError):
         text = f"QuickNav: no path at {item}; unchanged"
+    elif isinstance(error, BlockedLegError):
+        crosses = f"crosses {','.join(error.obstacle_ids)}" if error.obstacle_ids else "unchecked"
+        text = f"QuickNav: leg to {item} {crosses}; unchanged"
     else:
         reason = failure_reason(error)
         text = f"QuickNav: {item} {reason}; unchanged" if reason else f"QuickNav: cannot rewrite {item}; unchanged"
@@ -107,7 +111,8 @@ def blocked_text(result: RewriteResult) -> StatusText | None:
     for leg in result.legs:
         if leg.status is LegStatus.BLOCKED:
             ids = ",".join(leg.detected) or "?"
-            return _text(SEVERITY_WARNING, f"QuickNav: leg to item {leg.to_seq} crosses {ids}")
+            item = leg.via_seq if leg.via_seq is not None else leg.to_seq  # RTL 5, not home's 0
+            return _text(SEVERITY_WARNING, f"QuickNav: leg to item {item} crosses {ids}")
     return None
 
 
@@ -117,17 +122,14 @@ def flight_text(result: RewriteResult) -> StatusText | None:
     if result.flight is None:
         return None
     for outcome, leg in zip(result.legs, result.flight.legs, strict=True):
+        if outcome.status is LegStatus.BLOCKED:
+            continue  # ``blocked_text`` says it crosses: its straight line does, whatever its corners
         if leg is not None and not leg.ok and leg.min_clearance_m is not None:
             zone = leg.zone_id or "?"
+            to = outcome.via_seq if outcome.via_seq is not None else outcome.to_seq
             if leg.min_clearance_m < 0:
-                return _text(
-                    SEVERITY_WARNING,
-                    f"QuickNav: leg to {outcome.to_seq} flies {-leg.min_clearance_m:.1f}m into {zone}",
-                )
-            return _text(
-                SEVERITY_WARNING,
-                f"QuickNav: leg to {outcome.to_seq} flies {leg.min_clearance_m:.1f}m from {zone}",
-            )
+                return _text(SEVERITY_WARNING, f"QuickNav: leg to {to} flies {-leg.min_clearance_m:.1f}m into {zone}")
+            return _text(SEVERITY_WARNING, f"QuickNav: leg to {to} flies {leg.min_clearance_m:.1f}m from {zone}")
     return None
 
 
