@@ -96,6 +96,11 @@ def _flight_leg(flight: LegFlight | None) -> dict[str, Any] | None:
         "corners_cut": flight.corners_cut,
         "lever": flight.lever,
         "grown_m": flight.grown_m,
+        "moved_m": flight.moved_m,
+        "why": flight.why,
+        "why_seq": flight.why_seq,
+        "reach_m": flight.reach_m,
+        "turn_radius_m": flight.turn_radius_m,
     }
 
 
@@ -116,7 +121,7 @@ def _flown_text(flight: LegFlight | None) -> str:
         return "-"
     if flight.min_clearance_m is None:
         return f">{SEARCH_M:g}"
-    lever = {"none": "", "grow": " grow", "hold": " hold", "radius": " radius"}[flight.lever]
+    lever = {"none": "", "grow": " grow", "hold": " hold", "radius": " radius", "move": " move"}[flight.lever]
     return f"{flight.min_clearance_m:.2f}{'' if flight.ok else '!'}{lever}"
 
 

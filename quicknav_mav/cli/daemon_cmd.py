@@ -116,7 +116,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
     )  # fmt: skip
     flight.add_argument("--params", metavar="FILE", help="a .param/.params file instead of the vehicle's own")
     flight.add_argument(
-        "--flight-lever", choices=FLIGHT_LEVERS, default=None, help="auto (default), grow, fields, none"
+        "--flight-lever", choices=FLIGHT_LEVERS, default=None, help="auto (default), grow, fields, move, none"
     )
     flight.add_argument(
         "--flight-policy", choices=FLIGHT_POLICIES, default=None, help="warn (default) or error"

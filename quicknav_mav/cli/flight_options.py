@@ -54,7 +54,8 @@ def add_flight_options(parser: argparse.ArgumentParser, *, vehicle_flag: bool = 
     group.add_argument(
         "--flight-lever", choices=FLIGHT_LEVERS, default="auto",
         help="how to keep the flown path clear: grow the detour's zones, write the item fields the "
-        "firmware honours (hold time, acceptance radius), auto (grow, then fields), or none (measure only)",
+        "firmware honours (hold time, acceptance radius), move the avoidance points outward for the "
+        "turns, auto (planes: move, grow, fields; others: grow, fields, move), or none (measure only)",
     )  # fmt: skip
     group.add_argument(
         "--flight-policy", choices=FLIGHT_POLICIES, default="warn",

@@ -106,7 +106,7 @@ not load the planner stack."""
 FENCE_RULES = ("auto", "all", "any")
 """``rewrite.FENCE_RULES``; ``auto`` is ``all`` on ArduPilot and ``any`` on PX4."""
 DEFAULT_FENCE_POLICY = "error"
-FLIGHT_LEVERS = ("auto", "grow", "fields", "none")
+FLIGHT_LEVERS = ("auto", "grow", "fields", "move", "none")
 FLIGHT_POLICIES = ("warn", "error")
 """``rewriting.flyable``'s (a test keeps them equal), here for the same reason."""
 BLOCKED_POLICIES = ("warn", "error", "strict")

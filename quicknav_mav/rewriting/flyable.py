@@ -18,8 +18,15 @@ then measures again:
   the item says in current releases. Costs time (a stop per point), never distance; kept only
   when it improves the leg.
 
-``auto`` grows first and falls back to the fields, ``grow`` and ``fields`` use one lever
-(``fields`` also falls back to growing), ``none`` only measures. Legs the rewriter did not
+* **move** (``placement``, ``move_rounds``): move each avoidance point of the leg outward from
+  the zone it rounds by the depth the turn cuts there plus the shortfall, doubling per round;
+  kept only where it brings the leg to the clearance and leaves no leg worse. The mission's
+  own waypoints never move.
+
+``auto`` grows first, falls back to the fields, then moves the points of what is still too
+close (measured against moving first: ``docs/flight.md`` section 6); ``grow`` and ``fields``
+use one lever (``fields`` also falls back to growing), ``move`` only moves, ``none`` only
+measures. Every leg still too close says why (``flight_why``). Legs the rewriter did not
 rewrite (the input's own corners) are measured and warned about, never changed. What no lever
 brings to the clearance is warned about (``flown-clearance``, naming the leg, the zone and the
 distance), or refused with ``FlightClearanceError`` under ``policy="error"``.
@@ -36,13 +43,15 @@ from ..flight.envelope import cruise_speed_m_s
 from ..mission.model import FlightPlan, Mission
 from ..mission.obstacles import ObstacleSet
 from .engine import LegKey, rewrite_mission
+from .flight_why import explain_too_close, why_words
 from .flown import flown_clearances
+from .move_rounds import move_for_turns
 from .result import FlightSummary, LegFlight, LegOutcome, LegStatus, RewriteResult, RewriteWarning
 from .speed import speeds_by_seq
 
 __all__ = ["FLIGHT_LEVERS", "FLIGHT_POLICIES", "FlightOptions", "rewrite_flyable"]
 
-FLIGHT_LEVERS = ("auto", "grow", "fields", "none")
+FLIGHT_LEVERS = ("auto", "grow", "fields", "move", "none")
 FLIGHT_POLICIES = ("warn", "error")
 
 GROW_STEP_M = 0.1
@@ -56,6 +65,7 @@ MAX_ROUNDS = 8
 _STALLS = 2
 _STALLS_FIXED_WING = 3
 _FIXED_WING = (Vehicle.PLANE, Vehicle.PX4_FW)
+_NOT_HERE = ("none", "move")  # levers the growth and field rounds do not pull
 
 # The field each firmware honours at a waypoint that stops the cut: (param, value, lever name).
 _FIELD_LEVER: dict[Vehicle, tuple[str, float, str]] = {
@@ -176,7 +186,7 @@ def rewrite_flyable(
         before = dict(margins)
         fresh: set[LegKey] = set()
         for outcome, leg in zip(result.legs, measured, strict=True):
-            if leg is None or leg.ok or outcome.status is not LegStatus.REWRITTEN or flight.lever == "none":
+            if leg is None or leg.ok or outcome.status is not LegStatus.REWRITTEN or flight.lever in _NOT_HERE:
                 continue
             key = _key(outcome)
             now = leg.min_clearance_m or 0.0
@@ -235,6 +245,17 @@ def rewrite_flyable(
         result = _rewrite_within(rewrite, source, obstacles, margins, {}, exhausted, options)
         measured = _measure(_apply_fields(result, fields), profile, speed)
     final = _apply_fields(result, fields)
+    moved: dict[LegKey, float] = {}
+    move_tried: dict[LegKey, float] = {}
+    if flight.lever in ("auto", "move"):
+        rounds = move_for_turns(
+            final,
+            measured,
+            profile=profile,
+            speed_m_s=speed,
+            measure=lambda r: _measure(r, profile, speed),
+        )
+        final, measured, moved, move_tried = rounds.result, rounds.measured, rounds.moved_m, rounds.tried_m
     legs = tuple(
         None
         if leg is None
@@ -242,11 +263,13 @@ def rewrite_flyable(
             leg,
             lever=fields[_key(o)][2]
             if _key(o) in fields
-            else ("grow" if margins.get(_key(o), 0.0) > 0 else "none"),
+            else ("move" if _key(o) in moved else ("grow" if margins.get(_key(o), 0.0) > 0 else "none")),
             grown_m=round(margins.get(_key(o), 0.0), 3),
+            moved_m=round(moved.get(_key(o), 0.0), 3),
         )
         for o, leg in zip(final.legs, measured, strict=True)
     )
+    legs = explain_too_close(final, legs, profile, speed)
     summary = FlightSummary(
         vehicle=flight.params.vehicle.value,
         parameters=flight.params.describe(),
@@ -256,7 +279,7 @@ def rewrite_flyable(
         legs=legs,
     )
     attempts = {key: (best_growth.get(key, 0.0), key in tried) for key in {*best_growth, *tried}}
-    warnings = _warnings(final, legs, attempts, field_lever)
+    warnings = _warnings(final, legs, attempts, field_lever, move_tried)
     if flight.policy == "error" and warnings:
         raise FlightClearanceError(
             warnings[0].message + "; refused (--flight-policy error)", item=warnings[0].seq
@@ -321,6 +344,7 @@ def _warnings(
     legs: tuple[LegFlight | None, ...],
     attempts: dict[LegKey, tuple[float, bool]],
     field_lever: tuple[str, float, str] | None,
+    move_tried: dict[LegKey, float],
 ) -> list[RewriteWarning]:
     out: list[RewriteWarning] = []
     clearance = result.settings.clearance_m
@@ -337,12 +361,16 @@ def _warnings(
             tried.append(f"growing its detour's zones by up to {grew:.1f} m")
         if fielded and field_lever is not None:
             tried.append(field_words[field_lever[2]])
+        if move_tried.get(_key(outcome), 0.0) > 0:
+            tried.append(f"moving its avoidance points by up to {move_tried[_key(outcome)]:.1f} m")
         if outcome.status is LegStatus.REWRITTEN:
             where = "the detour as the firmware flies it comes"
             after = f"; tried {' and '.join(tried)}" if tried else ""
-            kept = {"grow": f" (kept: zones grown by {leg.grown_m:.2f} m)", "none": ""}.get(
-                leg.lever, f" (kept: {field_words.get(leg.lever, leg.lever)})"
-            )
+            kept = {
+                "grow": f" (kept: zones grown by {leg.grown_m:.2f} m)",
+                "move": f" (kept: avoidance points moved by up to {leg.moved_m:.2f} m)",
+                "none": "",
+            }.get(leg.lever, f" (kept: {field_words.get(leg.lever, leg.lever)})")
         else:
             where = "its path as the firmware flies it comes"
             after = kept = ""
@@ -355,7 +383,7 @@ def _warnings(
         out.append(
             RewriteWarning(
                 code="flown-clearance",
-                message=f"leg {outcome.label}: {where} {how}{after}{kept}",
+                message=f"leg {outcome.label}: {where} {how}{after}{kept}{why_words(leg)}",
                 seq=outcome.to_seq,
                 obstacle_ids=(leg.zone_id,) if leg.zone_id else (),
             )

@@ -199,9 +199,21 @@ class LegFlight:
         corners_cut: corners of the leg the firmware leaves the polyline at.
         lever: what brought it there: ``none``, ``grow`` (its detour planned round zones grown
             by ``grown_m`` more), ``hold`` (a 1 s hold on its avoidance points: a Copter or
-            Rover stops there) or ``radius`` (a 1 m acceptance radius on them: a Plane flies
-            over them).
+            Rover stops there), ``radius`` (a 1 m acceptance radius on them: a Plane flies
+            over them) or ``move`` (its avoidance points moved outward for the turns flown
+            through them, by up to ``moved_m``; ``grown_m`` says any growth kept as well).
         grown_m: the extra growth of its detour's zones, metres.
+        moved_m: how far its furthest moved avoidance point moved, metres.
+        why: for a leg flown too close, why no lever brought it to the clearance:
+            ``waypoint`` (the turn at one of the mission's own waypoints, ``why_seq``, which
+            no placement moves, reaches the zone: ``reach_m`` from that waypoint at most),
+            ``mission-leg`` (a leg of the mission's own, never rewritten: only warned),
+            ``blocked`` (its straight line runs through the zone; no detour was planned), or
+            ``no-placement`` (the levers found no placement of its avoidance points that
+            clears). None when the leg keeps the clearance.
+        why_seq: with ``waypoint``, that waypoint's seq in the input mission.
+        reach_m: with ``waypoint``, how far from it the turn there may take the vehicle, metres.
+        turn_radius_m: with ``waypoint``, the vehicle's tightest turn there, metres.
     """
 
     min_clearance_m: float | None
@@ -210,6 +222,11 @@ class LegFlight:
     corners_cut: int
     lever: str = "none"
     grown_m: float = 0.0
+    moved_m: float = 0.0
+    why: str | None = None
+    why_seq: int | None = None
+    reach_m: float | None = None
+    turn_radius_m: float | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

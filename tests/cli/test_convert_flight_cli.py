@@ -156,6 +156,10 @@ def test_the_json_report_has_the_flown_clearance_per_leg(
     assert "WPNAV_RADIUS 200 cm" in entry["flight"]["parameters"]
     for leg in entry["legs"]:
         flight = leg["flight"]
-        assert set(flight) == {"min_clearance_m", "zone_id", "ok", "corners_cut", "lever", "grown_m"}
+        assert set(flight) == {
+            "min_clearance_m", "zone_id", "ok", "corners_cut", "lever", "grown_m",
+            "moved_m", "why", "why_seq", "reach_m", "turn_radius_m",
+        }  # fmt: skip
+        assert flight["ok"] or flight["why"] in ("waypoint", "mission-leg", "blocked", "no-placement")
         if leg["status"] == "rewritten":
             assert flight["ok"] and flight["min_clearance_m"] >= 2.0 and flight["lever"] in ("grow", "hold")

@@ -54,20 +54,34 @@ def test_flight_model_off_asks_nothing_and_plans_straight_legs() -> None:
 
 
 def test_a_leg_flown_too_close_is_told_to_the_ground_station_or_refused() -> None:
-    """A PX4 vehicle whose 50 m acceptance radius cuts the detour whatever its placement."""
+    """A PX4 vehicle whose 50 m acceptance radius cuts the detour whatever its growth (moving
+    its points 80 m out clears it: ``test_the_move_lever_clears_what_growth_cannot``)."""
     with fake_rig("px4", mission=CROSSING, parameters={"NAV_ACC_RAD": 50}) as rig:
-        daemon = rig.daemon(once=True)
+        daemon = rig.daemon(once=True, flight_lever="grow")
         assert daemon.run() == 0
         assert daemon.stats.count(Outcome.UPLOADED) == 1
         texts = [t.text for t in daemon.stats.texts]
         assert any(t.startswith("QuickNav: leg to ") and " flies " in t for t in texts), texts
     with fake_rig("px4", mission=CROSSING, parameters={"NAV_ACC_RAD": 50}) as rig:
-        daemon = rig.daemon(once=True, flight_policy="error")
+        daemon = rig.daemon(once=True, flight_policy="error", flight_lever="grow")
         daemon.run()
         assert daemon.stats.count(Outcome.UPLOADED) == 0
         held = [(i.command, i.x, i.y, i.z) for i in rig.mock.mission().items]
         assert held == [(i.command, i.x, i.y, i.z) for i in CROSSING.items]  # the vehicle keeps its mission
         assert [t.text for t in daemon.stats.texts] == ["QuickNav: cannot rewrite item 2; unchanged"]
+
+
+def test_the_move_lever_clears_what_growth_cannot() -> None:
+    """The same vehicle with the default lever: its avoidance points move out until the
+    flown path keeps the clearance, and the ground station hears of no leg flown too close."""
+    with fake_rig("px4", mission=CROSSING, parameters={"NAV_ACC_RAD": 50}) as rig:
+        daemon = rig.daemon(once=True)
+        assert daemon.run() == 0
+        assert daemon.stats.count(Outcome.UPLOADED) == 1
+        texts = [t.text for t in daemon.stats.texts]
+        assert not any(" flies " in t for t in texts), texts
+        params = VehicleParams.from_mapping(Vehicle.PX4_MC, {"NAV_ACC_RAD": 50}, source="test")
+        assert _flown_clearance(rig.mock.mission(), params) >= 0.0
 
 
 def test_flight_settings_in_the_config_file(tmp_path: Path) -> None:

@@ -134,6 +134,10 @@ def box_distance(point: tuple[float, float], box: Box) -> float:
 def fly(vehicle: Vehicle, params: VehicleParams, path: list[PathPoint]) -> list[tuple[float, float]]:
     """Fly ``path`` with the test-side kinematic model of ``vehicle`` (its parameters); a
     Copter stops where a point has a hold time of 1 s or more."""
+    # A point on top of the last one (a takeoff at home) is reached at once: no leg to fly.
+    kept = [p for k, p in enumerate(path) if k == 0 or p.point != path[k - 1].point]
+    holds = {i for i, p in enumerate(kept) if p.hold_s >= 1}
+    path = kept
     points = [(p.point.x, p.point.y) for p in path]
     profile = profile_of(params)
     if vehicle in (Vehicle.COPTER, Vehicle.ROVER):
@@ -146,7 +150,7 @@ def fly(vehicle: Vehicle, params: VehicleParams, path: list[PathPoint]) -> list[
             tj=profile.jerk_ramp_s,  # type: ignore[union-attr]
             # Rover's corner acceleration is its WP_ACCEL; Copter 4.5+ allows twice the leg's
             accel_corner=profile.accel_m_s2 if vehicle is Vehicle.ROVER else None,  # type: ignore[union-attr]
-            holds={i for i, p in enumerate(path) if p.hold_s >= 1},
+            holds=holds,
         )
     if vehicle is Vehicle.PX4_MC:
         return fly_px4_mc(
