@@ -11,7 +11,11 @@ the corpus missions):
 * **polyline**: the rewrite as before (``--flight-lever none``: the detours the planner finds
   for straight legs, then measured as the firmware flies them);
 * **flyable**: ``rewrite_flyable`` with the default lever (grow the detour's zones, then the
-  item fields the firmware honours).
+  item fields the firmware honours, then move the avoidance points of what is still too close).
+
+A last table counts, per vehicle type, why the flyable rewrite's legs are still too close
+(``LegFlight.why``: a mission waypoint's turn, a leg of the mission's own, a blocked leg, no
+placement found) and how many legs the move lever cleared.
 
 The table gives the flown distance of both (the mission's legs, metres), the cost of the
 flyable one over the polyline optimum (per cent of the polyline distance), how many legs fly
@@ -26,7 +30,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from quicknav_mav.errors import QuicknavError
 from quicknav_mav.flight import Vehicle, VehicleParams
@@ -110,6 +114,8 @@ class _Totals:
     before: int = 0
     after: int = 0
     scenes: int = 0
+    why: dict[str, int] = field(default_factory=dict)  # flyable legs still too close, by reason
+    moved: int = 0  # legs the move lever cleared
 
 
 def _row(scene: Scene, vehicle: Vehicle, repeats: int, totals: _Totals) -> str:
@@ -137,6 +143,12 @@ def _row(scene: Scene, vehicle: Vehicle, repeats: int, totals: _Totals) -> str:
     totals.before += _too_close(polyline)
     totals.after += _too_close(result)
     totals.scenes += 1
+    for leg in result.flight.legs if result.flight is not None else ():
+        if leg is not None and leg.lever == "move":
+            totals.moved += 1
+        if leg is not None and not leg.ok:
+            reason = leg.why or "unexplained"
+            totals.why[reason] = totals.why.get(reason, 0) + 1
     cost = 100.0 * (flown - base) / base if base > 0 else 0.0
     return (
         f"| {scene.label} | {vehicle.value} | {base:,.1f} | {flown:,.1f} | {cost:+.1f} | "
@@ -154,7 +166,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=",".join(v.value for v in VEHICLES),
         help="comma-separated vehicle types (default all: copter,rover,px4-mc,plane,px4-fw)",
     )
-    parser.add_argument("--repeats", type=int, default=None, help="timing runs per row (default 3; 1 with --quick)")
+    parser.add_argument(
+        "--repeats", type=int, default=None, help="timing runs per row (default 3; 1 with --quick)"
+    )
     args, _ = parser.parse_known_args(list(argv) if argv is not None else None)
     rows = (0, 3) if args.quick else range(len(TABLE1))
     names = CORPUS_MISSIONS[:2] if args.quick else CORPUS_MISSIONS
@@ -189,4 +203,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"| {vehicle.value} | {total.scenes} | {total.polyline_m:,.1f} | {total.flyable_m:,.1f} | "
             f"{cost:+.1f} | {total.before} | {total.after} |"
         )
+    print(
+        "\nWhy the flyable rewrite's legs are still too close (`flight.why`), and legs the move lever cleared:\n"
+    )
+    print("| vehicle | waypoint | mission-leg | blocked | no-placement | moved |")
+    print("|---|---|---|---|---|---|")
+    for vehicle, total in totals.items():
+        counts = " | ".join(
+            str(total.why.get(k, 0)) for k in ("waypoint", "mission-leg", "blocked", "no-placement")
+        )
+        print(f"| {vehicle.value} | {counts} | {total.moved} |")
     return 0

@@ -14,7 +14,7 @@ with it, until none is worse: moving never makes the mission worse than growth a
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..flight import FlightProfile
@@ -66,7 +66,6 @@ def move_for_turns(
     profile: FlightProfile,
     speed_m_s: float,
     measure: Measure,
-    fixed: Mapping[LegKey, float] | None = None,
 ) -> MoveRounds:
     """Move the avoidance points of the rewritten legs ``measured`` finds too close.
 
@@ -74,18 +73,12 @@ def move_for_turns(
         result, measured: the rewrite so far and its flown clearance per leg.
         profile, speed_m_s: the vehicle's guidance numbers and corner speed.
         measure: the flown clearances of a rewrite (``flyable``'s measurement).
-        fixed: moves already chosen (``offsets`` of an earlier call), made in every round.
     """
     clearance = result.settings.clearance_m
-    fixed = dict(fixed or {})
     pending = {
         leg_key(o): _value(f)
         for o, f in zip(result.legs, measured, strict=True)
-        if f is not None
-        and not f.ok
-        and o.status is LegStatus.REWRITTEN
-        and o.inserted
-        and leg_key(o) not in fixed
+        if f is not None and not f.ok and o.status is LegStatus.REWRITTEN and o.inserted
     }
     # A ladder per leg: the shortfall, then twice as much each round. The flown clearance is
     # not monotone in the move (a moved corner sharpens the turns at the leg's own ends, and a
@@ -98,7 +91,7 @@ def move_for_turns(
     for rung in range(MOVE_ROUNDS):
         if not active:
             break
-        offsets = {**fixed, **cleared, **{key: min(first[key] * 2**rung, MAX_MOVE_M) for key in active}}
+        offsets = {**cleared, **{key: min(first[key] * 2**rung, MAX_MOVE_M) for key in active}}
         moves = move_points(result, offsets, profile, speed_m_s)
         now = dict(zip((leg_key(o) for o in moves.result.legs), measure(moves.result), strict=True))
         for key in sorted(active):
@@ -111,7 +104,7 @@ def move_for_turns(
                 cleared[key] = offsets[key]
             if key in cleared or offsets[key] >= MAX_MOVE_M:
                 active.discard(key)
-    chosen = {**fixed, **cleared}
+    chosen = dict(cleared)
     baseline = dict(zip((leg_key(o) for o in result.legs), measured, strict=True))
     while chosen:
         moves = move_points(result, chosen, profile, speed_m_s)
@@ -119,8 +112,15 @@ def move_for_turns(
         worse = [
             o for o, leg in zip(moves.result.legs, final, strict=True) if _worse(baseline[leg_key(o)], leg)
         ]
-        if not worse and not moves.refused:
+        by_key = dict(zip((leg_key(o) for o in moves.result.legs), final, strict=True))
+        # A move kept for its leg must still clear it with the others made too.
+        unmet = [k for k in chosen if not ((leg := by_key.get(k)) is not None and leg.ok)]
+        if not worse and not moves.refused and not unmet:
             return MoveRounds(moves.result, final, dict(moves.moved_m), tried, chosen)
+        if unmet and not worse:
+            for key in unmet:
+                chosen.pop(key)
+            continue
         # The legs sharing a waypoint with a worse one made it so (a moved corner changes the
         # turns on both sides of it); without any such, all moves go.
         ends = {seq for o in worse for seq in (o.from_seq, o.to_seq)}

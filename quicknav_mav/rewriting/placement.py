@@ -14,9 +14,10 @@ an arc of radius R tangent to both legs of a corner of turn angle theta passes
 R the widest arc the envelope allows (``fixed_wing.WIDEST`` times the tightest turn), plus the
 shortfall the flight model measured. The mission's own waypoints never move.
 
-A moved leg is checked as the planner's are: each of its new straight pieces keeps at least
-the clearance (or what the planner's own detour kept, when that touched) from every zone that
-blocks at its altitude, and its route leaves the fence nowhere the unmoved route did not. A
+A moved leg is checked as the planner's are: each of its new straight pieces enters no zone
+grown by the clearance (the planner's own test, so a second rewrite finds it clear) and keeps
+at least the clearance (or what the planner's own detour kept, when that touched) from every
+zone that blocks at its altitude, and its route leaves the fence nowhere the unmoved route did not. A
 move that fails either check is refused for that leg.
 """
 
@@ -30,6 +31,7 @@ from ..flight import FlightProfile
 from ..flight.fixed_wing import WIDEST, turn_radius_m
 from ..flight.polygons import signed_segment_box_distance
 from ..flight.profiles import FixedWingProfile
+from ..geo.check import segment_enters_box
 from ..geo.frame import geodesic_distance_m
 from ..geo.shapes import Point2
 from ..mission.model import Mission
@@ -115,6 +117,19 @@ def _closest(points: list[Point2], zones: list[SafeZone]) -> float:
     return best
 
 
+def _entered(points: list[Point2], zones: list[SafeZone], clearance_m: float) -> set[str]:
+    """The zones, grown by the clearance as the planner grows them (squares), that the
+    polyline ``points`` enters, by the planner's own test (``geo.check``): a second rewrite
+    must find the moved leg clear."""
+    grown = [(z.id, z.box.grown(clearance_m).as_tuple() if clearance_m else z.box.as_tuple()) for z in zones]
+    return {
+        zone_id
+        for a, b in zip(points, points[1:], strict=False)
+        for zone_id, box in grown
+        if segment_enters_box(a.x, a.y, b.x, b.y, box)
+    }
+
+
 def move_points(
     result: RewriteResult,
     extra_m: Mapping[LegKey, float],
@@ -174,7 +189,8 @@ def move_points(
             and guard.route_exit(route) is not None
             and guard.route_exit(outcome.route) is None
         )
-        if _closest(new_points, near) < floor or leaves:
+        crosses = _entered(new_points, near, clearance) - _entered(old, near, clearance)
+        if _closest(new_points, near) < floor or crosses or leaves:
             refused.add(key)
             outcomes.append(outcome)
             continue

@@ -21,7 +21,8 @@ from quicknav_mav.flight import Vehicle, VehicleParams
 from quicknav_mav.flight.polygons import signed_segment_box_distance
 from quicknav_mav.formats import read_flight_plan
 from quicknav_mav.mission.model import Mission
-from quicknav_mav.rewrite import RewriteResult
+from quicknav_mav.mission.obstacles import ObstacleSet
+from quicknav_mav.rewrite import RewriteResult, rewrite_mission
 from quicknav_mav.rewriting.altitude import blocks
 from quicknav_mav.rewriting.flight_why import WHY
 from quicknav_mav.rewriting.flyable import FlightOptions, rewrite_flyable
@@ -111,6 +112,9 @@ def test_moves_never_cross_a_zone_nor_move_a_mission_waypoint_and_the_envelope_c
         if result.frame is None or not result.zones:
             return
         _check_move_invariants(result, clearance)
+        if any(leg is not None and leg.lever == "move" for leg in result.flight.legs):
+            # the planner's own check finds every moved leg clear: a second rewrite inserts nothing
+            assert rewrite_mission(result.mission, obstacles, clearance_m=clearance).inserted_count == 0
         if not warned:
             distances = envelope_clearance(result, params)
             assert all(d >= clearance - TOL_M for d in distances), (distances, clearance)
@@ -142,6 +146,11 @@ def test_a_corpus_mission_growth_leaves_too_close_is_cleared_by_moving_the_point
     assert any(leg is not None and leg.lever == "move" for leg in moved.flight.legs)
     assert not [w for w in moved.warnings if w.code == "flown-clearance"]
     _check_move_invariants(moved, 2.0)
+    from benchmarks.workloads import obstacles_on_legs
+
+    plan = read_flight_plan(CHIAI)
+    again = rewrite_mission(moved.mission, obstacles_on_legs(plan.mission), clearance_m=2.0)
+    assert again.inserted_count == 0  # the moved detours are clear to the planner too
 
 
 @pytest.mark.parametrize(
@@ -190,3 +199,53 @@ def test_every_leg_still_too_close_says_why_in_the_warning() -> None:
         if leg.why == "waypoint":
             assert f"waypoint {leg.why_seq}" in messages[outcome.to_seq]
     assert {leg.why for _, leg in named} >= {"mission-leg", "waypoint"}
+
+
+def test_the_cut_of_a_plane_corner_is_that_of_the_widest_tangent_arc() -> None:
+    from quicknav_mav.flight import profile_of
+    from quicknav_mav.flight.fixed_wing import WIDEST, turn_radius_m
+    from quicknav_mav.rewriting.placement import corner_cut_m
+
+    profile = profile_of(VehicleParams(Vehicle.PLANE))
+    radius = WIDEST * turn_radius_m(profile, 12.0)  # type: ignore[arg-type]
+    assert corner_cut_m(profile, math.radians(90), 12.0) == pytest.approx(radius * (math.sqrt(2) - 1))
+    assert corner_cut_m(profile, 0.0, 12.0) == 0.0
+    assert corner_cut_m(profile_of(VehicleParams(Vehicle.COPTER)), math.radians(90), 5.0) == 0.0
+
+
+def _boxed_leg() -> tuple[Mission, ObstacleSet]:
+    """A 200 m leg across a box 300 m north of home, four more boxes on its diagonals 20 m out."""
+    from quicknav_mav.mission.obstacles import ObstacleSet, ObstacleSpec, PointShape
+    from tests.rewrite.flying import FRAME, HOME
+    from tests.rewrite.rows import home_item, wp
+
+    mission = Mission(
+        home=home_item(*HOME),
+        items=(wp(*FRAME.to_geodetic(-100.0, 300.0), 10.0), wp(*FRAME.to_geodetic(100.0, 300.0), 10.0)),
+    )
+    centres = [(0.0, 300.0), (-20.0, 320.0), (20.0, 320.0), (-20.0, 280.0), (20.0, 280.0)]
+    specs = tuple(
+        ObstacleSpec(id=f"b{k}", shape=PointShape(*FRAME.to_geodetic(x, y)), half_size_m=5.0 if k == 0 else 3.0)
+        for k, (x, y) in enumerate(centres)
+    )
+    return mission, ObstacleSet(obstacles=specs)
+
+
+def test_a_move_that_would_cross_another_zone_is_refused_and_a_small_one_is_made() -> None:
+    from quicknav_mav.flight import profile_of
+    from quicknav_mav.rewriting.placement import leg_key, move_points
+
+    mission, obstacles = _boxed_leg()
+    result = rewrite_mission(mission, obstacles, clearance_m=1.0)
+    leg = next(o for o in result.legs if o.status is LegStatus.REWRITTEN)
+    profile = profile_of(VehicleParams(Vehicle.COPTER))
+    far = move_points(result, {leg_key(leg): 20.0}, profile, 5.0)  # onto the diagonal box
+    assert leg_key(leg) in far.refused and far.result.mission == result.mission
+    near = move_points(result, {leg_key(leg): 1.0}, profile, 5.0)
+    assert not near.refused and near.moved_m[leg_key(leg)] == pytest.approx(1.0, abs=0.02)
+    moved = next(o for o in near.result.legs if o.status is LegStatus.REWRITTEN)
+    assert [p.seq for p in moved.inserted] == [p.seq for p in leg.inserted]
+    assert moved.length_m > leg.length_m
+    assert _own_items(near.result) == _mission_points(mission)
+    # the moved detour is still clear to the planner: rewriting it again inserts nothing
+    assert rewrite_mission(near.result.mission, obstacles, clearance_m=1.0).inserted_count == 0
