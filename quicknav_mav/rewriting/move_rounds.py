@@ -5,10 +5,13 @@ Layer: use case (rewriting). ``flight``, ``mission``, ``geo`` and this package; 
 Each round moves the avoidance points of every leg still flown too close (``placement``) and
 measures the whole mission again (a moved corner changes the turns of its neighbours too).
 A leg's move starts at the shortfall it has and doubles each round, until it keeps the
-clearance, a move is refused (a zone or the fence in the way), or ``MAX_MOVE_M``. A move that does not bring its leg to the clearance is taken back (a longer
-detour still flown too close is no better). Last, the kept moves are measured together; any leg then flown closer than
+clearance, a move is refused (a zone or the fence in the way), or ``MAX_MOVE_M``; then two
+rounds halve the interval between the rung that cleared and the one below it. A move that
+does not bring its leg to the clearance is taken back (a longer detour still flown too close
+is no better). Last, the kept moves are measured together; any leg then flown closer than
 before any move (or newly too close) takes back the moves of the legs that share a waypoint
-with it, until none is worse: moving never makes the mission worse than growth alone left it.
+with it, and a kept move that no longer clears its leg goes, until none is: moving never
+makes the mission worse than growth alone left it.
 """
 
 from __future__ import annotations
@@ -22,9 +25,10 @@ from .engine import LegKey
 from .placement import MAX_MOVE_M, leg_key, move_points
 from .result import LegFlight, LegStatus, RewriteResult
 
-__all__ = ["MOVE_ROUNDS", "MoveRounds", "move_for_turns"]
+__all__ = ["MOVE_ROUNDS", "REFINE_ROUNDS", "MoveRounds", "move_for_turns"]
 
 MOVE_ROUNDS = 6
+REFINE_ROUNDS = 2
 _STEP_M = 0.1
 _EPS_M = 1e-9
 
@@ -86,6 +90,7 @@ def move_for_turns(
     # rung is measured, and the smallest that brings the leg to the clearance is kept.
     first = {key: clearance - value + _STEP_M for key, value in pending.items()}
     cleared: dict[LegKey, float] = {}
+    below: dict[LegKey, float] = {}  # per leg, the largest rung that did not clear it
     tried: dict[LegKey, float] = {}
     active = set(pending)
     for rung in range(MOVE_ROUNDS):
@@ -102,8 +107,25 @@ def move_for_turns(
             leg = now[key]
             if leg is not None and leg.ok:
                 cleared[key] = offsets[key]
+            else:
+                below[key] = offsets[key]
             if key in cleared or offsets[key] >= MAX_MOVE_M:
                 active.discard(key)
+    # Between the rung that cleared and the one below it, which did not, halve twice: each
+    # leg's move then overshoots the smallest one the ladder can tell by a quarter rung at most
+    # (a move costs distance: twice the move, roughly, per point).
+    for _ in range(REFINE_ROUNDS):
+        trial = {k: (below[k] + cleared[k]) / 2 for k in cleared if k in below}
+        if not trial:
+            break
+        moves = move_points(result, {**cleared, **trial}, profile, speed_m_s)
+        now = dict(zip((leg_key(o) for o in moves.result.legs), measure(moves.result), strict=True))
+        for key, middle in trial.items():
+            leg = now[key]
+            if key not in moves.refused and leg is not None and leg.ok:
+                cleared[key] = middle
+            else:
+                below[key] = middle
     chosen = dict(cleared)
     baseline = dict(zip((leg_key(o) for o in result.legs), measured, strict=True))
     while chosen:

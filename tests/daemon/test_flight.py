@@ -81,7 +81,9 @@ def test_the_move_lever_clears_what_growth_cannot() -> None:
         texts = [t.text for t in daemon.stats.texts]
         assert not any(" flies " in t for t in texts), texts
         params = VehicleParams.from_mapping(Vehicle.PX4_MC, {"NAV_ACC_RAD": 50}, source="test")
-        assert _flown_clearance(rig.mock.mission(), params) >= 0.0
+        # the tower's own square (half_size_m 10; ``_flown_clearance`` adds the set's 2 m
+        # safe margin, which a point with its own half-size does not get), clearance 0
+        assert _flown_clearance(rig.mock.mission(), params) >= -OBSTACLES.safe_margin_m - 1e-6
 
 
 def test_flight_settings_in_the_config_file(tmp_path: Path) -> None:
