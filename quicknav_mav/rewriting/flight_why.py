@@ -8,9 +8,11 @@ For each leg no lever brought to the clearance, one of (``LegFlight.why``):
   finite jump, a survey): the flown path goes through as deep as the line does.
 * ``mission-leg``: a leg of the mission's own that was never rewritten: the rewriter never
   moves the mission's waypoints, so it only warns.
-* ``waypoint``: the corner piece that comes closest to the zone is the turn at one of the
-  mission's own waypoints (``why_seq``, input numbering): no placement of the avoidance points
-  moves that turn while the mission keeps the waypoint. ``reach_m`` says how far from the
+* ``waypoint``: after every lever, the corner piece that comes closest to the zone is the turn
+  at one of the mission's own waypoints (``why_seq``, input numbering): the placements tried
+  did not move that turn off the zone, and none moves the waypoint. (Before the levers the
+  same attribution is no reason to skip them: the corpus' CHIAI legs start as ``waypoint`` and
+  a move clears them, since the moved points change the turn at the waypoint too.) ``reach_m`` says how far from the
   waypoint the turn there may take the vehicle (the envelope's corner pieces at it),
   ``turn_radius_m`` the plane's tightest turn.
 * ``no-placement``: the closest piece is at one of the leg's own avoidance points, and neither
@@ -26,6 +28,7 @@ import math
 from dataclasses import replace
 
 from ..flight import FlightProfile, PathPoint, flight_envelope
+from ..flight.envelope import FlightEnvelope
 from ..flight.fixed_wing import turn_radius_m
 from ..flight.polygons import signed_box_distance
 from ..flight.profiles import FixedWingProfile
@@ -84,11 +87,16 @@ def _closest_corner(
     zone: SafeZone,
     profile: FlightProfile,
     speed_m_s: float,
+    envelopes: dict[int, FlightEnvelope],
 ) -> tuple[int, float, float] | None:
     """The corner of the run's points ``at`` .. ``at + count - 1`` whose pieces come closest to
-    ``zone``: (its index in the run, that distance, how far its pieces reach from its point)."""
-    path = [p for _, p in run]
-    envelope = flight_envelope(path, profile, speeds_m_s=[speed_m_s] * (len(path) - 1))
+    ``zone``: (its index in the run, that distance, how far its pieces reach from its point).
+    ``envelopes`` keeps each run's envelope (by the run's identity) for the next leg of it."""
+    envelope = envelopes.get(id(run))
+    if envelope is None:
+        path = [p for _, p in run]
+        envelope = flight_envelope(path, profile, speeds_m_s=[speed_m_s] * (len(path) - 1))
+        envelopes[id(run)] = envelope
     best: tuple[int, float, float] | None = None
     for corner in envelope.corners:
         if not at <= corner.index < at + count or not corner.regions:
@@ -114,12 +122,13 @@ def explain_too_close(
     to_input = {o.new_from_seq: o.from_seq for o in result.legs} | {
         o.new_to_seq: o.to_seq for o in result.legs
     }
+    envelopes: dict[int, FlightEnvelope] = {}
     out: list[LegFlight | None] = []
     for outcome, leg in zip(result.legs, legs, strict=True):
         if leg is None or leg.ok:
             out.append(leg)
             continue
-        out.append(_explain(outcome, leg, runs, zones, inserted, to_input, profile, speed_m_s))
+        out.append(_explain(outcome, leg, runs, zones, inserted, to_input, profile, speed_m_s, envelopes))
     return tuple(out)
 
 
@@ -132,6 +141,7 @@ def _explain(
     to_input: dict[int, int],
     profile: FlightProfile,
     speed_m_s: float,
+    envelopes: dict[int, FlightEnvelope],
 ) -> LegFlight:
     if outcome.status is LegStatus.BLOCKED:
         return replace(leg, why="blocked")
@@ -143,7 +153,7 @@ def _explain(
     corner = None
     if found is not None and zone is not None:
         run, at = found
-        corner = _closest_corner(run, at, len(chain), zone, profile, speed_m_s)
+        corner = _closest_corner(run, at, len(chain), zone, profile, speed_m_s, envelopes)
     if corner is not None:
         index, _, reach = corner
         seq = found[0][index][0] if found is not None else -1
@@ -163,8 +173,8 @@ def why_words(leg: LegFlight) -> str:
         radius = "" if leg.turn_radius_m is None else f", tightest turn {leg.turn_radius_m:.1f} m"
         return (
             f"; why: the turn at waypoint {leg.why_seq}, one of the mission's own, reaches up to "
-            f"{leg.reach_m:.1f} m from it{radius}: no placement of avoidance points clears it while "
-            "the mission keeps that waypoint"
+            f"{leg.reach_m:.1f} m from it{radius}, and no placement of avoidance points the levers "
+            "tried moves that turn off the zone while the mission keeps that waypoint"
         )
     return {
         "mission-leg": "; why: a leg of the mission's own, never moved (only warned)",

@@ -23,10 +23,10 @@ then measures again:
   kept only where it brings the leg to the clearance and leaves no leg worse. The mission's
   own waypoints never move.
 
-``auto`` grows first, falls back to the fields, then moves the points of what is still too
-close (measured against moving first: ``docs/flight.md`` section 6); ``grow`` and ``fields``
-use one lever (``fields`` also falls back to growing), ``move`` only moves, ``none`` only
-measures. Every leg still too close says why (``flight_why``). Legs the rewriter did not
+``auto`` grows first, falls back to the fields, then (PX4 multicopters and the planes) moves
+the points of what is still too close (measured against moving first, and per vehicle:
+``docs/flight.md`` section 6); ``grow`` and ``fields`` use one lever (``fields`` also falls
+back to growing), ``move`` only moves, ``none`` only measures. Every leg still too close says why (``flight_why``). Legs the rewriter did not
 rewrite (the input's own corners) are measured and warned about, never changed. What no lever
 brings to the clearance is warned about (``flown-clearance``, naming the leg, the zone and the
 distance), or refused with ``FlightClearanceError`` under ``policy="error"``.
@@ -66,6 +66,10 @@ _STALLS = 2
 _STALLS_FIXED_WING = 3
 _FIXED_WING = (Vehicle.PLANE, Vehicle.PX4_FW)
 _NOT_HERE = ("none", "move")  # levers the growth and field rounds do not pull
+# The vehicles whose ``auto`` also moves points: over the benchmark's scenes (docs/flight.md
+# section 6) a move cleared legs growth had left for PX4 multicopters and both planes, and
+# none for ArduCopter or ArduRover, whose cuts are metres (their rounds would only cost time).
+_MOVES_IN_AUTO = (Vehicle.PX4_MC, Vehicle.PLANE, Vehicle.PX4_FW)
 
 # The field each firmware honours at a waypoint that stops the cut: (param, value, lever name).
 _FIELD_LEVER: dict[Vehicle, tuple[str, float, str]] = {
@@ -186,7 +190,12 @@ def rewrite_flyable(
         before = dict(margins)
         fresh: set[LegKey] = set()
         for outcome, leg in zip(result.legs, measured, strict=True):
-            if leg is None or leg.ok or outcome.status is not LegStatus.REWRITTEN or flight.lever in _NOT_HERE:
+            if (
+                leg is None
+                or leg.ok
+                or outcome.status is not LegStatus.REWRITTEN
+                or flight.lever in _NOT_HERE
+            ):
                 continue
             key = _key(outcome)
             now = leg.min_clearance_m or 0.0
@@ -247,7 +256,7 @@ def rewrite_flyable(
     final = _apply_fields(result, fields)
     moved: dict[LegKey, float] = {}
     move_tried: dict[LegKey, float] = {}
-    if flight.lever in ("auto", "move"):
+    if flight.lever == "move" or (flight.lever == "auto" and flight.params.vehicle in _MOVES_IN_AUTO):
         rounds = move_for_turns(
             final,
             measured,
