@@ -181,3 +181,14 @@ def fly(vehicle: Vehicle, params: VehicleParams, path: list[PathPoint]) -> list[
         roll_limit_deg=params.value("ROLL_LIMIT_DEG"),
         radius=params.value("WP_RADIUS"),
     )
+
+
+def warned_and_named(result: RewriteResult) -> set[int]:
+    """The seqs ``flown-clearance`` warnings name; asserts every leg the flight summary finds
+    too close is among them (never falsely clear)."""
+    assert result.flight is not None
+    warned = {w.seq for w in result.warnings if w.code == "flown-clearance"}
+    for outcome, leg in zip(result.legs, result.flight.legs, strict=True):
+        if leg is not None and not leg.ok:
+            assert outcome.to_seq in warned  # never falsely clear
+    return {seq for seq in warned if seq is not None}

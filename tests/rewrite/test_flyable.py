@@ -20,7 +20,17 @@ from quicknav_mav.mission.obstacles import ObstacleSet, ObstacleSpec, PointShape
 from quicknav_mav.rewrite import rewrite_mission
 from quicknav_mav.rewriting.flyable import FlightOptions, rewrite_flyable
 from quicknav_mav.rewriting.result import LegStatus
-from tests.rewrite.flying import FRAME, HOME, box_distance, chains, envelope_clearance, fly, scene, scenes
+from tests.rewrite.flying import (
+    FRAME,
+    HOME,
+    box_distance,
+    chains,
+    envelope_clearance,
+    fly,
+    scene,
+    scenes,
+    warned_and_named,
+)
 from tests.rewrite.rows import home_item, wp
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
@@ -51,10 +61,7 @@ def test_envelope_of_every_rewritten_mission_clears_or_is_reported(vehicle: Vehi
             mission, obstacles, flight=FlightOptions(params=params), clearance_m=clearance
         )
         assert result.flight is not None
-        warned = {w.seq for w in result.warnings if w.code == "flown-clearance"}
-        for outcome, leg in zip(result.legs, result.flight.legs, strict=True):
-            if leg is not None and not leg.ok:
-                assert outcome.to_seq in warned  # never falsely clear
+        warned = warned_and_named(result)
         if result.frame is None or not result.zones:
             return
         distances = envelope_clearance(result, params)

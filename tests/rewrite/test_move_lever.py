@@ -27,7 +27,7 @@ from quicknav_mav.rewriting.altitude import blocks
 from quicknav_mav.rewriting.flight_why import WHY
 from quicknav_mav.rewriting.flyable import FlightOptions, rewrite_flyable
 from quicknav_mav.rewriting.result import LegStatus
-from tests.rewrite.flying import envelope_clearance, flown_margins, scenes
+from tests.rewrite.flying import envelope_clearance, flown_margins, scenes, warned_and_named
 
 ROOT = Path(__file__).resolve().parents[2]
 CORPUS = Path("/work/shared/corpus")
@@ -105,10 +105,7 @@ def test_moves_never_cross_a_zone_nor_move_a_mission_waypoint_and_the_envelope_c
             mission, obstacles, flight=FlightOptions(params=params, lever=lever), clearance_m=clearance
         )
         assert result.flight is not None
-        warned = {w.seq for w in result.warnings if w.code == "flown-clearance"}
-        for outcome, leg in zip(result.legs, result.flight.legs, strict=True):
-            if leg is not None and not leg.ok:
-                assert outcome.to_seq in warned  # never falsely clear
+        warned = warned_and_named(result)
         if result.frame is None or not result.zones:
             return
         _check_move_invariants(result, clearance)
