@@ -104,6 +104,17 @@ class Moves:
     refused: frozenset[LegKey]
 
 
+def _centre(zones: list[SafeZone]) -> Point2 | None:
+    """The centre of the box round ``zones``: a point rounding boxes the planner merged is a
+    corner of their union."""
+    if not zones:
+        return None
+    return Point2(
+        (min(z.box.xmin for z in zones) + max(z.box.xmax for z in zones)) / 2,
+        (min(z.box.ymin for z in zones) + max(z.box.ymax for z in zones)) / 2,
+    )
+
+
 def _route_length(route: tuple[tuple[float, float], ...]) -> float:
     return sum(geodesic_distance_m(*route[i], *route[i + 1]) for i in range(len(route) - 1))
 
@@ -170,8 +181,7 @@ def move_points(
         new_inserted = []
         furthest = 0.0
         for k, point in enumerate(outcome.inserted, start=1):
-            zone = by_id.get(point.obstacle_ids[0]) if point.obstacle_ids else None
-            away = zone.box.center if zone is not None else None
+            away = _centre([by_id[i] for i in point.obstacle_ids if i in by_id])
             dx, dy, turn = _outward(old[k - 1], old[k], old[k + 1], away)
             distance = min(corner_cut_m(profile, turn, speed_m_s) + max(extra, 0.0), MAX_MOVE_M)
             lat, lon = frame.to_geodetic(old[k].x + dx * distance, old[k].y + dy * distance)
