@@ -135,3 +135,25 @@ def test_flown_random_scenes_keep_the_reported_clearance(vehicle: Vehicle) -> No
         _check(result, vehicle, params)
 
     check()
+
+
+@pytest.mark.parametrize(
+    ("name", "vehicle"),
+    [
+        ("waypoints/mavproxy__fieldcheck-cmac-foamy-mission-ccw.txt", Vehicle.PLANE),
+        ("waypoints/ardupilot__ArduPlane-Missions-CMAC-VTOL-ccw.txt", Vehicle.PX4_FW),
+    ],
+    ids=["foamy-plane", "cmac-vtol-px4-fw"],
+)
+def test_the_moved_plane_detours_of_corpus_missions_are_flown_clear(name: str, vehicle: Vehicle) -> None:
+    """At their firmware defaults both planes get a leg of these missions cleared by moving its
+    avoidance points (the move lever, docs/flight.md section 5); the test-side L1 and NPFG
+    models fly the moved detours, and every track keeps the reported clearance."""
+    plan = read_flight_plan(CORPUS / name)
+    params = VehicleParams(vehicle)
+    result = rewrite_flyable(
+        plan, obstacles_on_legs(plan.mission), flight=FlightOptions(params=params), clearance_m=2.0
+    )
+    assert result.flight is not None
+    assert any(leg is not None and leg.lever == "move" and leg.ok for leg in result.flight.legs)
+    assert _check(result, vehicle, params) > 0
