@@ -70,6 +70,7 @@ _FLAG_KEYS = (
     "signing_passphrase_file", "require_signing", "signing_state", "link_id", "once_timeout", "state_dir",
     "tlog", "block_class",
     "in_flight", "in_flight_action", "obstacle_feed", "flight_record", "position_rate",
+    "in_flight_risk",
 )  # fmt: skip
 
 
@@ -160,6 +161,12 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
         type=float,
         metavar="HZ",
         help="GLOBAL_POSITION_INT rate asked in flight (default 4)",
+    )
+    flight.add_argument(
+        "--in-flight-risk",
+        type=float,
+        metavar="P",
+        help="share of in-flight uploads allowed to outlast the bound they are timed by (default 0.0001)",
     )
     p.add_argument("--once", action="store_true", default=None, help="handle the current mission, then exit")
     p.add_argument(

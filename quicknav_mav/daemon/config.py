@@ -35,6 +35,7 @@ in_flight_action        warn        when in flight the new obstacles cannot be a
 obstacle_feed           (none)      the live obstacle feed's socket: ``udp:127.0.0.1:14600`` or ``unix:/run/quicknav/feed.sock``
 flight_record           (none)      JSON-lines file of the flight (track, obstacles, every re-plan; docs/inflight.md)
 position_rate           4           GLOBAL_POSITION_INT rate asked of the autopilot in flight mode, Hz
+in_flight_risk          0.0001      share of in-flight uploads allowed to outlast their worst-case bound (docs/inflight.md)
 once                    false       handle the current mission, then exit
 dry_run                 false       say what would be uploaded; upload nothing
 sysid                   1           our MAVLink system id (a companion shares the vehicle's)
@@ -155,6 +156,8 @@ class DaemonSettings:
     obstacle_feed: str | None = None
     flight_record: str | None = None
     position_rate: float = 4.0
+    in_flight_risk: float = 1e-4
+    """The share of in-flight uploads allowed to take longer than the bound they are timed by."""
     once: bool = False
     dry_run: bool = False
     sysid: int = 1
@@ -217,6 +220,7 @@ RANGES = {
     "busy_poll": (0.0, 0.1),
     "mission_current_rate": (0.0, 50.0),
     "position_rate": (0.1, 50.0),
+    "in_flight_risk": (1e-9, 0.5),
 }
 """Each number setting's allowed range (inclusive), in its unit (s or m). A protocol timeout of
 1e-9 s or a poll interval of a microsecond would make the daemon spin or never finish a

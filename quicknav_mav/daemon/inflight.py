@@ -50,7 +50,8 @@ from .config import DEFAULT_FENCE_POLICY, DaemonSettings
 from .fence import fence_rule_for
 from .hashing import mission_hash, plan_hash
 from .inflight_texts import action_text, problem_text, replanned_text, too_late_text, upload_failed_text
-from .inflight_timing import Decision, decide, upload_estimate_s
+from .inflight_bound import Bound, RetryTimers, command_attempts, upload_bound
+from .inflight_timing import Decision, decide
 from .journal import PendingUpload, UploadJournal
 from .outcome import CheckReport, Outcome
 from .vehicle_state import VehicleState
@@ -212,17 +213,16 @@ class InFlightReplanner:
         # The vehicle flies on while the plan is made (the flight model makes that longer: about
         # 1.5 s for 700 items): that time comes before the upload's.
         planning_s = max(self.client.clock.monotonic() - now, 0.0)
-        estimate = planning_s + upload_estimate_s(
-            len(plan.mission.items) + 1, self.per_item_s, fixed_s=self.settings.item_timeout
-        )
+        storage, turned = self._bounds(plan, target, planning_s=planning_s, position_age_s=max(now - fix.at, 0.0))
         timing = decide(
-            estimate_s=estimate,
+            estimate_s=storage.bound_s,
             speed_m_s=state.timing_speed_m_s(),
             to_target_m=plan.to_target_m,
             to_new_target_m=plan.to_new_target_m,
             to_zone_m=plan.to_zone_m,
             current_leg_changes=plan.first_changed_seq == target,
             restarts_from_storage=has_change_detector(self.client.target.vehicle),
+            zone_estimate_s=turned.bound_s,
         )
         fields = {
             # What the plan was made for: the flight model's vehicle, or straight legs.
@@ -230,6 +230,8 @@ class InFlightReplanner:
             "estimate_s": round(timing.estimate_s, 3),
             "planning_s": round(planning_s, 3),
             "deadline_s": None if timing.deadline_s is None else round(timing.deadline_s, 3),
+            **storage.fields(),
+            "turn_bound_s": round(turned.bound_s, 3),
         }
         if timing.decision is Decision.WAIT:
             log.info("in flight: waiting to upload: %s", timing.why,
@@ -247,6 +249,37 @@ class InFlightReplanner:
             self._record_blocked("too-late", target, plan.obstacle_ids)
             return CheckReport(Outcome.IMPOSSIBLE, items_before=before, items_after=before)
         return self._upload(mission, fence, plan, plan_ms, fields)
+
+    def _bounds(self, plan: InFlightPlan, target: int, *, planning_s: float, position_age_s: float) -> tuple[Bound, Bound]:
+        """The upload's worst case at the configured risk (``inflight_bound``): until the list
+        is written, and until the vehicle flies the new item (ArduPilot's DO_SET_MISSION_CURRENT
+        after the final ACK, when the item flown to changed)."""
+        client = self.client
+        ardupilot = client.flavour is Flavour.ARDUPILOT
+        timers = RetryTimers.for_firmware(
+            client.target.vehicle.firmware,
+            client_timeout_s=client.config.timeout_s,
+            client_item_s=client.config.item_timeout_s,
+        )
+        common: dict[str, Any] = {
+            "items": len(plan.mission.items) + 1,  # on the wire: home (ArduPilot) or nothing, counted as before
+            "per_item_s": self.per_item_s,
+            "loss_rate": self.loss_rate(),
+            "timers": timers,
+            "risk": self.settings.in_flight_risk,
+            "planning_s": planning_s,
+            "position_age_s": position_age_s,
+            "fixed_s": self.settings.item_timeout,
+            "ack_sent_once": ardupilot,
+        }
+        storage = upload_bound(**common)
+        turned = upload_bound(**common, after_ack=ardupilot and plan.first_changed_seq == target)
+        return storage, turned
+
+    def loss_rate(self) -> float:
+        """The share of the autopilot's frames lost on the way to us (``mavlink.link_loss``)."""
+        client = self.client
+        return client.connection.codec.loss.rate(client.target_system or 0, client.target_component or 0)
 
     def _options(self, fence: Mission | None) -> dict[str, Any]:
         client = self.client
@@ -315,6 +348,8 @@ class InFlightReplanner:
                     CMD_DO_SET_MISSION_CURRENT,
                     (float(target), 0.0),
                     observe=self.observe,
+                    # Enough sends that all of them are lost no more often than the bound's risk.
+                    attempts=command_attempts(self.loss_rate(), self.settings.in_flight_risk),
                     # A repeat (its ACK lost) only while the vehicle has not moved on: a late
                     # one would send it back to an item it flew (MISSION_CURRENT says).
                     again=lambda: self.vehicle.target_seq in (None, target),

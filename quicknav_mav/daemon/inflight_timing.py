@@ -68,6 +68,7 @@ def decide(
     current_leg_changes: bool,
     restarts_from_storage: bool,
     reach_m: float = 0.0,
+    zone_estimate_s: float | None = None,
 ) -> Timing:
     """GO, WAIT or TOO_LATE for an upload that takes up to ``estimate_s``.
 
@@ -78,7 +79,11 @@ def decide(
         restarts_from_storage: the vehicle restarts its command when that item changes
             (ArduPilot Copter and Rover).
         reach_m: an item counts as reached this far from it (the acceptance radius), metres.
+        zone_estimate_s: how long until the vehicle turns away from the new zone, when that is
+            later than the list being written (ArduPilot: the DO_SET_MISSION_CURRENT after the
+            final ACK; ``inflight_bound``); None: ``estimate_s``.
     """
+    zone_by = estimate_s if zone_estimate_s is None else max(zone_estimate_s, estimate_s)
     limits: list[tuple[float, str]] = []
     if to_target_m is not None:
         limits.append((max(to_target_m - reach_m, 0.0) / speed_m_s, "reaching its target"))
@@ -89,10 +94,13 @@ def decide(
         limits.append((zone_s, "entering the new zone"))
     if not limits:
         return Timing(Decision.GO, estimate_s, None, "the vehicle flies to no positioned item")
-    deadline, what = min(limits)
-    if estimate_s < deadline:
+    # Each deadline against what it waits for: the stored list for the target and the restart,
+    # the vehicle turning for the zone.
+    slack = [(limit - (zone_by if what == "entering the new zone" else estimate_s), limit, what) for limit, what in limits]
+    margin, deadline, what = min(slack)
+    if margin > 0:
         return Timing(Decision.GO, estimate_s, deadline, f"the upload ends before {what}")
-    if zone_s is not None and zone_s <= estimate_s:
+    if zone_s is not None and zone_s <= zone_by:
         return Timing(
             Decision.TOO_LATE, estimate_s, deadline, "the vehicle enters the new zone before an upload ends"
         )

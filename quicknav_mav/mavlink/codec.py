@@ -39,6 +39,7 @@ from pymavlink.dialects.v20 import ardupilotmega as dialect
 from ..errors import LocalProtocolError
 from .codec_messages import FAST_DECODERS, V1_BASE_LEN, fast_encode, from_pymavlink, to_pymavlink
 from .frames import V1_MARKER, V2_MARKER, FramePeek, crc16_mcrf4xx, find_marker, frame_length, peek_payload
+from .link_loss import SequenceLoss
 from .messages import Message
 from .wire_items import (
     Flavour,
@@ -113,6 +114,8 @@ class MavCodec:
         self._peeked: bytes | None = None  # the datagram ``peek`` last checked the CRC of
         self._peeked_payload: tuple[FramePeek, int, bytes] = _NO_PEEK  # what it read of it
         self.stats = ParseStats()
+        self.loss = SequenceLoss()
+        """Frames lost per sender, from the sequence numbers of the frames decoded here."""
 
     @property
     def mavlink1(self) -> bool:
@@ -239,6 +242,7 @@ class MavCodec:
         version = 2 if data[0] == _V2 else 1
         message: Message = FAST_DECODERS[msgid][2](payload, peek.src_system, peek.src_component, version)
         self.stats.messages += 1
+        self.loss.note_frame(data)
         return message
 
     def feed(self, data: bytes) -> list[Message]:
@@ -255,6 +259,7 @@ class MavCodec:
             whole = self._whole_frame(data)
             if whole is not None:  # the usual datagram: exactly one good transfer frame
                 self.stats.messages += 1
+                self.loss.note_frame(data)
                 return [(whole, bytes(data))]
         buf += data
         out: list[tuple[Message, bytes]] = []
@@ -301,11 +306,14 @@ class MavCodec:
                     pos = start + 1
                     continue
                 self.stats.unknown += 1
+                self.loss.note_frame(buf, start)  # numbered like any other frame
             else:
                 self.stats.messages += 1
                 out.append((message, bytes(buf[start : start + length])))
             pos = start + length
         del buf[:pos]
+        for _, frame in out:
+            self.loss.note_frame(frame)
         return out
 
     def _whole_frame(self, data: bytes) -> Message | None:

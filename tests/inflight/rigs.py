@@ -45,6 +45,12 @@ from .flying import (
 )
 
 FLIGHT_FAKE = FlightSettings(speed_m_s=SPEED_M_S, climb_m_s=5.0)
+LOSSY_FIRST_LEG_M_S = 4.0
+"""How fast the vehicle flies its first leg (until the DO_CHANGE_SPEED to 20 m/s) in the lossy
+cases: an upload's worst case at the default risk over a link losing 10 % of its frames is about
+15 s (the list) to 30 s (the vehicle turned by DO_SET_MISSION_CURRENT after a lost final ACK and
+the read-back) on ArduPilot (``daemon.inflight_bound``), and the scenes must leave that much
+warning: from the trigger to the target (a) 140 m, to the new zone (b) 136 m."""
 UDP_DAEMON = dict(
     poll_interval=5.0, idle=0.1, timeout=0.25, item_timeout=0.05, retries=8, reconnect_after=5.0,
     # Straight legs: reading the vehicle's parameters over the lossy link would hold the daemon's
@@ -109,6 +115,7 @@ def fly_fake(
     loss: float = 0.0,
     seed: int = 1,
     record: Callable[[dict[str, object]], None] | None = None,
+    speed_m_s: float = SPEED_M_S,
     **changes: Any,
 ) -> FlightRun:
     """One case on the fake clock; ``at(rig)`` runs when the trigger fires instead of the
@@ -117,7 +124,7 @@ def fly_fake(
     re-upload included). ``record`` takes the flight record's lines (stamped with the rig's
     wall time)."""
     chosen = CASES[case]
-    flight = replace(FLIGHT_FAKE, fly=True)
+    flight = replace(FLIGHT_FAKE, fly=True, speed_m_s=speed_m_s)
     with fake_rig(
         flavour_of(vehicle), vehicle_mission or mission_for(vehicle), vehicle=vehicle, flight=flight
     ) as rig:
@@ -162,10 +169,12 @@ def fly_udp(
     speedup: float = 5.0,
     seed: int = 1,
     record: Callable[[dict[str, object]], None] | None = None,
+    speed_m_s: float = SPEED_M_S,
     **changes: Any,
 ) -> FlightRun:
     """One case over loopback UDP on real time (see the module docstring); ``record`` takes the
-    daemon's flight record lines (``--flight-record``)."""
+    daemon's flight record lines (``--flight-record``); ``speed_m_s``: the speed (simulated)
+    until the mission's DO_CHANGE_SPEED, on the first leg."""
     chosen = CASES[case]
     clock = RealClock()
     companion_udp = UdpLink.listen("127.0.0.1", 0)
@@ -174,7 +183,7 @@ def fly_udp(
         companion = FaultyLink(
             companion_udp, clock, outbound=Faults(drop=loss), inbound=Faults(drop=loss), seed=seed
         )
-    flight = FlightSettings(speed_m_s=SPEED_M_S, climb_m_s=5.0, speedup=speedup)
+    flight = FlightSettings(speed_m_s=speed_m_s, climb_m_s=5.0, speedup=speedup)
     mock = MockAutopilot([companion], clock, vehicle=vehicle, mission=mission_for(vehicle), flight=flight)
     feed = FeedSocket("udp:127.0.0.1:0")
     feed_address = feed.address
@@ -223,9 +232,9 @@ def fly_udp(
             flying.start_mission()
 
         runner.call(take_off)
-        deadline = time.monotonic() + 120.0
+        deadline = time.monotonic() + 180.0
         while not _done(mock):
-            assert time.monotonic() < deadline, "the flight did not end within 120 s"
+            assert time.monotonic() < deadline, "the flight did not end within 180 s"
             if run.fired_at is None and near(mock, *chosen.trigger) and _ready(daemon, clock.monotonic()):
                 run.fired_at = clock.monotonic()
                 run.dropped_at_fire = run.dropped()

@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 
 from .checks import check_case
-from .rigs import fly_fake
+from .rigs import LOSSY_FIRST_LEG_M_S, fly_fake
 
 VEHICLES = ["copter", "plane", "px4-mc"]
 CASE_NAMES = ["ahead", "current", "flown", "around"]
@@ -27,7 +27,7 @@ def test_an_obstacle_appearing_in_flight(vehicle: str, case: str) -> None:
 @pytest.mark.parametrize("case", CASE_NAMES)
 @pytest.mark.parametrize("vehicle", VEHICLES)
 def test_an_obstacle_appearing_in_flight_with_10_percent_loss(vehicle: str, case: str, seed: int) -> None:
-    run = fly_fake(vehicle, case, loss=0.1, seed=seed)
+    run = fly_fake(vehicle, case, loss=0.1, seed=seed, speed_m_s=LOSSY_FIRST_LEG_M_S)
     check_case(run, case)
     if case in ("ahead", "current"):
         assert run.lost_frames > 0  # the loss was there while the daemon re-planned and uploaded

@@ -12,10 +12,10 @@ from __future__ import annotations
 import pytest
 
 from .checks import check_case
-from .rigs import fly_udp
+from .rigs import LOSSY_FIRST_LEG_M_S, fly_udp
 
 
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(240)
 @pytest.mark.parametrize(
     ("vehicle", "case"),
     [
@@ -28,6 +28,9 @@ from .rigs import fly_udp
     ],
 )
 def test_an_obstacle_appearing_in_flight_over_lossy_udp(vehicle: str, case: str) -> None:
-    run = fly_udp(vehicle, case, loss=0.1, speedup=2.0 if case == "current" else 3.0)
+    speedup = 2.0 if case == "current" else 3.0
+    # The first leg at LOSSY_FIRST_LEG_M_S of real time (the warning the bound asks for), the
+    # rest at 20 m/s, sped up.
+    run = fly_udp(vehicle, case, loss=0.1, speedup=speedup, speed_m_s=LOSSY_FIRST_LEG_M_S / speedup)
     check_case(run, case)
     assert run.answers == [{"ok": True, "op": "add", "id": "crane-1", "obstacles": 1, "version": 1}]
