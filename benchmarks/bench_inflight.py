@@ -35,7 +35,9 @@ Reported: successes, the median and the worst of each. Target: under 1 s median 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import json
+import multiprocessing
 import os
 import socket
 import statistics
@@ -66,11 +68,19 @@ SPEED_M_S = 0.2
 ALT_M = 20.0
 
 
-def line_mission(items: int, *, px4: bool) -> Mission:
-    """Take off, then waypoints north every 30 m: ``items`` items in all."""
+def spacing_for(items: int, loss: float) -> float:
+    """The waypoints' spacing, m: 30 on a loss-free link; with loss, room for the upload's
+    worst case at the default risk (``daemon.inflight_bound``: about 16 s for 10 items, 90 s for
+    100, 520 s for 700 at 10 % loss, at the 1 m/s floor of the timing speed), so that the daemon
+    uploads at once rather than waiting for the vehicle to pass its target."""
+    return SPACING_M if loss <= 0 else max(100.0, 3.0 * items)
+
+
+def line_mission(items: int, *, px4: bool, spacing_m: float = SPACING_M) -> Mission:
+    """Take off, then waypoints north every ``spacing_m``: ``items`` items in all."""
     takeoff = MissionItem(command=22, frame=Frame.GLOBAL_RELATIVE_ALT, x=HOME_LAT, y=HOME_LON, z=ALT_M)
     points = tuple(
-        MissionItem(command=16, frame=Frame.GLOBAL_RELATIVE_ALT, x=HOME_LAT + k * SPACING_M * M_LAT, y=HOME_LON, z=ALT_M)
+        MissionItem(command=16, frame=Frame.GLOBAL_RELATIVE_ALT, x=HOME_LAT + k * spacing_m * M_LAT, y=HOME_LON, z=ALT_M)
         for k in range(items - 1)
     )
     home = None if px4 else MissionItem(command=16, frame=Frame.GLOBAL, x=HOME_LAT, y=HOME_LON, z=584.0)
@@ -97,7 +107,9 @@ def _more(counter: Callable[[], int], than: int) -> Callable[[], bool]:
     return lambda: counter() > than
 
 
-def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: float, seed: int = 1) -> Trials:
+def run_config(
+    vehicle: str, items: int, loss: float, trials: int, timeout_s: float, seed: int = 1, spacing_m: float | None = None
+) -> Trials:
     clock = RealClock()
     px4 = vehicle.startswith("px4")
     companion_udp = UdpLink.listen("127.0.0.1", 0)
@@ -108,7 +120,8 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
     flight = FlightSettings(speed_m_s=SPEED_M_S, climb_m_s=5.0, fly=True)
     # ``items`` is the re-planned list's size on the wire, home included (ArduPilot's capacity
     # counts it): two avoidance points more than the vehicle flies, so the 700 row fits 700.
-    mission = line_mission(items - 3, px4=px4)
+    spacing = spacing_for(items, loss) if spacing_m is None else spacing_m
+    mission = line_mission(items - 3, px4=px4, spacing_m=spacing)
     mock = MockAutopilot([companion], clock, vehicle=vehicle, mission=mission, flight=flight)
     port = companion_udp.local_address[1]
     feed = FeedSocket("udp:127.0.0.1:0")
@@ -140,7 +153,7 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
         # Waypoint k is seq k + 2: the leg from two waypoints after the vehicle's target (well
         # ahead of it, never a leg it has flown, however long the run), or the last leg.
         k = min(flying.current_wire_seq(), points - 2)
-        return HOME_LAT + (k + 0.5) * SPACING_M * M_LAT
+        return HOME_LAT + (k + 0.5) * spacing * M_LAT
 
     def send(message: dict[str, object]) -> None:
         sender.sendto(json.dumps(message).encode(), address)
@@ -160,7 +173,7 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
                                 and daemon.vehicle.wire_seq == flying.current_wire_seq(), 30.0)  # fmt: skip
         if not ready:
             raise RuntimeError("the daemon never saw the vehicle fly its mission")
-        limit = 30.0 + items * 0.2
+        limit = 60.0 + items * 0.5
         # The daemon answers the feed from its loop, after any transfer under way (a 700-item
         # list at 10 % loss takes a while): wait for the answer as long as for the re-plan.
         sender.settimeout(limit)
@@ -178,7 +191,7 @@ def run_config(vehicle: str, items: int, loss: float, trials: int, timeout_s: fl
                 if _wait(_more(verified, before_ok), limit):
                     result.verified_s.append(time.perf_counter() - started)
             said = "failed" if on_vehicle_s is None else f"on vehicle {on_vehicle_s * 1000:.0f} ms"
-            print(f"# trial {trial + 1}: {said}", file=sys.stderr, flush=True)  # progress of a long row
+            print(f"# seed {seed} trial {trial + 1}: {said}", file=sys.stderr, flush=True)  # progress of a long row
             before_ok = verified()
             send({"op": "remove", "id": "bench"})
             _wait(_more(verified, before_ok), limit)  # the detour taken back, untimed
@@ -196,6 +209,34 @@ def _stats(values: list[float]) -> str:
     return f"{statistics.median(values) * 1000:7.0f} / {max(values) * 1000:7.0f}"
 
 
+def run_row(
+    vehicle: str, items: int, loss: float, trials: int, timeout_s: float, *, jobs: int = 1, spacing_m: float | None = None
+) -> Trials:
+    """``trials`` trials of one row, ``jobs`` at a time: each job its own process, vehicle, daemon,
+    ports (chosen by the system) and loss seed (1, 2, ...), its share of the trials in turn; the
+    results merged. The time of a lossy trial is the firmware's re-request waits, not CPU, so
+    jobs in parallel measure the same thing (see docs/inflight.md)."""
+    if jobs <= 1:
+        return run_config(vehicle, items, loss, trials, timeout_s, spacing_m=spacing_m)
+    shares = [trials // jobs + (1 if j < trials % jobs else 0) for j in range(jobs)]
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+        futures = [
+            pool.submit(run_config, vehicle, items, loss, share, timeout_s, j + 1, spacing_m)
+            for j, share in enumerate(shares)
+            if share
+        ]
+        parts = [future.result() for future in futures]
+    return Trials(
+        [t for p in parts for t in p.on_vehicle_s], [t for p in parts for t in p.verified_s], sum(p.failed for p in parts)
+    )
+
+
+def _load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"{one:.2f} {five:.2f} {fifteen:.2f}"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks --only inflight")
     parser.add_argument("--items", default="10,100,700")
@@ -204,15 +245,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="5 trials per configuration")
     parser.add_argument("--vehicle", default="copter")
     parser.add_argument("--timeout", type=float, default=0.05, help="step timeout, s")
+    parser.add_argument("--jobs", type=int, default=1, help="trials at a time, each job its own process and seed")
+    parser.add_argument("--spacing", type=float, default=None, help="waypoint spacing, m (default: 30, more with loss)")
     args = parser.parse_args(argv)
     trials = 5 if args.quick else args.trials
-    print(f"# vehicle {args.vehicle}, {trials} trials each, load average {os.getloadavg()[0]:.2f}")
-    print("items | loss | ok | on vehicle ms (median / worst) | verified ms (median / worst)")
-    print("---|---|---|---|---")
+    print(f"# vehicle {args.vehicle}, {trials} trials each, {args.jobs} at a time")
+    print("items | loss | ok | on vehicle ms (median / worst) | verified ms (median / worst) | load average (1/5/15 min) start - end")
+    print("---|---|---|---|---|---")
     for items in (int(v) for v in args.items.split(",")):
         for loss in (float(v) for v in args.loss.split(",")):
-            got = run_config(args.vehicle, items, loss, trials, args.timeout)
+            load = _load()
+            got = run_row(args.vehicle, items, loss, trials, args.timeout, jobs=args.jobs, spacing_m=args.spacing)
             ok = len(got.on_vehicle_s)
-            print(f"{items} | {loss:.0%} | {ok}/{trials} | {_stats(got.on_vehicle_s)} | {_stats(got.verified_s)}", flush=True)
-    print(f"# load average at the end {os.getloadavg()[0]:.2f}")
+            print(f"{items} | {loss:.0%} | {ok}/{trials} | {_stats(got.on_vehicle_s)} | {_stats(got.verified_s)} | {load} - {_load()}", flush=True)
     return 0
