@@ -63,24 +63,32 @@ from quicknav_mav.testing.faults import Faults, FaultyLink
 HOME_LAT, HOME_LON = -35.363262, 149.165237
 M_LAT = 1 / 111_000  # about one metre of latitude, degrees
 SPACING_M = 30.0
+FAR_FIRST_LEG_M = 20_000.0
 SPEED_M_S = 0.2
 """Slow, so that a run of an hour flies under 800 m: the obstacle always has legs ahead to go on."""
 ALT_M = 20.0
 
 
-def spacing_for(items: int, loss: float) -> float:
-    """The waypoints' spacing, m: 30 on a loss-free link; with loss, room for the upload's
-    worst case at the default risk (``daemon.inflight_bound``: about 16 s for 10 items, 90 s for
-    100, 520 s for 700 at 10 % loss, at the 1 m/s floor of the timing speed), so that the daemon
-    uploads at once rather than waiting for the vehicle to pass its target."""
-    return SPACING_M if loss <= 0 else max(100.0, 3.0 * items)
+def first_leg_for(loss: float) -> float:
+    """The first leg's length, m: 30 (as every leg) on a loss-free link; with loss 20 km, so that
+    the vehicle (at 0.2 m/s) flies to the same far target all run long and the upload's worst
+    case at the default risk (``daemon.inflight_bound``: about 16 s for 10 items, 90 s for 100,
+    520 s for 700 at 10 % loss, at the 1 m/s floor of the timing speed) always fits before it:
+    the daemon uploads at once instead of waiting for the vehicle to pass its target. The
+    line stays well inside the 100 km one local frame covers."""
+    return SPACING_M if loss <= 0 else FAR_FIRST_LEG_M
 
 
-def line_mission(items: int, *, px4: bool, spacing_m: float = SPACING_M) -> Mission:
-    """Take off, then waypoints north every ``spacing_m``: ``items`` items in all."""
+def north_m(k: int, first_leg_m: float = SPACING_M) -> float:
+    """How far north of home the line's waypoint ``k`` is (waypoint 0 is over home)."""
+    return 0.0 if k == 0 else first_leg_m + (k - 1) * SPACING_M
+
+
+def line_mission(items: int, *, px4: bool, first_leg_m: float = SPACING_M) -> Mission:
+    """Take off, then waypoints north (``north_m``): ``items`` items in all."""
     takeoff = MissionItem(command=22, frame=Frame.GLOBAL_RELATIVE_ALT, x=HOME_LAT, y=HOME_LON, z=ALT_M)
     points = tuple(
-        MissionItem(command=16, frame=Frame.GLOBAL_RELATIVE_ALT, x=HOME_LAT + k * spacing_m * M_LAT, y=HOME_LON, z=ALT_M)
+        MissionItem(command=16, frame=Frame.GLOBAL_RELATIVE_ALT, x=HOME_LAT + north_m(k, first_leg_m) * M_LAT, y=HOME_LON, z=ALT_M)
         for k in range(items - 1)
     )
     home = None if px4 else MissionItem(command=16, frame=Frame.GLOBAL, x=HOME_LAT, y=HOME_LON, z=584.0)
@@ -108,7 +116,7 @@ def _more(counter: Callable[[], int], than: int) -> Callable[[], bool]:
 
 
 def run_config(
-    vehicle: str, items: int, loss: float, trials: int, timeout_s: float, seed: int = 1, spacing_m: float | None = None
+    vehicle: str, items: int, loss: float, trials: int, timeout_s: float, seed: int = 1, first_leg_m: float | None = None
 ) -> Trials:
     clock = RealClock()
     px4 = vehicle.startswith("px4")
@@ -120,8 +128,8 @@ def run_config(
     flight = FlightSettings(speed_m_s=SPEED_M_S, climb_m_s=5.0, fly=True)
     # ``items`` is the re-planned list's size on the wire, home included (ArduPilot's capacity
     # counts it): two avoidance points more than the vehicle flies, so the 700 row fits 700.
-    spacing = spacing_for(items, loss) if spacing_m is None else spacing_m
-    mission = line_mission(items - 3, px4=px4, spacing_m=spacing)
+    first_leg = first_leg_for(loss) if first_leg_m is None else first_leg_m
+    mission = line_mission(items - 3, px4=px4, first_leg_m=first_leg)
     mock = MockAutopilot([companion], clock, vehicle=vehicle, mission=mission, flight=flight)
     port = companion_udp.local_address[1]
     feed = FeedSocket("udp:127.0.0.1:0")
@@ -153,7 +161,7 @@ def run_config(
         # Waypoint k is seq k + 2: the leg from two waypoints after the vehicle's target (well
         # ahead of it, never a leg it has flown, however long the run), or the last leg.
         k = min(flying.current_wire_seq(), points - 2)
-        return HOME_LAT + (k + 0.5) * spacing * M_LAT
+        return HOME_LAT + (north_m(k, first_leg) + north_m(k + 1, first_leg)) / 2 * M_LAT
 
     def send(message: dict[str, object]) -> None:
         sender.sendto(json.dumps(message).encode(), address)
@@ -210,19 +218,19 @@ def _stats(values: list[float]) -> str:
 
 
 def run_row(
-    vehicle: str, items: int, loss: float, trials: int, timeout_s: float, *, jobs: int = 1, spacing_m: float | None = None
+    vehicle: str, items: int, loss: float, trials: int, timeout_s: float, *, jobs: int = 1, first_leg_m: float | None = None
 ) -> Trials:
     """``trials`` trials of one row, ``jobs`` at a time: each job its own process, vehicle, daemon,
     ports (chosen by the system) and loss seed (1, 2, ...), its share of the trials in turn; the
     results merged. The time of a lossy trial is the firmware's re-request waits, not CPU, so
     jobs in parallel measure the same thing (see docs/inflight.md)."""
     if jobs <= 1:
-        return run_config(vehicle, items, loss, trials, timeout_s, spacing_m=spacing_m)
+        return run_config(vehicle, items, loss, trials, timeout_s, first_leg_m=first_leg_m)
     shares = [trials // jobs + (1 if j < trials % jobs else 0) for j in range(jobs)]
     context = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
         futures = [
-            pool.submit(run_config, vehicle, items, loss, share, timeout_s, j + 1, spacing_m)
+            pool.submit(run_config, vehicle, items, loss, share, timeout_s, j + 1, first_leg_m)
             for j, share in enumerate(shares)
             if share
         ]
@@ -246,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--vehicle", default="copter")
     parser.add_argument("--timeout", type=float, default=0.05, help="step timeout, s")
     parser.add_argument("--jobs", type=int, default=1, help="trials at a time, each job its own process and seed")
-    parser.add_argument("--spacing", type=float, default=None, help="waypoint spacing, m (default: 30, more with loss)")
+    parser.add_argument("--first-leg", type=float, default=None, help="first leg, m (default: 30; 20 km with loss)")
     args = parser.parse_args(argv)
     trials = 5 if args.quick else args.trials
     print(f"# vehicle {args.vehicle}, {trials} trials each, {args.jobs} at a time")
@@ -255,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     for items in (int(v) for v in args.items.split(",")):
         for loss in (float(v) for v in args.loss.split(",")):
             load = _load()
-            got = run_row(args.vehicle, items, loss, trials, args.timeout, jobs=args.jobs, spacing_m=args.spacing)
+            got = run_row(args.vehicle, items, loss, trials, args.timeout, jobs=args.jobs, first_leg_m=args.first_leg)
             ok = len(got.on_vehicle_s)
             print(f"{items} | {loss:.0%} | {ok}/{trials} | {_stats(got.on_vehicle_s)} | {_stats(got.verified_s)} | {load} - {_load()}", flush=True)
     return 0
