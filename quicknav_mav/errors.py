@@ -34,6 +34,7 @@ Layer: shared by all layers; imports only the standard library.
         │   ├── MissionResultError     a MISSION_ACK with a non-ACCEPTED MAV_MISSION_RESULT
         │   │   └── UploadRejected     ... in answer to our upload
         │   ├── VerifyMismatch         the read-back differs from what we uploaded
+        │   ├── UploadStopped          we stopped our upload before the item a guard refused
         │   └── MissionStateUnknown    an upload failed and restoring the original failed too
         └── SigningError               MAVLink 2 signing misconfigured
 
@@ -74,6 +75,7 @@ __all__ = [
     "TlogError",
     "TransferTimeout",
     "UnsupportedItemError",
+    "UploadStopped",
     "UploadRejected",
     "UserInputError",
     "VerifyMismatch",
@@ -292,6 +294,11 @@ class UploadRejected(MissionResultError):
 
 class VerifyMismatch(RemoteProtocolError):
     """After an accepted upload, the mission read back differs from the one sent."""
+
+
+class UploadStopped(RemoteProtocolError):
+    """We stopped an upload before writing the item its guard refused (``item``): nothing from
+    there on was sent. The caller finds out what the vehicle holds (``MissionClient._recover``)."""
 
 
 class MissionStateUnknown(RemoteProtocolError):

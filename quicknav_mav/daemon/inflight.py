@@ -32,7 +32,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import LinkClosed, MissionResultError, MissionStateUnknown, RemoteProtocolError
+from ..errors import LinkClosed, MissionResultError, MissionStateUnknown, RemoteProtocolError, UploadStopped
 from ..firmware import Firmware
 from ..firmware.inflight import has_change_detector
 from ..firmware.modes import set_mode_params
@@ -49,12 +49,20 @@ from ..rewriting.inflight import InFlightPlan, InFlightProblem, InFlightStatus, 
 from .config import DEFAULT_FENCE_POLICY, DaemonSettings
 from .fence import fence_rule_for
 from .hashing import mission_hash, plan_hash
-from .inflight_texts import action_text, problem_text, replanned_text, too_late_text, upload_failed_text
 from .inflight_bound import Bound, RetryTimers, command_attempts, upload_bound
+from .inflight_commit import CommitGuard, commit_seq, moved_m
+from .inflight_texts import (
+    action_text,
+    problem_text,
+    replanned_text,
+    too_late_text,
+    upload_failed_text,
+    upload_stopped_text,
+)
 from .inflight_timing import Decision, decide
 from .journal import PendingUpload, UploadJournal
 from .outcome import CheckReport, Outcome
-from .vehicle_state import VehicleState
+from .vehicle_state import Fix, VehicleState
 from .watcher import MissionWatcher
 
 __all__ = ["InFlightReplanner"]
@@ -248,9 +256,11 @@ class InFlightReplanner:
                         extra={"event": "inflight_too_late", "target_seq": target, "obstacles": list(plan.obstacle_ids), **fields})  # fmt: skip
             self._record_blocked("too-late", target, plan.obstacle_ids)
             return CheckReport(Outcome.IMPOSSIBLE, items_before=before, items_after=before)
-        return self._upload(mission, fence, plan, plan_ms, fields)
+        return self._upload(mission, fence, plan, plan_ms, fields, fix)
 
-    def _bounds(self, plan: InFlightPlan, target: int, *, planning_s: float, position_age_s: float) -> tuple[Bound, Bound]:
+    def _bounds(
+        self, plan: InFlightPlan, target: int, *, planning_s: float, position_age_s: float, items: int | None = None
+    ) -> tuple[Bound, Bound]:
         """The upload's worst case at the configured risk (``inflight_bound``): until the list
         is written, and until the vehicle flies the new item (ArduPilot's DO_SET_MISSION_CURRENT
         after the final ACK, when the item flown to changed)."""
@@ -262,7 +272,8 @@ class InFlightReplanner:
             client_item_s=client.config.item_timeout_s,
         )
         common: dict[str, Any] = {
-            "items": len(plan.mission.items) + 1,  # on the wire: home (ArduPilot) or nothing, counted as before
+            # On the wire: home (ArduPilot) or nothing, counted as before; or what is left to send.
+            "items": len(plan.mission.items) + 1 if items is None else items,
             "per_item_s": self.per_item_s,
             "loss_rate": self.loss_rate(),
             "timers": timers,
@@ -275,6 +286,47 @@ class InFlightReplanner:
         storage = upload_bound(**common)
         turned = upload_bound(**common, after_ack=ardupilot and plan.first_changed_seq == target)
         return storage, turned
+
+    def _commit_guard(self, mission: Mission, plan: InFlightPlan, planned_from: Fix) -> CommitGuard:
+        """The upload's guard at its first changed item: may the rest be written now?
+
+        Yes only if the vehicle still flies to the plan's target and, from where it is now
+        (every distance the plan measured shortened by how far the vehicle moved since: never
+        longer than the truth), the rest of the upload ends at its worst (``inflight_bound``,
+        the position's age counted) before the vehicle reaches what changes (``decide``)."""
+        target = plan.target_seq
+        commit = commit_seq(mission, plan.mission)
+        total = len(plan.mission.items) + 1
+
+        def check() -> bool:
+            now = self.client.clock.monotonic()
+            state = self.vehicle
+            fix = state.fix
+            if state.target_seq != target or fix is None or not state.flying_mission:
+                why, timing = "the vehicle no longer flies to the plan's target", None
+            else:
+                moved = moved_m(planned_from.lat_deg, planned_from.lon_deg, fix.lat_deg, fix.lon_deg)
+                storage, turned = self._bounds(plan, target, planning_s=0.0, position_age_s=max(now - fix.at, 0.0),
+                                               items=total - commit)  # fmt: skip
+
+                def left(distance_m: float | None) -> float | None:
+                    return None if distance_m is None else max(distance_m - moved, 0.0)
+
+                timing = decide(
+                    estimate_s=storage.bound_s, zone_estimate_s=turned.bound_s, speed_m_s=state.timing_speed_m_s(),
+                    to_target_m=left(plan.to_target_m), to_new_target_m=left(plan.to_new_target_m),
+                    to_zone_m=left(plan.to_zone_m), current_leg_changes=plan.first_changed_seq == target,
+                    restarts_from_storage=has_change_detector(self.client.target.vehicle),
+                )  # fmt: skip
+                why = timing.why
+            ok = timing is not None and timing.decision is Decision.GO
+            log.info("in flight: commit point at item %d: %s", commit, "go on" if ok else f"stop ({why})",
+                     extra={"event": "inflight_commit_point", "commit_seq": commit, "go": ok, "why": why,
+                            "bound_s": None if timing is None else round(timing.estimate_s, 3),
+                            "deadline_s": None if timing is None or timing.deadline_s is None else round(timing.deadline_s, 3)})  # fmt: skip
+            return ok
+
+        return CommitGuard(commit, check)
 
     def loss_rate(self) -> float:
         """The share of the autopilot's frames lost on the way to us (``mavlink.link_loss``)."""
@@ -325,6 +377,7 @@ class InFlightReplanner:
         plan: InFlightPlan,
         plan_ms: float,
         fields: dict[str, Any],
+        planned_from: Fix,
     ) -> CheckReport:
         client = self.client
         clock = client.clock
@@ -357,6 +410,9 @@ class InFlightReplanner:
                 log.info("DO_SET_MISSION_CURRENT %d: %s", target, "no answer" if result is None else result,
                          extra={"event": "set_current", "seq": target, "result": result})  # fmt: skip
 
+        # ArduPilot: the commit point (``inflight_commit``). PX4 swaps the list in whole at its
+        # last item: it has no half-written window to guard.
+        guard = self._commit_guard(mission, plan, planned_from) if ardupilot else None
         started = clock.monotonic()
         self.journal.begin(PendingUpload(client.target_system, mission, plan.mission))
         try:
@@ -368,7 +424,20 @@ class InFlightReplanner:
                 original=with_current(mission, Mission.index_of(target)),
                 after_accept=after_accept,
                 flying=True,  # whatever the last HEARTBEAT the client saw said
+                guard=guard,
             )
+        except UploadStopped as exc:
+            # Stopped before its first change: the vehicle's list is the old one (read back).
+            self.journal.finish()
+            self.watcher.retry()
+            self.send_text(upload_stopped_text(plan.obstacle_ids, target))
+            log.warning(
+                "in flight: upload stopped at its commit point: %s", exc,
+                extra={"event": "inflight_upload_stopped", "error": str(exc), "commit_seq": guard.commit if guard else None,
+                       "target_seq": target, "obstacles": list(plan.obstacle_ids), **fields},
+            )  # fmt: skip
+            self._record_blocked("upload-stopped", target, plan.obstacle_ids)
+            return CheckReport(Outcome.RETRY, items_before=len(mission.items))
         except (MissionResultError, RemoteProtocolError, MissionStateUnknown) as exc:
             if not isinstance(exc, MissionStateUnknown):
                 self.journal.finish()  # the client kept or restored the list the vehicle flew

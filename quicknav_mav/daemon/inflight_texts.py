@@ -77,6 +77,15 @@ def upload_failed_text(obstacle_ids: tuple[str, ...], seq: int, *, action: str |
     )
 
 
+def upload_stopped_text(obstacle_ids: tuple[str, ...], seq: int) -> StatusText:
+    """WARNING when the upload stopped at its commit point: the vehicle kept its list (read
+    back) and the re-plan is tried again."""
+    return StatusText(
+        severity=SEVERITY_WARNING,
+        text=_fit(f"QuickNav: {{o}} item {seq}: upload stopped; kept", _first(obstacle_ids)),
+    )
+
+
 def action_text(action: str, result: int | None) -> StatusText:
     """What became of the configured action (``loiter``, ``rtl``)."""
     outcome = "sent" if result == 0 else ("no answer" if result is None else f"refused ({result})")

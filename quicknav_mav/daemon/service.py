@@ -376,7 +376,10 @@ class Daemon:
         )
 
     def _wait_s(self, session: _Session, now: float) -> float:
-        wake = session.last_heard + self.settings.reconnect_after
+        # The same silence the loop reconnects on: a transfer that read (and consumed) the
+        # HEARTBEATs for longer than ``reconnect_after`` must not leave a wake-up in the past,
+        # which on a fake clock waits for nothing and spins.
+        wake = max(session.last_heard, session.guard.last_received) + self.settings.reconnect_after
         if session.runner is not None:
             wake = min(wake, max(self.watcher.next_deadline(now), self.transfer_backoff.not_before))
         for streams in (session.streams, session.position_streams):

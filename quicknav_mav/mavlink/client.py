@@ -50,6 +50,7 @@ from ..errors import (
     ProtocolError,
     RemoteProtocolError,
     TransferTimeout,
+    UploadStopped,
     VerifyMismatch,
 )
 from ..firmware import Target, Vehicle
@@ -72,6 +73,9 @@ __all__ = ["MissionClient", "ProgressCallback", "UploadReport"]
 log = logging.getLogger(__name__)
 
 _SAFETY_ARMED = 128  # HEARTBEAT.base_mode MAV_MODE_FLAG_SAFETY_ARMED
+ARDUPILOT_UPLOAD_TIMEOUT_S = 8.0
+"""ArduPilot ends an upload 8 s after the last item it accepted (``MissionItemProtocol.h``:
+``upload_timeout_ms = 8000``)."""
 
 ProgressCallback = Callable[[str, int, int], None]
 """Called as ``progress(phase, done, total)``; phase is "download", "upload" or "verify"."""
@@ -429,6 +433,7 @@ class MissionClient:
         original: Mission | None = None,
         after_accept: Callable[[], None] | None = None,
         flying: bool | None = None,
+        guard: Callable[[int], bool] | None = None,
     ) -> UploadReport:
         """Upload ``mission``, verify it by reading it back, and restore the original on failure.
 
@@ -442,9 +447,13 @@ class MissionClient:
                 before the read-back (the in-flight re-planner sends DO_SET_MISSION_CURRENT there).
             flying: the vehicle is known to fly (True) or not; None: its last HEARTBEAT says
                 (armed or not). Decides the ``current`` flag (``_current_seq``).
+            guard: asked "may I write item k?" (wire seq) before each item is first sent
+                (``UploadMachine``); a no stops the upload there, never retried, and the
+                vehicle's list is checked (and restored if need be) as after any failure.
 
         Raises:
             InvalidMissionError: an item the wire cannot carry (nothing was sent).
+            UploadStopped: the guard said no (the message says what the vehicle holds).
             UploadRejected: the autopilot refused (``.result``); DENIED comes at once; FENCE or
                 RALLY over MAVLink 1 (UNSUPPORTED, nothing sent).
             TransferTimeout, VerifyMismatch, RemoteProtocolError: the retries ran out; the message
@@ -487,7 +496,7 @@ class MissionClient:
         expected = _lazy(lambda: expected_read_back(wire, target, flavour, mission_type))
         try:
             attempts, opaque_id, read_back = self._upload_verified(
-                wire, expected, mission_type, flavour, verify=verify, after_accept=after_accept
+                wire, expected, mission_type, flavour, verify=verify, after_accept=after_accept, guard=guard
             )
         except MissionResultError as exc:
             if exc.result == MissionResult.DENIED and exc.item is None:
@@ -521,6 +530,7 @@ class MissionClient:
         *,
         verify: bool,
         after_accept: Callable[[], None] | None = None,
+        guard: Callable[[int], bool] | None = None,
     ) -> tuple[int, int, Mission | None]:
         """Upload (and read back) until it works: (attempts used, opaque id, read-back).
 
@@ -535,6 +545,7 @@ class MissionClient:
                     wire,
                     int(mission_type),
                     config=upload_config(self.config, flavour),
+                    guard=guard,
                     **self._targets(),
                 )
                 try:
@@ -580,8 +591,8 @@ class MissionClient:
                 self.autopilot.settle(self.busy_wait_s if busy else self.config.timeout_s)
             except RemoteProtocolError as exc:
                 log.info("upload attempt %d of %d: %s", attempt, self.attempts, exc)
-                if attempt == self.attempts:
-                    raise
+                if attempt == self.attempts or isinstance(exc, UploadStopped):
+                    raise  # a guard's no is not the link's fault: trying again would not help
                 self.autopilot.settle(self.config.timeout_s)
         raise AssertionError("unreachable")  # pragma: no cover
 
@@ -637,6 +648,12 @@ class MissionClient:
         """After the last failed attempt: find out what the vehicle has, restore the original."""
         kind = original.mission_type.name
         count = len(original.items)
+        if isinstance(error, UploadStopped) and flavour is Flavour.ARDUPILOT:
+            # ArduPilot ignores a ground station's MISSION_ACK and has no other cancel: the
+            # upload we left ends by its own timeout (MissionItemProtocol::update,
+            # upload_timeout_ms, then MISSION_ACK(OPERATION_CANCELLED)), and until then it
+            # refuses downloads (DENIED). Wait that out, then read what it holds.
+            self.autopilot.settle(ARDUPILOT_UPLOAD_TIMEOUT_S + self.config.timeout_s)
         try:
             current = self.download(original.mission_type, phase="verify")
             if not compare_missions(original, current, self._policy(flavour, original.mission_type)):

@@ -35,6 +35,11 @@ Rules (MAVLink devguide "Upload a Mission", MAVSDK's transfer client, QGroundCon
   are spent, the upload fails with that DENIED rather than a timeout. ACCEPTED before the last item was sent is a
   ``RemoteProtocolError``. Spending the
   retries of one step gives ``TransferTimeout``; the counters restart at every new item.
+* ``guard`` (optional, the caller's: the in-flight re-planner's commit point): asked "may I
+  write item k?" before the first sending of each item. When it says no, nothing from that item
+  on is sent: the upload ends with ``UploadStopped`` (and the spec's cancel, which PX4 honours
+  and ArduPilot ignores: it ends the upload by its own timeout). Re-sendings of an item already
+  sent are never asked about: that item is written already.
 * When we give up (timeout, protocol violation) we send MISSION_ACK(OPERATION_CANCELLED), the
   spec's cancel, so the vehicle does not stay busy with our dead upload. An error result from
   the vehicle needs no cancel: it has ended the transfer itself.
@@ -42,9 +47,9 @@ Rules (MAVLink devguide "Upload a Mission", MAVSDK's transfer client, QGroundCon
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
-from ..errors import LocalProtocolError, RemoteProtocolError, TransferTimeout
+from ..errors import LocalProtocolError, RemoteProtocolError, TransferTimeout, UploadStopped
 from .messages import Message, MissionAck, MissionCount, MissionItemInt, MissionRequest, MissionResult
 from .protocol_base import (
     Machine,
@@ -70,6 +75,8 @@ class UploadMachine(Machine):
         target_system: the autopilot's system id.
         target_component: the autopilot's component id.
         config: timeouts and retries.
+        guard: asked ``guard(seq)`` before item ``seq`` is first sent; False stops the upload
+            there (``UploadStopped``). None: every item may be written.
 
     Attributes after success:
         opaque_id: the plan id from the final ACK (0 if the autopilot sends none).
@@ -93,8 +100,10 @@ class UploadMachine(Machine):
         target_system: int = 1,
         target_component: int = 1,
         config: TransferConfig | None = None,
+        guard: Callable[[int], bool] | None = None,
     ) -> None:
         super().__init__(mission_type, config or TransferConfig())
+        self.guard = guard
         for index, item in enumerate(items):
             if item.seq != index:
                 raise LocalProtocolError(
@@ -150,9 +159,14 @@ class UploadMachine(Machine):
             return None
         if self.state not in _SERVING:
             return None
-        if seq == self.next_seq or (seq < self.next_seq and self.rerequests < self.rerequest_limit):
+        if seq == self.next_seq:
+            return self.items[seq] if self._may_write(seq) else None
+        if seq < self.next_seq and self.rerequests < self.rerequest_limit:
             return self.items[seq]
         return None
+
+    def _may_write(self, seq: int) -> bool:
+        return self.guard is None or self.guard(seq)
 
     def likely_reply(self) -> Message | None:
         """The next item: what the vehicle's next request will most likely ask for."""
@@ -193,6 +207,15 @@ class UploadMachine(Machine):
                 send=(self._cancel(),),
             )
         if seq == self.next_seq:
+            if not self._may_write(seq):
+                return self._fail(
+                    UploadStopped(
+                        f"upload of the {type_name(self.mission_type)} list stopped before item {seq}: "
+                        f"items {seq} to {self.total - 1} were not sent",
+                        item=seq,
+                    ),
+                    send=(self._cancel(),),
+                )
             if self._clean:
                 self.timer.sample(now - self._answered_at)  # our item (or COUNT) -> this request
             self.next_seq += 1

@@ -19,7 +19,7 @@ from typing import Any
 from quicknav_mav.daemon.feed_socket import FeedSocket
 from quicknav_mav.daemon.lifecycle import StopRequest
 from quicknav_mav.daemon.service import Daemon
-from quicknav_mav.mavlink.link import Link, RealClock
+from quicknav_mav.mavlink.link import FakeClock, Link, RealClock
 from quicknav_mav.mavlink.link_udp import UdpLink
 from quicknav_mav.mission.model import Mission
 from quicknav_mav.mission.obstacles import ObstacleSet
@@ -116,12 +116,13 @@ def fly_fake(
     seed: int = 1,
     record: Callable[[dict[str, object]], None] | None = None,
     speed_m_s: float = SPEED_M_S,
+    wrap: Callable[[Link, FakeClock], Link] | None = None,
     **changes: Any,
 ) -> FlightRun:
     """One case on the fake clock; ``at(rig)`` runs when the trigger fires instead of the
     obstacle (for the tests that do something else at that moment). ``loss``: that share of
     the frames on the companion's link is dropped, both ways, the whole flight long (the
-    re-upload included). ``record`` takes the flight record's lines (stamped with the rig's
+    re-upload included); ``wrap`` puts a link of the test's own around the companion's. ``record`` takes the flight record's lines (stamped with the rig's
     wall time)."""
     chosen = CASES[case]
     flight = replace(FLIGHT_FAKE, fly=True, speed_m_s=speed_m_s)
@@ -133,6 +134,8 @@ def fly_fake(
             drop = Faults(drop=loss)
             lossy = FaultyLink(rig.companion_links[0], rig.clock, outbound=drop, inbound=drop, seed=seed)
             rig.companion_links[0] = lossy
+        if wrap is not None:  # a fault of the test's own on the companion's link
+            rig.companion_links[0] = wrap(rig.companion_links[0], rig.clock)
         options = {"in_flight": True, "clearance": CLEARANCE_M, "poll_interval": 5.0, **changes}
         daemon = rig.daemon(ObstacleSet(), **options)
         if record is not None:
@@ -170,11 +173,13 @@ def fly_udp(
     seed: int = 1,
     record: Callable[[dict[str, object]], None] | None = None,
     speed_m_s: float = SPEED_M_S,
+    wrap: Callable[[Link, Any], Link] | None = None,
     **changes: Any,
 ) -> FlightRun:
     """One case over loopback UDP on real time (see the module docstring); ``record`` takes the
     daemon's flight record lines (``--flight-record``); ``speed_m_s``: the speed (simulated)
-    until the mission's DO_CHANGE_SPEED, on the first leg."""
+    until the mission's DO_CHANGE_SPEED, on the first leg; ``wrap`` puts a link of the test's
+    own around the daemon's socket."""
     chosen = CASES[case]
     clock = RealClock()
     companion_udp = UdpLink.listen("127.0.0.1", 0)
@@ -198,7 +203,7 @@ def fly_udp(
             **changes,
         ),
         ObstacleSet(),
-        open_link=lambda: UdpLink.connect("127.0.0.1", port),
+        open_link=lambda: _wrapped(UdpLink.connect("127.0.0.1", port), clock, wrap),
         clock=clock,
         stop=StopRequest(),
         feed=feed,
@@ -256,6 +261,10 @@ def fly_udp(
     if runner.error is not None:
         raise runner.error
     return run
+
+
+def _wrapped(link: Link, clock: Any, wrap: Callable[[Link, Any], Link] | None) -> Link:
+    return link if wrap is None else wrap(link, clock)
 
 
 def _ready(daemon: Daemon, now: float) -> bool:

@@ -19,7 +19,7 @@ from quicknav_mav.formats.flight_record import dump_record_line, parse_flight_re
 from quicknav_mav.inflight_report import build_story, summary_text
 from quicknav_mav.testing.autopilot_track import write_track
 
-from .rigs import fly_fake, fly_udp
+from .rigs import LOSSY_FIRST_LEG_M_S, fly_fake, fly_udp
 
 SVG = "{http://www.w3.org/2000/svg}"
 
@@ -53,7 +53,9 @@ def udp_flight(tmp_path_factory: pytest.TempPathFactory) -> Flown:
     10 % of the companion's frames lost both ways) and the daemon re-plans."""
     return _fly(
         tmp_path_factory.mktemp("udp"),
-        lambda record: fly_udp("copter", "ahead", loss=0.1, speedup=3.0, record=record),
+        lambda record: fly_udp(
+            "copter", "ahead", loss=0.1, speedup=3.0, record=record, speed_m_s=LOSSY_FIRST_LEG_M_S / 3.0
+        ),
     )
 
 
