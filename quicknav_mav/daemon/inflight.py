@@ -14,10 +14,14 @@ flight. What it guarantees (docs/inflight.md):
   ``current = 1`` at its (unchanged) seq; on ArduPilot, when the item at the target's seq
   changed, MAV_CMD_DO_SET_MISSION_CURRENT for that seq follows the final ACK at once, and also
   after a restore (repeated only while the vehicle still flies to it).
-* The upload starts only when it ends, at its worst, before the vehicle could read an item not
-  yet written, move on from its target, or reach the new zone (``inflight_timing``); otherwise
-  it waits for the vehicle to pass its target, or, when the vehicle flies into the zone with no
-  time left, it is too late.
+* The upload starts only when it ends, at its worst at the configured risk (``inflight_bound``:
+  the link's measured loss, the firmware's retry timers, the plan time and the position's age),
+  before the vehicle could read an item not yet written, move on from its target, or reach the
+  new zone (``inflight_timing``); otherwise it waits for the vehicle to pass its target, or,
+  when the vehicle flies into the zone with no time left, it is too late.
+* On ArduPilot the upload is checked again at its first changed item (``inflight_commit``):
+  if the vehicle could by then read an unwritten changed item before the rest is written, the
+  upload stops there, the vehicle keeps its old list (read back), and the re-plan is retried.
 * When the new obstacles cannot be avoided (the vehicle or a waypoint inside a zone, no path, a
   jump loop around the vehicle, the upload failing), the mission stays as it was or is
   restored, the ground station gets a WARNING naming the obstacle and the item, and the

@@ -15,9 +15,12 @@ list that is not written yet or act on an index that is about to change (``firmw
 * When the leg being flown is the one blocked, the vehicle keeps flying it until the new list
   takes effect: it must not reach the new zone first (``to_zone_m``).
 
-So the upload starts only when ``estimate_s`` (``UPLOAD_MARGIN`` times the measured time per
-item, for every item plus the opening and closing exchanges) is shorter than the earliest of
-those times at the vehicle's timing speed (``VehicleState.timing_speed_m_s``). Otherwise it
+So the upload starts only when ``estimate_s`` (the worst case at a stated risk,
+``inflight_bound.upload_bound``; on a loss-free link ``upload_estimate_s``: ``UPLOAD_MARGIN``
+times the measured time per item, for every item plus the opening and closing exchanges) is
+shorter than the earliest of those times at the vehicle's timing speed
+(``VehicleState.timing_speed_m_s``); the zone is compared with ``zone_estimate_s``, the worst
+case until the vehicle turns. Otherwise it
 waits for the vehicle to pass its target (a change further ahead then still has a leg to be
 made in), or, when the vehicle flies into the zone and there is no time, it is too late.
 """

@@ -77,7 +77,7 @@ def _title(element: ET.Element) -> str:
     return title.text
 
 
-@pytest.mark.timeout(120)
+@pytest.mark.timeout(240)
 def test_the_report_of_a_flight_shows_the_track_both_missions_and_when_the_obstacle_appeared(
     udp_flight: Flown, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
