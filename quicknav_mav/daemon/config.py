@@ -74,6 +74,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
@@ -226,6 +227,7 @@ RANGES = {
 1e-9 s or a poll interval of a microsecond would make the daemon spin or never finish a
 transfer; an hour is more than any of them needs."""
 ALTITUDE_RANGE_M = (-1000.0, 20000.0)
+_EXPONENT = re.compile(r"^[-+]?[0-9]+(\.[0-9]*)?[eE][-+]?[0-9]+$")
 
 
 def _error(message: str, key: str, source: str | None) -> ConfigError:
@@ -342,6 +344,8 @@ def _checked(key: str, value: Any, source: str | None) -> Any:  # noqa: PLR0911,
             raise _error(f"{name} must be a whole number from {low} to {high}", key, source)
         return value
     if key in RANGES:
+        if isinstance(value, str) and _EXPONENT.match(value):
+            value = float(value)  # YAML 1.1 (PyYAML) reads ``1e-5`` as a string; YAML 1.2 a number
         if not _is_number(value):
             raise _error(f"{name} must be a number", key, source)
         low_f, high_f = RANGES[key]
