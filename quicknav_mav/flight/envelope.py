@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 from ..geo.shapes import Box, Point2
 from .fixed_wing import ROLL_LAG_S, fixed_wing_regions
-from .polygons import ConvexPolygon, signed_box_distance, signed_segment_box_distance
+from .leg_view import LegView, leg_view
+from .polygons import ConvexPolygon
 from .profiles import FixedWingProfile, FlightProfile, Px4McProfile, SCurveProfile
 from .px4_mc import SETTLED, px4_mc_end_region, px4_mc_regions, settled, switch_radius_m
 from .scurve import scurve_regions
@@ -123,26 +124,21 @@ class FlightEnvelope:
                 return True
         return any(region.contains(point, tol_m) for corner in self.corners for region in corner.regions)
 
+    def leg_view(self, leg: int) -> LegView:
+        """Leg ``leg`` with the corner pieces at its ends, prepared for measuring many boxes."""
+        a = self.points[leg]
+        b = self.points[leg + 1]
+        return leg_view((a.x, a.y), (b.x, b.y), tuple(self.pieces_of_leg(leg)))
+
+    def leg_key(self, leg: int) -> tuple[object, ...]:
+        """What the distances of leg ``leg`` depend on (its ends and its corner pieces): two
+        legs with equal keys are as close to every box."""
+        return (self.points[leg], self.points[leg + 1], tuple(self.pieces_of_leg(leg)))
+
     def leg_distance_to_box(self, leg: int, box: Box) -> float:
         """How close leg ``leg``, with the corners at its ends, comes to ``box``, metres;
         negative when it enters: minus the depth of its deepest point inside."""
-        a = self.points[leg]
-        b = self.points[leg + 1]
-        best = signed_segment_box_distance((a.x, a.y), (b.x, b.y), box)
-        deepest = -min(box.xmax - box.xmin, box.ymax - box.ymin) / 2
-        for region in self.pieces_of_leg(leg):
-            if best <= deepest:
-                break  # through the box's centre: nothing goes deeper
-            xs = [x for x, _ in region.ring]
-            ys = [y for _, y in region.ring]
-            # The piece's bounding box is no closer than the piece: skip it when that is too far.
-            gap = math.hypot(
-                max(box.xmin - max(xs), 0.0, min(xs) - box.xmax),
-                max(box.ymin - max(ys), 0.0, min(ys) - box.ymax),
-            )
-            if gap < best:
-                best = min(best, signed_box_distance(region.ring, box))
-        return best
+        return self.leg_view(leg).distance_to_box(box)
 
     def distance_to_box(self, box: Box) -> float:
         """How close the whole envelope comes to ``box``, metres (negative: how deep it enters)."""

@@ -8,7 +8,8 @@ before and after (every such pair, when jumps give a leg several). The legs of o
 (its start, avoidance points and end) are measured together, and the report gets, per input
 leg, the smallest distance from that envelope to any safe zone that blocks at its altitude
 (the zones as the obstacles define them, before ``--clearance``: the clearance is what is
-being checked).
+being checked). The measurements of one rewrite share a ``FlownMemo`` (``flown_zones``): a leg
+flown exactly as in an earlier measurement keeps that answer instead of being measured again.
 """
 
 from __future__ import annotations
@@ -17,25 +18,24 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..flight import FlightProfile, PathPoint, flight_envelope
+from ..flight import FlightProfile, PathPoint
 from ..flight.envelope import FlightEnvelope
 from ..flight.polygons import signed_segment_box_distance
-from ..geo.boxes import GridIndex
 from ..geo.frame import LocalFrame
 from ..geo.shapes import Box, Point2
 from ..mission.legs import Leg, LegKind, find_legs
 from ..mission.model import Command, Mission, Position
 from .altitude import blocks, home_amsl_m, relative_alt_m
+from .flown_zones import FlownMemo, Zones, closest_zone
 from .result import LegFlight, LegOutcome, SafeZone
 
-__all__ = ["SEARCH_M", "LegFlight", "describe", "flown_clearances", "path_point"]
+__all__ = ["SEARCH_M", "FlownMemo", "LegFlight", "describe", "flown_clearances", "path_point"]
 
 SEARCH_M = 30.0
 """Zones farther than this (beyond the requested clearance) from a leg's envelope are not
 measured: the leg's flown clearance is then reported as at least that much."""
 
 _TOLERANCE_M = 1e-6
-_SCAN_ZONES = 256  # up to this many zones a scan beats the grid index
 
 
 def path_point(item_command: int, params: tuple[float | None, float | None], point: Point2) -> PathPoint:
@@ -72,30 +72,7 @@ def _lower(a: float | None, b: float | None) -> float | None:
     return None if a is None or b is None else min(a, b)
 
 
-class _Zones:
-    """The safe zones, indexed, and which of them count for a leg."""
-
-    def __init__(self, zones: Sequence[SafeZone]) -> None:
-        self.zones = tuple(zones)
-        self.index = GridIndex([z.box.as_tuple() for z in self.zones]) if self.zones else None
-
-    def near(self, bounds: Box, reach_m: float) -> list[int]:
-        if self.index is None:
-            return []
-        xmin, ymin = bounds.xmin - reach_m, bounds.ymin - reach_m
-        xmax, ymax = bounds.xmax + reach_m, bounds.ymax + reach_m
-        if len(self.zones) <= _SCAN_ZONES:
-            # A plane's corner pieces span hundreds of metres: walking the grid's cells over them
-            # costs more than looking at every zone.
-            return [
-                i
-                for i, z in enumerate(self.zones)
-                if z.box.xmin <= xmax and z.box.xmax >= xmin and z.box.ymin <= ymax and z.box.ymax >= ymin
-            ]
-        return sorted(self.index.query_box(xmin, ymin, xmax, ymax))
-
-
-def _excluded(zones: _Zones, flown: _Flown) -> set[int]:
+def _excluded(zones: Zones, flown: _Flown) -> set[int]:
     """Zones an end of the leg lies inside and flies above: the planner does not plan round
     them (``climbs-over``), so they are not measured either."""
     out: set[int] = set()
@@ -107,7 +84,7 @@ def _excluded(zones: _Zones, flown: _Flown) -> set[int]:
     return out
 
 
-def _crossed(zones: _Zones, flown: _Flown) -> set[int]:
+def _crossed(zones: Zones, flown: _Flown) -> set[int]:
     """Zones the leg's straight line itself runs into at its altitude."""
     a, b = flown.start.point, flown.end.point
     bounds = Box(min(a.x, b.x), min(a.y, b.y), max(a.x, b.x), max(a.y, b.y))
@@ -125,6 +102,7 @@ def _envelopes(
     preds: list[int],
     succs: list[int],
     ending_at: dict[int, list[int]],
+    memo: FlownMemo,
     profile: FlightProfile,
     speed: float,
 ) -> list[tuple[FlightEnvelope, int]]:
@@ -149,8 +127,7 @@ def _envelopes(
         for s in succs or [-1]:
             after = [] if s < 0 else [flown[s].end]
             path = [*before, flown[k].start, flown[k].end, *after]
-            envelope = flight_envelope(path, profile, speeds_m_s=[speed] * (len(path) - 1))
-            out.append((envelope, len(before)))
+            out.append((memo.envelope(path, profile, speed), len(before)))
     return out
 
 
@@ -187,6 +164,7 @@ def flown_clearances(
     *,
     clearance_m: float,
     speed_m_s: float,
+    memo: FlownMemo | None = None,
 ) -> tuple[LegFlight | None, ...]:
     """The flown clearance of each input leg (``outcomes``, in order) of ``mission`` (the
     rewritten mission).
@@ -198,6 +176,8 @@ def flown_clearances(
         profile: the vehicle's guidance numbers.
         clearance_m: the requested clearance, metres.
         speed_m_s: the speed the corners are flown at (the fastest the mission flies).
+        memo: shared by the measurements of one rewrite (``FlownMemo``): legs flown as in an
+            earlier measurement keep its answer. The answers are the same without it.
 
     Returns:
         One entry per outcome; None for a leg the rewritten mission does not fly as a leg.
@@ -213,8 +193,9 @@ def flown_clearances(
         )
         for leg in legs
     ]
-    index = _Zones(zones)
     reach = max(clearance_m, 0.0) + SEARCH_M
+    memo = memo if memo is not None else FlownMemo()
+    index = memo.prepared(zones, profile, reach, speed_m_s)
     ending_at: dict[int, list[int]] = {}
     starting_at: dict[int, list[int]] = {}
     for k, f in enumerate(flown):
@@ -226,9 +207,16 @@ def flown_clearances(
     contexts: list[list[tuple[FlightEnvelope, int]]] = [[] for _ in flown]
     for run in _runs(flown):
         path = [flown[run[0]].start, *(flown[k].end for k in run)]
-        envelope = flight_envelope(path, profile, speeds_m_s=[speed_m_s] * (len(path) - 1))
+        envelope = memo.envelope(path, profile, speed_m_s)
         for i, k in enumerate(run):
             contexts[k].append((envelope, i))
+    crossed: dict[int, set[int]] = {}
+
+    def crossed_by(other: int) -> set[int]:
+        if other not in crossed:
+            crossed[other] = _crossed(index, flown[other])
+        return crossed[other]
+
     per_leg: list[tuple[float | None, str | None, int]] = []
     for k, f in enumerate(flown):
         preds = [
@@ -243,31 +231,29 @@ def flown_clearances(
         # A zone a neighbouring leg's own line runs into is that leg's to report (it is
         # blocked, or flown as the firmware decides: an RTL): the corner joining them is not
         # what brings this leg there.
-        skip = _excluded(index, f).union(*(_crossed(index, flown[other]) for other in preds + succs))
+        skip = frozenset(_excluded(index, f).union(*(crossed_by(other) for other in preds + succs)))
+        envelopes = contexts[k] + _envelopes(flown, k, preds, succs, ending_at, memo, profile, speed_m_s)
+        cut = max(sum(1 for c in envelope.corners_at(i) if c.cut) for envelope, i in envelopes)
+        keys = [(envelope.leg_key(i), altitude, skip) for envelope, i in envelopes]
+        missing = {
+            key: envelope.leg_view(i)
+            for (envelope, i), key in zip(envelopes, keys, strict=True)
+            if key not in memo.views
+        }
+        if missing:
+            # One index query for the leg's unmeasured contexts (they overlap almost entirely),
+            # then each keeps the zones within reach of its own bounds.
+            candidates = index.near(_union([view.bounds for view in missing.values()]), reach)
+            for key, view in missing.items():
+                memo.views[key] = closest_zone(index, view, candidates, skip, altitude, reach)
+        # The closest over the contexts; on a tie, the first context's (then the first zone's).
         best: float | None = None
-        best_zone: str | None = None
-        cut = 0
-        views = contexts[k] + _envelopes(flown, k, preds, succs, ending_at, profile, speed_m_s)
-        bounds = [envelope.leg_bounds(i) for envelope, i in views]
-        # One index query for all the leg's contexts (they overlap almost entirely), then each
-        # context keeps the zones within reach of its own bounds.
-        candidates = index.near(_union(bounds), reach)
-        for (envelope, i), own in zip(views, bounds, strict=True):
-            cut = max(cut, sum(1 for c in envelope.corners_at(i) if c.cut))
-            xmin, ymin, xmax, ymax = own.xmin - reach, own.ymin - reach, own.xmax + reach, own.ymax + reach
-            for z in candidates:
-                zone = index.zones[z]
-                box = zone.box
-                if box.xmin > xmax or box.xmax < xmin or box.ymin > ymax or box.ymax < ymin:
-                    continue
-                if z in skip or not blocks(zone.height_m, altitude):
-                    continue
-                if best is not None and -min(box.xmax - box.xmin, box.ymax - box.ymin) / 2 >= best:
-                    continue  # even through its centre it would not come closer than ``best``
-                gap = envelope.leg_distance_to_box(i, box)
-                if gap <= reach and (best is None or gap < best):
-                    best, best_zone = gap, zone.id
-        per_leg.append((best, best_zone, cut))
+        best_zone: int | None = None
+        for key in keys:
+            gap, zone = memo.views[key]
+            if gap is not None and (best is None or gap < best):
+                best, best_zone = gap, zone
+        per_leg.append((best, None if best_zone is None else index.zones[best_zone].id, cut))
     out: list[LegFlight | None] = []
     for outcome in outcomes:
         members = {outcome.new_from_seq, outcome.new_to_seq, *(p.seq for p in outcome.inserted)}

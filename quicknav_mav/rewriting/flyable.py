@@ -44,7 +44,7 @@ from ..mission.model import FlightPlan, Mission
 from ..mission.obstacles import ObstacleSet
 from .engine import LegKey, rewrite_mission
 from .flight_why import explain_too_close, why_words
-from .flown import flown_clearances
+from .flown import FlownMemo, flown_clearances
 from .move_rounds import move_for_turns
 from .result import FlightSummary, LegFlight, LegOutcome, LegStatus, RewriteResult, RewriteWarning
 from .speed import speeds_by_seq
@@ -123,7 +123,9 @@ def _apply_fields(result: RewriteResult, fields: dict[LegKey, tuple[str, float, 
     return replace(result, mission=mission, plan=plan)
 
 
-def _measure(result: RewriteResult, profile: FlightProfile, speed_m_s: float) -> tuple[LegFlight | None, ...]:
+def _measure(
+    result: RewriteResult, profile: FlightProfile, speed_m_s: float, memo: FlownMemo
+) -> tuple[LegFlight | None, ...]:
     if result.frame is None or not result.zones:
         return tuple(
             LegFlight(min_clearance_m=None, zone_id=None, ok=True, corners_cut=0) for _ in result.legs
@@ -136,6 +138,7 @@ def _measure(result: RewriteResult, profile: FlightProfile, speed_m_s: float) ->
         profile,
         clearance_m=result.settings.clearance_m,
         speed_m_s=speed_m_s,
+        memo=memo,
     )
 
 
@@ -183,7 +186,8 @@ def rewrite_flyable(
     stall_limit = _STALLS_FIXED_WING if flight.params.vehicle in _FIXED_WING else _STALLS
     result = rewrite(source, obstacles, leg_margins_m=margins, **options)
     speed = _cruise(profile, result.original)
-    measured = _measure(result, profile, speed)
+    memo = FlownMemo()  # the legs a round leaves as they were are not measured again
+    measured = _measure(result, profile, speed, memo)
     best: dict[LegKey, tuple[float, float]] = {}  # leg -> (best flown clearance, its margin)
     _remember(best, result, measured, margins)
     for _ in range(MAX_ROUNDS):
@@ -224,11 +228,14 @@ def rewrite_flyable(
         if margins == before and not fresh:
             break
         result = _rewrite_within(rewrite, source, obstacles, margins, before, exhausted, options)
-        candidate = _measure(_apply_fields(result, fields), profile, speed)
+        candidate = _measure(_apply_fields(result, fields), profile, speed, memo)
         measured = candidate
         if fresh:
             without = _measure(
-                _apply_fields(result, {k: v for k, v in fields.items() if k not in fresh}), profile, speed
+                _apply_fields(result, {k: v for k, v in fields.items() if k not in fresh}),
+                profile,
+                speed,
+                memo,
             )
             # A field lever stays only where it made its leg better.
             before_pop = len(fields)
@@ -237,7 +244,7 @@ def rewrite_flyable(
                 if key in fresh and plain is not None and fielded is not None and not _better(fielded, plain):
                     fields.pop(key)
             if len(fields) != before_pop:
-                measured = _measure(_apply_fields(result, fields), profile, speed)
+                measured = _measure(_apply_fields(result, fields), profile, speed, memo)
         _remember(best, result, measured, margins)
     # A leg no lever brought to the clearance keeps the growth that came closest (none, when
     # growing never helped): a longer detour that still cuts in is no better.
@@ -252,7 +259,7 @@ def rewrite_flyable(
     if settled != margins:
         margins = settled
         result = _rewrite_within(rewrite, source, obstacles, margins, {}, exhausted, options)
-        measured = _measure(_apply_fields(result, fields), profile, speed)
+        measured = _measure(_apply_fields(result, fields), profile, speed, memo)
     final = _apply_fields(result, fields)
     moved: dict[LegKey, float] = {}
     move_tried: dict[LegKey, float] = {}
@@ -262,7 +269,7 @@ def rewrite_flyable(
             measured,
             profile=profile,
             speed_m_s=speed,
-            measure=lambda r: _measure(r, profile, speed),
+            measure=lambda r: _measure(r, profile, speed, memo),
         )
         final, measured, moved, move_tried = rounds.result, rounds.measured, rounds.moved_m, rounds.tried_m
     legs = tuple(

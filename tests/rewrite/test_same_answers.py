@@ -1,0 +1,139 @@
+"""The flight model's speed-ups change no answer.
+
+* The digest of every rewritten item, leg flight and warning (``benchmarks.flight_digest``) is
+  pinned for a few scenes and vehicle types, as the build before the speed-ups gave it.
+* A measurement that reuses an earlier one's entries (``FlownMemo``) says what a fresh one says,
+  on random scenes and on a mission whose detours moved.
+* The lower bound that lets a zone go unmeasured is never above the distance, and the leg
+  distance with it is the one without it (hypothesis).
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from benchmarks.flight_digest import scene_digest, scenes
+from quicknav_mav.errors import QuicknavError
+from quicknav_mav.flight import Vehicle, VehicleParams, profile_of
+from quicknav_mav.flight.envelope import cruise_speed_m_s
+from quicknav_mav.flight.leg_view import leg_view
+from quicknav_mav.flight.polygons import ConvexPolygon, signed_box_distance, signed_segment_box_distance
+from quicknav_mav.geo.shapes import Box
+from quicknav_mav.rewrite import rewrite_mission
+from quicknav_mav.rewriting.engine import LegKey
+from quicknav_mav.rewriting.flown import FlownMemo, flown_clearances
+from quicknav_mav.rewriting.result import LegStatus, RewriteResult
+from tests.rewrite.flying import scenes as random_scenes
+
+# ``python -m benchmarks.flight_digest -v`` on the build before the flight model's speed-ups
+# (every scene and vehicle type there was identical after them).
+PINNED = {
+    ("example", Vehicle.COPTER): "7c407f83b7f4be1762aad9e982cda1bc47681d63b1d6d9271dc9308080abd166",
+    ("example", Vehicle.PX4_MC): "140e4e19b89242709c9589dc58c9f31bd0d31bb74729d03281432df385cf50c4",
+    ("example", Vehicle.PLANE): "8cff91f498cff475aa27ed94d2c52bd2ea0c4033e62f451a51ff00922d6ba511",
+    ("example", Vehicle.PX4_FW): "842d4438c12fa72a7bd9557ffdeb0b58e3e71d08b9a0511bd110acbeba9bbe60",
+    ("table1-2", Vehicle.COPTER): "1ce6059aeb7a7cc71b836c622a92815df1ac8a2fb63f73aa56ba50a2a2c3ab75",
+    ("corpus-4", Vehicle.PLANE): "e85b4529a2d0277a70941bc5ee55fb673e75839f2999f15a6a0607350aad6661",
+    ("corpus-6", Vehicle.PX4_MC): "3c460c8fc2697168c3a4428151e4e85e976ee8bf0220427ddf03283c3ea8f87a",
+}
+
+
+@pytest.mark.parametrize(("name", "vehicle"), sorted(PINNED, key=str), ids=lambda v: getattr(v, "value", v))
+def test_the_flight_models_answers_are_those_of_before(name: str, vehicle: Vehicle) -> None:
+    assert scene_digest(scenes()[name](), vehicle) == PINNED[(name, vehicle)]
+
+
+def _measure(result: RewriteResult, vehicle: Vehicle, memo: FlownMemo | None) -> tuple[object, ...]:
+    profile = profile_of(VehicleParams(vehicle))
+    assert result.frame is not None
+    return flown_clearances(
+        result.mission,
+        result.legs,
+        result.frame,
+        result.zones,
+        profile,
+        clearance_m=result.settings.clearance_m,
+        speed_m_s=cruise_speed_m_s(profile),
+        memo=memo,
+    )
+
+
+def _grown(result: RewriteResult, metres: float) -> dict[LegKey, float]:
+    return {
+        (o.from_seq, o.to_seq, o.kind.value): metres for o in result.legs if o.status is LegStatus.REWRITTEN
+    }
+
+
+@pytest.mark.parametrize("vehicle", [Vehicle.COPTER, Vehicle.PX4_MC, Vehicle.PLANE, Vehicle.PX4_FW])
+def test_a_remeasured_mission_keeps_the_answers_of_a_fresh_measurement(vehicle: Vehicle) -> None:
+    scene = scenes()["example"]()
+    first = rewrite_mission(scene.source, scene.obstacles, clearance_m=scene.clearance_m)
+    moved = rewrite_mission(
+        scene.source, scene.obstacles, clearance_m=scene.clearance_m, leg_margins_m=_grown(first, 3.0)
+    )
+    assert moved.mission != first.mission  # the detours did move
+    memo = FlownMemo()
+    assert _measure(first, vehicle, memo) == _measure(first, vehicle, None)
+    assert memo.views  # it holds entries, which the next measurement may reuse
+    assert _measure(moved, vehicle, memo) == _measure(moved, vehicle, None)
+    assert _measure(first, vehicle, memo) == _measure(first, vehicle, None)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=random_scenes(60.0), vehicle=st.sampled_from([Vehicle.COPTER, Vehicle.PX4_MC, Vehicle.PLANE]))
+def test_reused_entries_say_what_measuring_says_on_random_scenes(data, vehicle: Vehicle) -> None:
+    mission, obstacles = data
+    try:
+        first = rewrite_mission(mission, obstacles, clearance_m=2.0)
+        moved = rewrite_mission(mission, obstacles, clearance_m=2.0, leg_margins_m=_grown(first, 1.5))
+    except QuicknavError:  # a scene the rewriter refuses has nothing to measure
+        return
+    if first.frame is None or not first.zones:
+        return
+    memo = FlownMemo()
+    _measure(first, vehicle, memo)
+    assert _measure(moved, vehicle, memo) == _measure(moved, vehicle, None)
+
+
+coord = st.floats(-60, 60)
+rings = st.lists(st.tuples(coord, coord), min_size=1, max_size=7).map(ConvexPolygon.hull_of)
+boxes = st.tuples(coord, coord, st.floats(0.1, 25), st.floats(0.1, 25)).map(
+    lambda b: Box(b[0], b[1], b[0] + b[2], b[1] + b[3])
+)
+
+
+def _bounding_box_only(a, b, pieces: list[ConvexPolygon], box: Box) -> float:
+    """The leg distance as it was computed before the lower bound (bounding boxes only)."""
+    best = signed_segment_box_distance(a, b, box)
+    deepest = -min(box.xmax - box.xmin, box.ymax - box.ymin) / 2
+    for region in pieces:
+        if best <= deepest:
+            break
+        xs = [x for x, _ in region.ring]
+        ys = [y for _, y in region.ring]
+        gap = math.hypot(
+            max(box.xmin - max(xs), 0.0, min(xs) - box.xmax), max(box.ymin - max(ys), 0.0, min(ys) - box.ymax)
+        )
+        if gap < best:
+            best = min(best, signed_box_distance(region.ring, box))
+    return best
+
+
+@settings(max_examples=300, deadline=None)
+@given(a=st.tuples(coord, coord), b=st.tuples(coord, coord), pieces=st.lists(rings, max_size=4), box=boxes)
+def test_the_lower_bound_leaves_the_leg_distance_as_it_was(a, b, pieces, box: Box) -> None:
+    view = leg_view(a, b, tuple(pieces))
+    exact = view.distance_to_box(box)
+    assert exact == _bounding_box_only(a, b, pieces, box)
+    # The bound is below the true (unsigned) distance to every part of the leg.
+    nearest = min(
+        [max(signed_segment_box_distance(a, b, box), 0.0)]
+        + [max(signed_box_distance(p.ring, box), 0.0) for p in pieces]
+    )
+    assert view.lower_bound(box) <= nearest + 1e-9
+    for piece in view.pieces:
+        assert piece.lower_bound(box) <= max(signed_box_distance(piece.ring, box), 0.0) + 1e-9
