@@ -113,6 +113,9 @@ class _Run:
     home: Position | None = None
     margins: dict[LegKey, float] = field(default_factory=dict)
     grown: dict[float, PlannerPool] = field(default_factory=dict)
+    detected: dict[tuple[Position, Position], tuple[str, ...]] = field(default_factory=dict)
+    """What the detection planner found on a straight line between two positions (what it
+    finds depends on nothing else): the check of the result asks again for most legs."""
 
     def pool_for(self, leg: Leg) -> PlannerPool:
         """The planners for an input leg: the zones grown further by its margin, if it has one
@@ -138,7 +141,7 @@ class _Run:
     def plan(
         self, mission: Mission, leg: Leg, *, want_detour: bool, pool: PlannerPool | None = None
     ) -> LegPlanning:
-        return plan_leg(
+        planning = plan_leg(
             pool or self.pool,
             mission,
             leg,
@@ -148,6 +151,14 @@ class _Run:
             detour_altitude_m=self.detour_floor(leg),
             want_detour=want_detour,
         )
+        if pool is None or pool is self.pool:
+            self.detected[(leg.start, leg.end)] = planning.detection.detected
+        return planning
+
+    def crossed(self, mission: Mission, leg: Leg) -> tuple[str, ...]:
+        """The zones (grown by the clearance) the straight leg crosses at its altitude."""
+        found = self.detected.get((leg.start, leg.end))
+        return found if found is not None else self.plan(mission, leg, want_detour=False).detection.detected
 
 
 def rewrite_mission(
@@ -319,7 +330,7 @@ def rewrite_mission(
         rewritten = insert_items(mission, insertions) if insertions else mission
 
         def crossed(leg: Leg, rewritten: Mission = rewritten) -> tuple[str, ...]:
-            return run.plan(rewritten, leg, want_detour=False).detection.detected
+            return run.crossed(rewritten, leg)
 
         refused = violations(rewritten, legs, planned, insertions, home=home, blocked=crossed)
         if not refused:
