@@ -29,6 +29,7 @@ clearance: 2             # metres added around every obstacle (>= the waypoint r
 poll_interval: 5         # fallback check (MISSION_COUNT; the list when it changed), seconds
 # full_poll_interval: 15 # full download-and-compare where there is no plan id (ArduPilot), seconds; unset: every third poll
 idle: 0.5                # quiet time on the mission protocol before reading, seconds
+busy_retry: 0.2          # a read refused with DENIED (a ground station uploading) is tried again this soon, s
 allow_armed: false       # never touch the mission of an armed vehicle
 # once_timeout: 60       # with --once: give up (status 3) after this many seconds
 # state_dir: /var/lib/quicknav-mav   # the upload journal; default: systemd's StateDirectory

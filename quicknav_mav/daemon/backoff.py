@@ -46,6 +46,12 @@ class Backoff:
         self.not_before = now + delay
         return self.not_before
 
+    def wait(self, now: float, delay_s: float) -> float:
+        """Wait ``delay_s`` from ``now`` without counting a failure; returns the time before
+        which nothing should be retried."""
+        self.not_before = now + delay_s
+        return self.not_before
+
     def succeeded(self) -> None:
         """Reset after a success."""
         self.failures = 0

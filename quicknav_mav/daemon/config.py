@@ -29,6 +29,7 @@ poll_interval           5           period of the fallback check, s (MISSION_COU
 full_poll_interval      (3 polls)   period of the full fallback download-and-compare, s (vehicles without plan ids); 15 at the default poll
 mission_current_rate    2           MISSION_CURRENT rate asked of the autopilot on our port, Hz (0: ask nothing)
 idle                    0.5         quiet time on the mission protocol before reading, s
+busy_retry              0.2         a read the autopilot refused (DENIED: another sender's upload is open) is tried again this soon, s
 allow_armed             false       an older name of in_flight (kept; it no longer rewrites a flying vehicle's whole mission)
 in_flight               false       re-plan what a flying vehicle has not flown yet (docs/inflight.md)
 in_flight_action        warn        when in flight the new obstacles cannot be avoided: ``warn``, ``loiter`` or ``rtl``
@@ -150,6 +151,10 @@ class DaemonSettings:
     mission_current_rate: float = 2.0
     """Hz asked with MAV_CMD_SET_MESSAGE_INTERVAL (or REQUEST_DATA_STREAM); 0 asks nothing."""
     idle: float = 0.5
+    busy_retry: float = 0.2
+    """A read ArduPilot answered DENIED (it is receiving someone else's upload:
+    ``MissionItemProtocol::handle_mission_request_list``) is tried again this soon, without the
+    back-off: the first read it accepts comes within this long of the upload's end."""
     allow_armed: bool = False
     """Accepted for older config files: means ``in_flight`` (``replans_in_flight``)."""
     in_flight: bool = False
@@ -218,6 +223,7 @@ RANGES = {
     "clearance": (0.0, 1000.0),
     "max_descent": (0.0, 20000.0),
     "idle": (0.0, 60.0),
+    "busy_retry": (0.05, 60.0),
     "busy_poll": (0.0, 0.1),
     "mission_current_rate": (0.0, 50.0),
     "position_rate": (0.1, 50.0),

@@ -154,6 +154,8 @@ class CheckRunner:
         self._content: str | None = None
         """The plan hash of the lists last read."""
         self._plan_s = 0.0
+        self._denied = 0
+        """Reads refused in a row (DENIED: another sender's upload is open)."""
 
     def run(self, check: Check) -> CheckReport:
         """Download, compare and, for a new list, rewrite and upload it.
@@ -172,19 +174,22 @@ class CheckRunner:
                     )
                     return CheckReport(Outcome.UNCHANGED, items_before=self._items_read)
                 mission, fence = self._download(check, fence_changed=bool(changed))
+                self._denied = 0
         except (MissionResultError, RemoteProtocolError) as exc:
             self.watcher.retry()
             # DENIED to a read is the autopilot busy with someone else's transfer (a ground
             # station uploading): expected, and the retry reads what it uploaded.
             busy = isinstance(exc, MissionResultError) and exc.result == MissionResult.DENIED
+            # Read again every ``busy_retry`` while the upload lasts: said once, not each time.
+            self._denied = self._denied + 1 if busy else 0
             log.log(
-                logging.INFO if busy else logging.WARNING,
+                (logging.INFO if self._denied <= 1 else logging.DEBUG) if busy else logging.WARNING,
                 "cannot read the mission%s: %s",
                 " yet (another transfer is in progress; trying again)" if busy else "",
                 exc,
                 extra={"event": "download_failed"},
             )
-            return CheckReport(Outcome.RETRY)
+            return CheckReport(Outcome.RETRY, busy=busy)
         except LinkClosed:
             if self.stop.forced:
                 return CheckReport(Outcome.ABORTED)  # nothing was changed yet

@@ -59,6 +59,9 @@ class CheckReport:
     added_m: float = 0.0
     breach: FenceBreach | None = None
     """What the fence policy refused (``Outcome.FENCE_BREACH``)."""
+    busy: bool = False
+    """``Outcome.RETRY`` because the autopilot refused the read (DENIED): another sender's
+    upload is open. The read is tried again soon (``busy_retry``), not backed off."""
 
 
 def with_outcome(report: CheckReport, outcome: Outcome) -> CheckReport:

@@ -88,6 +88,9 @@ _EXIT = {
     Outcome.DEFERRED: 0,
 }
 _NOT_FINAL = (Outcome.RETRY, Outcome.DEFERRED)
+BUSY_WINDOW_S = 4.0
+"""How long refused reads are tried again every ``busy_retry``: half of ArduPilot's 8 s upload
+timeout (``MissionItemProtocol::update``: ``upload_timeout_ms``)."""
 
 
 @dataclass(slots=True)
@@ -191,6 +194,8 @@ class Daemon:
             watch_fence=True,  # every rewrite is checked against the fence
         )
         self.transfer_backoff = Backoff(initial_s=1.0, max_s=settings.backoff_max)
+        self._denied_since: float | None = None
+        """When the autopilot began refusing reads (DENIED), for ``BUSY_WINDOW_S``."""
         self.link_backoff = Backoff(initial_s=0.5, max_s=settings.backoff_max)
         self.stats = DaemonStats()
         self.journal = UploadJournal(settings.state_dir)
@@ -463,14 +468,31 @@ class Daemon:
             release_memory()  # a rewrite ran: its garbage would keep the idle daemon at its peak
         self.stats.outcomes.append(report)
         self.notifier.status(f"last check: {report.outcome.value} ({report.items_before} items)")
+        if not report.busy:
+            self._denied_since = None
         if report.outcome in (Outcome.ARMED, Outcome.DEFERRED):
             pass  # no back-off: disarming (or the vehicle moving on) triggers the next check
+        elif report.outcome is Outcome.RETRY and report.busy and self._reading_again_soon(now):
+            # ArduPilot refuses a read only while it receives someone's upload, and says so at
+            # once: asking again soon finds the end of that upload, where the doubling back-off
+            # (1, 2, 4 s...) would find it up to a back-off late.
+            until = self.transfer_backoff.wait(self.clock.monotonic(), self.settings.busy_retry)
+            log.debug("reading again in %.1f s", until - self.clock.monotonic(), extra={"event": "backoff"})
         elif report.outcome is Outcome.RETRY:
             until = self.transfer_backoff.failed(self.clock.monotonic())
             log.info("retrying in %.1f s", until - self.clock.monotonic(), extra={"event": "backoff"})
         else:
             self.transfer_backoff.succeeded()
         return report
+
+    def _reading_again_soon(self, now: float) -> bool:
+        """True while the reads have been refused for less than ``BUSY_WINDOW_S``: an upload
+        still open after that may be a stalled one, which ArduPilot drops after 8 s leaving a
+        list half old, half new; the daemon then backs off as before instead of reading it the
+        moment it is dropped."""
+        if self._denied_since is None:
+            self._denied_since = now
+        return now - self._denied_since < BUSY_WINDOW_S
 
     # -- messages --------------------------------------------------------------------------------
 

@@ -7,9 +7,10 @@ import logging
 import pytest
 
 from quicknav_mav.daemon.cycle import Outcome
+from quicknav_mav.daemon.service import BUSY_WINDOW_S
 from quicknav_mav.mavlink.codec import MavCodec
 from quicknav_mav.mavlink.link import Link
-from quicknav_mav.mavlink.messages import MissionCount, MissionRequestList
+from quicknav_mav.mavlink.messages import MissionCount, MissionItemInt, MissionRequestList
 from quicknav_mav.mission.model import MissionType
 
 from .helpers import CLEAR, CROSSING, fake_rig
@@ -40,7 +41,7 @@ class SendHook:
         self.inner.close()
 
 
-def test_denied_while_another_sender_uploads_backs_off_exponentially(caplog) -> None:
+def test_denied_while_another_sender_uploads_is_read_again_soon_until_it_ends(caplog) -> None:
     caplog.set_level(logging.INFO, logger="quicknav_mav.daemon")
     with fake_rig("ardupilot", mission=CLEAR) as rig:
         daemon = rig.daemon()
@@ -53,15 +54,47 @@ def test_denied_while_another_sender_uploads_backs_off_exponentially(caplog) -> 
         rig.at_time(30.0, rig.stop.request)
         daemon.run()
         retries = [r.at for r in daemon.stats.outcomes if r.outcome is Outcome.RETRY]
-        assert len(retries) >= 3
-        gaps = [b - a for a, b in zip(retries, retries[1:], strict=False)]
-        assert all(later > earlier for earlier, later in zip(gaps, gaps[1:], strict=False))
-        # ArduPilot drops the stalled upload after 8 s; the daemon then reads the list again.
+        assert all(r.busy for r in daemon.stats.outcomes if r.outcome is Outcome.RETRY)
+        # ArduPilot DENIES every read while the upload is open (8 s, until its timeout drops
+        # it): read again every ``busy_retry`` (0.2 s) for ``BUSY_WINDOW_S``, then backed off
+        # as before (a stalled upload is about to be dropped, leaving a half-written list).
+        soon = [t for t in retries if t - retries[0] < BUSY_WINDOW_S]
+        assert len(soon) >= 15
+        assert max(b - a for a, b in zip(soon, soon[1:], strict=False)) < 0.5
+        later = [t for t in retries if t - retries[0] >= BUSY_WINDOW_S]
+        gaps = [b - a for a, b in zip(later, later[1:], strict=False)]
+        assert gaps and gaps[0] >= 1.0 and all(b > a for a, b in zip(gaps, gaps[1:], strict=False))
+        # ... and the first read it accepts, soon after the upload ended, reads the list again.
         assert daemon.stats.outcomes[-1].outcome in (Outcome.UNCHANGED, Outcome.CLEAR)
-        # A busy autopilot is expected while a ground station uploads: told, not warned about.
+        # A busy autopilot is expected while a ground station uploads: told once, not warned about.
         busy = [r for r in caplog.records if getattr(r, "event", None) == "download_failed"]
-        assert len(busy) == len(retries)
-        assert all(r.levelno == logging.INFO and "another transfer" in r.getMessage() for r in busy)
+        assert len(busy) == 1
+        assert busy[0].levelno == logging.INFO and "another transfer" in busy[0].getMessage()
+
+
+def test_an_upload_that_ends_is_read_within_busy_retry_of_its_end() -> None:
+    with fake_rig("ardupilot", mission=CLEAR) as rig:
+        daemon = rig.daemon()
+        gcs = MavCodec(255, 190)
+        done = rig.clock.monotonic() + 3.5
+
+        def begin() -> None:  # a ground station's upload of home alone, its item sent at ``done``
+            rig.gcs.send(gcs.encode(MissionCount(target_system=1, target_component=1, count=1)))
+
+        def item() -> None:
+            rig.gcs.send(
+                gcs.encode(MissionItemInt(target_system=1, target_component=1, seq=0, frame=0, command=16))
+            )
+
+        rig.at_time(2.0, begin)
+        rig.at_time(3.5, item)
+        rig.at_time(8.0, rig.stop.request)
+        daemon.run()
+        retries = [r for r in daemon.stats.outcomes if r.outcome is Outcome.RETRY]
+        assert retries and all(r.busy and r.at < done for r in retries)  # refused while it lasted
+        read = next(r for r in daemon.stats.outcomes if r.at > done)
+        assert read.outcome is not Outcome.RETRY and read.items_before == 0  # the uploaded list
+        assert read.at - done <= 0.2 + 0.05  # ``busy_retry`` after the upload's end, not 1-2 s
 
 
 def _stop_when_uploading(rig, times: int):
