@@ -124,9 +124,7 @@ class _Run:
         if margin <= 0:
             return self.pool
         if margin not in self.grown:
-            self.grown[margin] = PlannerPool(
-                self.pool.zones, planner=self.pool.planner, clearance_m=self.pool.clearance_m + margin
-            )
+            self.grown[margin] = self.pool.grown_by(margin)
         return self.grown[margin]
 
     def local(self, position: Position) -> Point2:

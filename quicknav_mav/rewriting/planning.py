@@ -22,7 +22,7 @@ from ..geo import LegPlan, Obstacle, Planner, Point2, make_planner
 from ..geo.boxes import GridIndex
 from ..geo.check import segment_enters_box
 from ..geo.segment import box_interval
-from ..geo.shapes import PLAN_EPS_M
+from ..geo.shapes import EPS_M, PLAN_EPS_M, Box
 from ..mission.legs import Leg
 from ..mission.model import HOME_SEQ, Mission
 from ..mission.numbering import shown
@@ -64,9 +64,42 @@ class PlannerPool:
         self.clearance_m = clearance_m
         self._pool: dict[tuple[int, frozenset[int], bool], Planner | None] = {}
         # The clearance-grown boxes, indexed, for "is this waypoint inside a zone" checks.
-        self._grown = tuple(zone.box.grown(clearance_m) if clearance_m else zone.box for zone in zones)
-        self._index = GridIndex([box.as_tuple() for box in self._grown])
+        grown = [zone.box.grown(clearance_m) if clearance_m else zone.box for zone in zones]
+        self._grown: dict[int, Box] = dict(enumerate(grown))
+        self._index = GridIndex([box.as_tuple() for box in grown])
+        self._pad_m = 0.0  # how much more the boxes are grown than the index's
+        # A box without interior is not indexed (``GridIndex``): grown further it would have one.
+        self._every_box_indexed = all(
+            b.xmax - b.xmin > 2 * EPS_M and b.ymax - b.ymin > 2 * EPS_M for b in grown
+        )
         self._heights = sorted({zone.height_m for zone in zones if zone.height_m is not None})
+
+    def grown_by(self, margin_m: float) -> PlannerPool:
+        """The pool of the same zones grown ``margin_m`` further (``flyable``'s room for the
+        corners). It asks this pool's index with the margin as padding, a superset of what an
+        index of its own would give (the callers test each box exactly), and grows a box only
+        when a query finds it: the same answers without indexing every zone again."""
+        if not self._every_box_indexed:
+            return PlannerPool(self.zones, planner=self.planner, clearance_m=self.clearance_m + margin_m)
+        pool = object.__new__(PlannerPool)
+        pool.zones = self.zones
+        pool.planner = self.planner
+        pool.clearance_m = self.clearance_m + margin_m
+        pool._pool = {}
+        pool._grown = {}
+        pool._index = self._index
+        pool._pad_m = self._pad_m + margin_m
+        pool._every_box_indexed = True
+        pool._heights = self._heights
+        return pool
+
+    def _box(self, index: int) -> Box:
+        """Zone ``index`` grown by the clearance."""
+        box = self._grown.get(index)
+        if box is None:
+            zone_box = self.zones[index].box
+            box = self._grown[index] = zone_box.grown(self.clearance_m) if self.clearance_m else zone_box
+        return box
 
     def rank(self, altitude: float | None) -> int:
         """How many distinct obstacle heights lie below ``altitude`` (0 when it is unknown):
@@ -90,11 +123,11 @@ class PlannerPool:
         altitude rank ``rank``, ``excluded`` aside: the geometric test, with the path
         checker's tolerance (``geo.check``)."""
         floor = self._floor(rank)
-        for i in self._index.query_segment(a.x, a.y, b.x, b.y):
+        for i in self._index.query_segment(a.x, a.y, b.x, b.y, pad=EPS_M + self._pad_m):
             height = self.zones[i].height_m
             if i in excluded or (height is not None and height < floor):
                 continue
-            if segment_enters_box(a.x, a.y, b.x, b.y, self._grown[i].as_tuple()):
+            if segment_enters_box(a.x, a.y, b.x, b.y, self._box(i).as_tuple()):
                 return True
         return False
 
@@ -120,7 +153,7 @@ class PlannerPool:
         metres above home) is inside zone ``index`` (grown by the clearance) at or below its
         top somewhere: the altitude is linear along the leg, so the lowest point inside the
         zone is where the leg enters or leaves it."""
-        interval = box_interval(a.x, a.y, b.x, b.y, self._grown[index].as_tuple())
+        interval = box_interval(a.x, a.y, b.x, b.y, self._box(index).as_tuple())
         if interval is None:
             return False
         height = self.zones[index].height_m
@@ -134,8 +167,13 @@ class PlannerPool:
         refuse is caught here first and reported with the item's seq.
         """
         eps = PLAN_EPS_M / 2
-        found = self._index.query_point(point.x, point.y)
-        return tuple(i for i in sorted(set(found)) if self._grown[i].contains_point(point, eps))
+        pad = self._pad_m
+        found = (
+            self._index.query_point(point.x, point.y)
+            if pad == 0
+            else self._index.query_box(point.x - pad, point.y - pad, point.x + pad, point.y + pad)
+        )
+        return tuple(i for i in sorted(set(found)) if self._box(i).contains_point(point, eps))
 
 
 @dataclass(frozen=True, slots=True)

@@ -6,6 +6,8 @@
   on random scenes and on a mission whose detours moved.
 * The lower bound that lets a zone go unmeasured is never above the distance, and the leg
   distance with it is the one without it (hypothesis).
+* A planner pool grown from another (``PlannerPool.grown_by``, sharing its index) answers as
+  one built with the larger clearance (hypothesis).
 """
 
 from __future__ import annotations
@@ -22,11 +24,12 @@ from quicknav_mav.flight import Vehicle, VehicleParams, profile_of
 from quicknav_mav.flight.envelope import cruise_speed_m_s
 from quicknav_mav.flight.leg_view import leg_view
 from quicknav_mav.flight.polygons import ConvexPolygon, signed_box_distance, signed_segment_box_distance
-from quicknav_mav.geo.shapes import Box
+from quicknav_mav.geo.shapes import Box, Point2
 from quicknav_mav.rewrite import rewrite_mission
 from quicknav_mav.rewriting.engine import LegKey
 from quicknav_mav.rewriting.flown import FlownMemo, flown_clearances
-from quicknav_mav.rewriting.result import LegStatus, RewriteResult
+from quicknav_mav.rewriting.planning import PlannerPool
+from quicknav_mav.rewriting.result import LegStatus, RewriteResult, SafeZone
 from tests.rewrite.flying import scenes as random_scenes
 
 # ``python -m benchmarks.flight_digest -v`` on the build before the flight model's speed-ups
@@ -137,3 +140,35 @@ def test_the_lower_bound_leaves_the_leg_distance_as_it_was(a, b, pieces, box: Bo
     assert view.lower_bound(box) <= nearest + 1e-9
     for piece in view.pieces:
         assert piece.lower_bound(box) <= max(signed_box_distance(piece.ring, box), 0.0) + 1e-9
+
+
+zone_boxes = st.lists(
+    st.tuples(coord, coord, st.sampled_from([0.0, 0.5, 2.0, 8.0]), st.one_of(st.none(), st.floats(5, 60))),
+    min_size=1,
+    max_size=12,
+)
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    specs=zone_boxes,
+    clearance=st.sampled_from([0.0, 1.0]),
+    margin=st.floats(0.1, 20),
+    a=st.tuples(coord, coord),
+    b=st.tuples(coord, coord),
+)
+def test_a_grown_pool_answers_as_one_built_grown(specs, clearance: float, margin: float, a, b) -> None:
+    zones = tuple(
+        SafeZone(id=f"z{k}", box=Box(x, y, x + size, y + size), ring=(), height_m=height, source=None)
+        for k, (x, y, size, height) in enumerate(specs)
+    )
+    base = PlannerPool(zones, planner="quicknav", clearance_m=clearance)
+    shared = base.grown_by(margin)
+    built = PlannerPool(zones, planner="quicknav", clearance_m=clearance + margin)
+    start, end = Point2(*a), Point2(*b)
+    assert shared.containing(start) == built.containing(start)
+    assert shared.containing(end) == built.containing(end)
+    for rank in range(len(built._heights) + 1):
+        assert shared.enters(start, end, rank, frozenset()) == built.enters(start, end, rank, frozenset())
+    for index in range(len(zones)):
+        assert shared.dips_into(index, start, end, 3.0, 40.0) == built.dips_into(index, start, end, 3.0, 40.0)
