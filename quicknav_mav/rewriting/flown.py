@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from ..flight import FlightProfile, PathPoint
 from ..flight.envelope import FlightEnvelope
 from ..flight.polygons import signed_segment_box_distance
+from ..flight.profiles import SCurveProfile
 from ..geo.frame import LocalFrame
 from ..geo.shapes import Box, Point2
 from ..mission.legs import Leg, LegKind, find_legs
@@ -105,14 +106,16 @@ def _envelopes(
     memo: FlownMemo,
     profile: FlightProfile,
     speed: float,
+    as_run: tuple[int, int] | None = None,
 ) -> list[tuple[FlightEnvelope, int]]:
     """Every local path through leg k (one predecessor and that one's first predecessor, one
-    successor), with the index of leg k in it."""
+    successor), with the index of leg k in it; but the one through ``as_run`` (the leg's
+    predecessor and successor in its run, -1 for none), whose corners at leg k are the run's."""
     out: list[tuple[FlightEnvelope, int]] = []
-    before_choices: list[list[PathPoint]] = []
+    before_choices: list[tuple[int, list[PathPoint]]] = []
     for p in preds or [-1]:
         if p < 0:
-            before_choices.append([])
+            before_choices.append((p, []))
             continue
         chain = [flown[p].start]
         grand = [
@@ -122,9 +125,11 @@ def _envelopes(
         ]
         if grand:
             chain.insert(0, flown[grand[0]].start)
-        before_choices.append(chain)
-    for before in before_choices:
+        before_choices.append((p, chain))
+    for p, before in before_choices:
         for s in succs or [-1]:
+            if (p, s) == as_run:
+                continue
             after = [] if s < 0 else [flown[s].end]
             path = [*before, flown[k].start, flown[k].end, *after]
             out.append((memo.envelope(path, profile, speed), len(before)))
@@ -205,11 +210,17 @@ def flown_clearances(
     # envelope carries state along a run: a plane's return, a multicopter's heading error) and,
     # where jumps give it other neighbours, each local path through it. The closest counts.
     contexts: list[list[tuple[FlightEnvelope, int]]] = [[] for _ in flown]
+    # An S-curve corner depends on its three points and the speed alone (``scurve_regions``):
+    # the local path through a leg's neighbours in its run gives that leg the run's own pieces.
+    local = isinstance(profile, SCurveProfile)
+    as_run: list[tuple[int, int] | None] = [None] * len(flown)
     for run in _runs(flown):
         path = [flown[run[0]].start, *(flown[k].end for k in run)]
         envelope = memo.envelope(path, profile, speed_m_s)
         for i, k in enumerate(run):
             contexts[k].append((envelope, i))
+            if local:
+                as_run[k] = (run[i - 1] if i else -1, run[i + 1] if i + 1 < len(run) else -1)
     crossed: dict[int, set[int]] = {}
 
     def crossed_by(other: int) -> set[int]:
@@ -232,7 +243,9 @@ def flown_clearances(
         # blocked, or flown as the firmware decides: an RTL): the corner joining them is not
         # what brings this leg there.
         skip = frozenset(_excluded(index, f).union(*(crossed_by(other) for other in preds + succs)))
-        envelopes = contexts[k] + _envelopes(flown, k, preds, succs, ending_at, memo, profile, speed_m_s)
+        envelopes = contexts[k] + _envelopes(
+            flown, k, preds, succs, ending_at, memo, profile, speed_m_s, as_run[k]
+        )
         cut = max(sum(1 for c in envelope.corners_at(i) if c.cut) for envelope, i in envelopes)
         keys = [(envelope.leg_key(i), altitude, skip) for envelope, i in envelopes]
         missing = {
