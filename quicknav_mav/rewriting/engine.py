@@ -46,6 +46,7 @@ from .outcomes import leg_outcome, untouched_outcome
 from .planning import ROUNDING_MARGIN_M, LegPlanning, PlannerPool, item_label, plan_leg
 from .points import avoidance_items
 from .result import RewriteResult, RewriteSettings, RewriteWarning
+from .reuse import RewriteReuse
 from .speed import default_speed, speeds_by_seq
 from .zones import safe_zones
 
@@ -116,6 +117,8 @@ class _Run:
     detected: dict[tuple[Position, Position], tuple[str, ...]] = field(default_factory=dict)
     """What the detection planner found on a straight line between two positions (what it
     finds depends on nothing else): the check of the result asks again for most legs."""
+    shared: RewriteReuse | None = None
+    """Plans and detours kept from an earlier rewrite of the same setting (``reuse``)."""
 
     def pool_for(self, leg: Leg) -> PlannerPool:
         """The planners for an input leg: the zones grown further by its margin, if it has one
@@ -139,16 +142,23 @@ class _Run:
     def plan(
         self, mission: Mission, leg: Leg, *, want_detour: bool, pool: PlannerPool | None = None
     ) -> LegPlanning:
-        planning = plan_leg(
-            pool or self.pool,
-            mission,
-            leg,
-            self.local(leg.start),
-            self.local(leg.end),
-            home_amsl=self.home_amsl,
-            detour_altitude_m=self.detour_floor(leg),
-            want_detour=want_detour,
-        )
+        # Kept only for the input mission: the labels in a planning's warnings name its items.
+        kept = self.shared.plans if self.shared is not None and mission is self.mission else None
+        key = (leg, want_detour, pool or self.pool)
+        planning = kept.get(key) if kept is not None else None
+        if planning is None:
+            planning = plan_leg(
+                pool or self.pool,
+                mission,
+                leg,
+                self.local(leg.start),
+                self.local(leg.end),
+                home_amsl=self.home_amsl,
+                detour_altitude_m=self.detour_floor(leg),
+                want_detour=want_detour,
+            )
+            if kept is not None:
+                kept[key] = planning
         if pool is None or pool is self.pool:
             self.detected[(leg.start, leg.end)] = planning.detection.detected
         return planning
@@ -177,6 +187,7 @@ def rewrite_mission(
     max_descent_m: float | None = None,
     leg_margins_m: Mapping[LegKey, float] | None = None,
     flight_start: FlightStart | None = None,
+    reuse: RewriteReuse | None = None,
 ) -> RewriteResult:
     """Rewrite a mission so that every leg it can rewrite flies around the obstacles.
 
@@ -221,6 +232,9 @@ def rewrite_mission(
         flight_start: the vehicle is flying (``rewriting.inflight`` passes it): only the legs
             it can still fly from its position are planned, and nothing is inserted before
             the item it flies to.
+        reuse: shared by rewrites of the same source, obstacles and options that differ only
+            in ``leg_margins_m`` (``flyable``): what does not depend on the margins is kept
+            and not computed again (``rewriting.reuse``). The result is the same without it.
 
     Returns:
         The rewritten mission (and plan) with one outcome per leg and the warnings.
@@ -235,6 +249,14 @@ def rewrite_mission(
         AltitudeChoiceError: with ``max_descent_m``, a detour the default altitude flies too low.
     """
     _check_options(planner, altitude, clearance_m, speed_m_s, fence_policy, fence_rule)
+    shared = (
+        None
+        if reuse is None
+        else reuse.use(
+            (source, obstacles, planner, altitude, clearance_m, speed_m_s, fence, fence_policy, fence_rule,
+             vehicle_home, target, home_alt_m, autopilot, max_descent_m, flight_start)
+        )
+    )  # fmt: skip
     if home_alt_m is not None and not math.isfinite(home_alt_m):
         raise ConfigError(f"home altitude {home_alt_m!r} must be a finite number of metres", field="home_alt")
     if not isinstance(altitude, str):
@@ -302,11 +324,17 @@ def rewrite_mission(
         except ProjectionError as exc:
             exc.item = leg.to_seq  # the ground station's STATUSTEXT names it (daemon.notify)
             raise
-    zones = safe_zones(obstacles, frame, home_amsl_m=home_alt.amsl_m)
+    if shared is not None and shared.zones is not None:
+        zones, pool = shared.zones, shared.pool
+    else:
+        zones = safe_zones(obstacles, frame, home_amsl_m=home_alt.amsl_m)
+        pool = PlannerPool(zones, planner=planner, clearance_m=clearance_m)
+        if shared is not None:
+            shared.zones, shared.pool = zones, pool
     run = _Run(
         mission=mission,
         frame=frame,
-        pool=PlannerPool(zones, planner=planner, clearance_m=clearance_m),
+        pool=pool,
         home_amsl=home_alt.amsl_m,
         altitude=altitude,
         warnings=fence_notes + list(home_notes),
@@ -314,6 +342,9 @@ def rewrite_mission(
         form=waypoint_form(target) if target is not None else None,
         home=home,
         margins=dict(leg_margins_m or {}),
+        grown=shared.grown if shared is not None else {},
+        detected=shared.detected if shared is not None else {},
+        shared=shared,
     )
     attempts: dict[int, str] = {}
     for _ in range(len(legs.legs) + 1):
@@ -378,6 +409,19 @@ def _detour_items(
 ) -> tuple[LegPlanning, list[MissionItem], list[RewriteWarning]]:
     """The avoidance items for a blocked leg and the planning they came from; with a fence, a
     detour that stays inside it when ``fence_detour`` can find one."""
+    key = (leg, run.pool_for(leg))
+    kept = run.shared.detours.get(key) if run.shared is not None else None
+    if kept is not None and kept[0] is planning:
+        return kept[1], list(kept[2]), list(kept[3])
+    chosen_planning, items, notes = _fresh_detour_items(run, leg, planning)
+    if run.shared is not None:
+        run.shared.detours[key] = (planning, chosen_planning, tuple(items), tuple(notes))
+    return chosen_planning, items, notes
+
+
+def _fresh_detour_items(
+    run: _Run, leg: Leg, planning: LegPlanning
+) -> tuple[LegPlanning, list[MissionItem], list[RewriteWarning]]:
 
     def to_items(chosen: LegPlanning) -> tuple[list[MissionItem], list[RewriteWarning]]:
         assert chosen.detour is not None

@@ -47,6 +47,7 @@ from .flight_why import explain_too_close, why_words
 from .flown import FlownMemo, flown_clearances
 from .move_rounds import move_for_turns
 from .result import FlightSummary, LegFlight, LegOutcome, LegStatus, RewriteResult, RewriteWarning
+from .reuse import RewriteReuse
 from .speed import speeds_by_seq
 
 __all__ = ["FLIGHT_LEVERS", "FLIGHT_POLICIES", "FlightOptions", "rewrite_flyable"]
@@ -184,6 +185,8 @@ def rewrite_flyable(
     stalls: dict[LegKey, int] = {}  # rounds in a row growing did not improve a leg
     field_lever = _FIELD_LEVER.get(flight.params.vehicle)
     stall_limit = _STALLS_FIXED_WING if flight.params.vehicle in _FIXED_WING else _STALLS
+    if rewrite is rewrite_mission:  # the rounds differ only in margins: share the rest
+        options = {**options, "reuse": RewriteReuse()}
     result = rewrite(source, obstacles, leg_margins_m=margins, **options)
     speed = _cruise(profile, result.original)
     memo = FlownMemo()  # the legs a round leaves as they were are not measured again
