@@ -6,6 +6,8 @@
   on random scenes and on a mission whose detours moved.
 * The lower bound that lets a zone go unmeasured is never above the distance, and the leg
   distance with it is the one without it (hypothesis).
+* Rewrites that share a ``RewriteReuse`` (the rounds of ``rewrite_flyable``) answer as fresh
+  ones, also when the setting changes between them.
 * A planner pool grown from another (``PlannerPool.grown_by``, sharing its index) answers as
   one built with the larger clearance (hypothesis).
 """
@@ -30,6 +32,7 @@ from quicknav_mav.rewriting.engine import LegKey
 from quicknav_mav.rewriting.flown import FlownMemo, flown_clearances
 from quicknav_mav.rewriting.planning import PlannerPool
 from quicknav_mav.rewriting.result import LegStatus, RewriteResult, SafeZone
+from quicknav_mav.rewriting.reuse import RewriteReuse
 from tests.rewrite.flying import scenes as random_scenes
 
 # ``python -m benchmarks.flight_digest -v`` on the build before the flight model's speed-ups
@@ -172,3 +175,29 @@ def test_a_grown_pool_answers_as_one_built_grown(specs, clearance: float, margin
         assert shared.enters(start, end, rank, frozenset()) == built.enters(start, end, rank, frozenset())
     for index in range(len(zones)):
         assert shared.dips_into(index, start, end, 3.0, 40.0) == built.dips_into(index, start, end, 3.0, 40.0)
+
+
+def _answer(result: RewriteResult) -> tuple[object, ...]:
+    return (result.mission, result.legs, result.warnings, result.zones)
+
+
+def test_rewrites_sharing_a_reuse_answer_as_fresh_ones() -> None:
+    scene = scenes()["onboard"]()
+    options: dict[str, object] = {"altitude": "leg"}
+    first = rewrite_mission(scene.source, scene.obstacles, **options)
+    margins = _grown(first, 2.0)
+    reuse = RewriteReuse()
+    for leg_margins, clearance in (({}, 0.0), (margins, 0.0), (margins, 1.0), ({}, 0.0), (margins, 0.0)):
+        shared = rewrite_mission(
+            scene.source,
+            scene.obstacles,
+            clearance_m=clearance,
+            leg_margins_m=leg_margins,
+            reuse=reuse,
+            **options,
+        )
+        fresh = rewrite_mission(
+            scene.source, scene.obstacles, clearance_m=clearance, leg_margins_m=leg_margins, **options
+        )
+        assert _answer(shared) == _answer(fresh)
+    assert reuse.plans and reuse.grown  # it held plans and grown pools, which the rewrites reused
