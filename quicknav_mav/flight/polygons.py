@@ -26,6 +26,9 @@ __all__ = [
 ]
 
 
+_APART_M = 1e-9
+
+
 def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
     return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
@@ -91,11 +94,22 @@ def box_distance(ring: Sequence[tuple[float, float]], box: Box) -> float:
     """
     n = len(ring)
     edges = [(ring[i], ring[(i + 1) % n]) for i in range(n if n > 2 else 1)] if n > 1 else []
-    if any(_segment_meets_box(a, b, box) for a, b in edges) or (n == 1 and _inside_box(ring[0], box)):
-        return 0.0
     corners = _box_ring(box)
-    if n >= 3 and any(_contains(ring, c, 0.0) for c in corners):
-        return 0.0
+    # Bounding boxes clearly apart: nothing crosses, so the tests that would say so are skipped
+    # (the margin is far above the rounding of those tests, so their answer would be no).
+    xs = [x for x, _ in ring]
+    ys = [y for _, y in ring]
+    apart = (
+        min(xs) - box.xmax > _APART_M
+        or box.xmin - max(xs) > _APART_M
+        or min(ys) - box.ymax > _APART_M
+        or box.ymin - max(ys) > _APART_M
+    )
+    if not apart:
+        if any(_segment_meets_box(a, b, box) for a, b in edges) or (n == 1 and _inside_box(ring[0], box)):
+            return 0.0
+        if n >= 3 and any(_contains(ring, c, 0.0) for c in corners):
+            return 0.0
     best = min(_point_box(p, box) for p in ring)
     for c in corners:
         for a, b in edges:
