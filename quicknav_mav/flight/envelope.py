@@ -24,7 +24,7 @@ from .profiles import FixedWingProfile, FlightProfile, Px4McProfile, SCurveProfi
 from .px4_mc import SETTLED, px4_mc_end_region, px4_mc_regions, settled, switch_radius_m
 from .scurve import scurve_regions
 from .skips import skipped_ahead
-from .turns import STRAIGHT_RAD, turn_at
+from .turns import STRAIGHT_RAD, Turn, turn_at
 from .vehicles import Vehicle
 
 __all__ = ["CornerEnvelope", "FlightEnvelope", "PathPoint", "cruise_speed_m_s", "flight_envelope", "stops_at"]
@@ -167,6 +167,7 @@ def flight_envelope(
     profile: FlightProfile,
     *,
     speeds_m_s: Sequence[float] | None = None,
+    scurve_corners: dict[tuple[object, ...], tuple[Turn | None, tuple[ConvexPolygon, ...]]] | None = None,
 ) -> FlightEnvelope:
     """The envelope of flying ``path`` with ``profile``'s firmware and parameters.
 
@@ -175,6 +176,9 @@ def flight_envelope(
         profile: the vehicle's guidance numbers (``flight.profiles.profile_of``).
         speeds_m_s: the speed of each leg (``len(path) - 1`` values); by default the
             profile's cruise speed. A corner uses the faster of its two legs.
+        scurve_corners: for an S-curve profile, S-curve corners already worked out, by their
+            three points, speed and stop (all a corner depends on); filled as it goes. For
+            envelopes of one profile only (``rewriting.flown_zones`` keeps one per rewrite).
 
     Raises:
         ValueError: ``speeds_m_s`` has the wrong length or a non-positive value.
@@ -191,17 +195,26 @@ def flight_envelope(
     run = 0.0  # how far the path has run straight into points[i]
     arrival = SETTLED  # PX4: how the vehicle may reach points[i]
     carried_turn = math.pi  # fixed wing: the heading change ``carried`` comes from
+    fixed_wing = isinstance(profile, FixedWingProfile)
     for i in range(1, len(points) - 1):
-        turn = turn_at(points[i - 1], points[i], points[i + 1])
-        straight_before = i > 1 and _straight(points[i - 2], points[i - 1], points[i])
-        run = (run if straight_before else 0.0) + points[i - 1].distance_to(points[i])
         speed = max(speeds[i - 1], speeds[i])
         stops = stops_at(profile, path[i])
+        key = (points[i - 1], points[i], points[i + 1], speed, stops)
+        known = scurve_corners.get(key) if scurve_corners is not None else None
+        turn = known[0] if known is not None else turn_at(points[i - 1], points[i], points[i + 1])
+        if fixed_wing:  # only the fixed-wing return band needs how far the path ran straight
+            straight_before = i > 1 and _straight(points[i - 2], points[i - 1], points[i])
+            run = (run if straight_before else 0.0) + points[i - 1].distance_to(points[i])
         regions: tuple[ConvexPolygon, ...]
         if turn is None:
             regions = ()
         elif isinstance(profile, SCurveProfile):
-            regions = scurve_regions(profile, turn, speed_m_s=speed, stops=stops)
+            if known is not None:
+                regions = known[1]
+            else:
+                regions = scurve_regions(profile, turn, speed_m_s=speed, stops=stops)
+                if scurve_corners is not None:
+                    scurve_corners[key] = (turn, regions)
         elif isinstance(profile, Px4McProfile):
             # The first leg starts at rest on its first point: no turn to finish there.
             arrives_settled = settled(

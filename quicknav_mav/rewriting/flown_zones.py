@@ -15,6 +15,9 @@ from collections.abc import Sequence
 from ..flight import FlightProfile, PathPoint, flight_envelope
 from ..flight.envelope import FlightEnvelope
 from ..flight.leg_view import BOUND_SLACK_M, LegView
+from ..flight.polygons import ConvexPolygon
+from ..flight.profiles import SCurveProfile
+from ..flight.turns import Turn
 from ..geo.boxes import GridIndex
 from ..geo.shapes import Box
 from .altitude import blocks
@@ -70,6 +73,8 @@ class FlownMemo:
         self._setting: tuple[object, ...] | None = None
         self.index: Zones | None = None
         self.envelopes: dict[tuple[object, ...], FlightEnvelope] = {}
+        self.corners: dict[tuple[object, ...], tuple[Turn | None, tuple[ConvexPolygon, ...]]] = {}
+        """S-curve corners by their three points, speed and stop (what they depend on)."""
         self.views: dict[tuple[object, ...], tuple[float | None, int | None]] = {}
 
     def prepared(
@@ -81,6 +86,7 @@ class FlownMemo:
             self._setting = setting
             self.index = Zones(zones, reach_m)
             self.envelopes.clear()
+            self.corners.clear()
             self.views.clear()
         return self.index
 
@@ -89,7 +95,10 @@ class FlownMemo:
         found = self.envelopes.get(key)
         if found is None:
             found = self.envelopes[key] = flight_envelope(
-                path, profile, speeds_m_s=[speed_m_s] * (len(path) - 1)
+                path,
+                profile,
+                speeds_m_s=[speed_m_s] * (len(path) - 1),
+                scurve_corners=self.corners if isinstance(profile, SCurveProfile) else None,
             )
         return found
 
