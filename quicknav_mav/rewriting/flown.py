@@ -221,12 +221,22 @@ def flown_clearances(
             contexts[k].append((envelope, i))
             if local:
                 as_run[k] = (run[i - 1] if i else -1, run[i + 1] if i + 1 < len(run) else -1)
-    crossed: dict[int, set[int]] = {}
 
-    def crossed_by(other: int) -> set[int]:
-        if other not in crossed:
-            crossed[other] = _crossed(index, flown[other])
-        return crossed[other]
+    def crossed_by(other: int) -> frozenset[int]:
+        # What a leg's line runs into depends on its ends and altitude alone.
+        f = flown[other]
+        key = (f.start.point, f.end.point, f.altitude_m)
+        found = memo.crossed.get(key)
+        if found is None:
+            found = memo.crossed[key] = frozenset(_crossed(index, f))
+        return found
+
+    def excluded(f: _Flown) -> frozenset[int]:
+        key = (f.start.point, f.end.point, f.altitude_m)
+        found = memo.excluded.get(key)
+        if found is None:
+            found = memo.excluded[key] = frozenset(_excluded(index, f))
+        return found
 
     per_leg: list[tuple[float | None, str | None, int]] = []
     for k, f in enumerate(flown):
@@ -242,7 +252,7 @@ def flown_clearances(
         # A zone a neighbouring leg's own line runs into is that leg's to report (it is
         # blocked, or flown as the firmware decides: an RTL): the corner joining them is not
         # what brings this leg there.
-        skip = frozenset(_excluded(index, f).union(*(crossed_by(other) for other in preds + succs)))
+        skip = excluded(f).union(*(crossed_by(other) for other in preds + succs))
         envelopes = contexts[k] + _envelopes(
             flown, k, preds, succs, ending_at, memo, profile, speed_m_s, as_run[k]
         )

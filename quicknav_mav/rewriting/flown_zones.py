@@ -74,6 +74,10 @@ class FlownMemo:
         self.index: Zones | None = None
         self.envelopes: dict[tuple[object, ...], FlightEnvelope] = {}
         self.corners: dict[tuple[object, ...], tuple[Turn | None, tuple[ConvexPolygon, ...]]] = {}
+        self.crossed: dict[tuple[object, ...], frozenset[int]] = {}
+        """Zones a leg's line runs into, by its ends and altitude."""
+        self.excluded: dict[tuple[object, ...], frozenset[int]] = {}
+        """Zones an end of a leg lies inside and flies above, by its ends and altitude."""
         """S-curve corners by their three points, speed and stop (what they depend on)."""
         self.views: dict[tuple[object, ...], tuple[float | None, int | None]] = {}
 
@@ -87,6 +91,8 @@ class FlownMemo:
             self.index = Zones(zones, reach_m)
             self.envelopes.clear()
             self.corners.clear()
+            self.crossed.clear()
+            self.excluded.clear()
             self.views.clear()
         return self.index
 
