@@ -29,7 +29,8 @@ from quicknav_mav.flight.polygons import ConvexPolygon, signed_box_distance, sig
 from quicknav_mav.geo.shapes import Box, Point2
 from quicknav_mav.rewrite import rewrite_mission
 from quicknav_mav.rewriting.engine import LegKey
-from quicknav_mav.rewriting.flown import FlownMemo, flown_clearances
+from quicknav_mav.rewriting.flown import FlownMemo
+from quicknav_mav.rewriting.flyable import _measure as measure_flown
 from quicknav_mav.rewriting.planning import PlannerPool
 from quicknav_mav.rewriting.result import LegStatus, RewriteResult, SafeZone
 from quicknav_mav.rewriting.reuse import RewriteReuse
@@ -54,18 +55,10 @@ def test_the_flight_models_answers_are_those_of_before(name: str, vehicle: Vehic
 
 
 def _measure(result: RewriteResult, vehicle: Vehicle, memo: FlownMemo | None) -> tuple[object, ...]:
+    """The flown clearances as ``rewrite_flyable`` measures them; a fresh memo for None."""
     profile = profile_of(VehicleParams(vehicle))
     assert result.frame is not None
-    return flown_clearances(
-        result.mission,
-        result.legs,
-        result.frame,
-        result.zones,
-        profile,
-        clearance_m=result.settings.clearance_m,
-        speed_m_s=cruise_speed_m_s(profile),
-        memo=memo,
-    )
+    return measure_flown(result, profile, cruise_speed_m_s(profile), memo or FlownMemo())
 
 
 def _grown(result: RewriteResult, metres: float) -> dict[LegKey, float]:
