@@ -20,7 +20,8 @@ area, clear of its waypoints: about one leg in fifteen crosses one.
 Target (issue 14): 700 items with 1,000 nearby obstacles rewritten and re-uploaded verified in
 under 1 s end to end on the 2-core VM.
 Usage: ``python -m benchmarks --only onboard [--items 700] [--obstacles 1000] [--rounds 3]
-[--flight-model vehicle|off]``.
+[--flight-model vehicle|off] [--daemon-setting KEY=VALUE ...]`` (a daemon configuration key for
+the run, e.g. ``mission_current_rate=5``).
 """
 
 from __future__ import annotations
@@ -94,16 +95,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--flight-model", choices=("vehicle", "off"), default="vehicle",
         help="the daemon's --flight-model: plan for the flown path (default) or straight legs",
     )  # fmt: skip
+    parser.add_argument(
+        "--daemon-setting", action="append", default=[], metavar="KEY=VALUE",
+        help="a daemon configuration key for the run (e.g. mission_current_rate=5), written to its --config file",
+    )  # fmt: skip
     args, _ = parser.parse_known_args(argv)
     logging.getLogger("quicknav_mav").setLevel(logging.ERROR)
     print(f"command: python -m benchmarks --only onboard --items {args.items} --obstacles {args.obstacles} "
-          f"--rounds {args.rounds} --flight-model {args.flight_model}")  # fmt: skip
+          f"--rounds {args.rounds} --flight-model {args.flight_model}"
+          + "".join(f" --daemon-setting {s}" for s in args.daemon_setting))  # fmt: skip
     operator = lawnmower(args.items - 1)
     rows = []
     with tempfile.TemporaryDirectory(prefix="qn-onboard-") as tmp:
         directory = Path(tmp)
         obstacles = directory / "obstacles.yaml"
         obstacles.write_text(obstacle_yaml(scattered_obstacles(operator, args.obstacles)))
+        config = directory / "daemon.yaml"
+        config.write_text("".join(f"{key.strip()}: {value.strip()}\n" for key, value in
+                                  (setting.split("=", 1) for setting in args.daemon_setting)))  # fmt: skip
         daemon_port, gcs_port = free_udp_port(), free_udp_port()
         mock = subprocess.Popen(
             [*cli(), "mock-autopilot", "--listen", f"udpin:127.0.0.1:{daemon_port}",
@@ -116,7 +125,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             daemon = subprocess.Popen(
                 [*cli(), "daemon", "--connect", f"udpout:127.0.0.1:{daemon_port}", "--obstacles", str(obstacles),
                  "--state-dir", str(directory / "state"), "--altitude", "leg", "-v", "--log-json",
-                 "--flight-model", args.flight_model],
+                 "--flight-model", args.flight_model, "--config", str(config)],
                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log,
             )  # fmt: skip
         link = UdpLink.connect("127.0.0.1", gcs_port)
