@@ -36,16 +36,17 @@ from quicknav_mav.rewriting.result import LegStatus, RewriteResult, SafeZone
 from quicknav_mav.rewriting.reuse import RewriteReuse
 from tests.rewrite.flying import scenes as random_scenes
 
-# ``python -m benchmarks.flight_digest -v`` on the build before the flight model's speed-ups
-# (every scene and vehicle type there was identical after them).
+# ``python -m benchmarks.flight_digest -v`` on main before the flight model's speed-ups (every
+# scene and vehicle type there was identical after them); taken again when a change of answers
+# landed on main (the move lever), and again identical with the speed-ups on top.
 PINNED = {
-    ("example", Vehicle.COPTER): "7c407f83b7f4be1762aad9e982cda1bc47681d63b1d6d9271dc9308080abd166",
-    ("example", Vehicle.PX4_MC): "140e4e19b89242709c9589dc58c9f31bd0d31bb74729d03281432df385cf50c4",
-    ("example", Vehicle.PLANE): "8cff91f498cff475aa27ed94d2c52bd2ea0c4033e62f451a51ff00922d6ba511",
-    ("example", Vehicle.PX4_FW): "842d4438c12fa72a7bd9557ffdeb0b58e3e71d08b9a0511bd110acbeba9bbe60",
-    ("table1-2", Vehicle.COPTER): "1ce6059aeb7a7cc71b836c622a92815df1ac8a2fb63f73aa56ba50a2a2c3ab75",
-    ("corpus-4", Vehicle.PLANE): "e85b4529a2d0277a70941bc5ee55fb673e75839f2999f15a6a0607350aad6661",
-    ("corpus-6", Vehicle.PX4_MC): "3c460c8fc2697168c3a4428151e4e85e976ee8bf0220427ddf03283c3ea8f87a",
+    ("example", Vehicle.COPTER): "bf8378ab3f9d8f6c57de2e8ce129141561467ad82a34a6632fa436b01569b25c",
+    ("example", Vehicle.PX4_MC): "0141a15107cc1221bf4e30b837cc537b7912e78477c7ecae1d122fe2e55e054b",
+    ("example", Vehicle.PLANE): "193cf6a835f36442488434d07282bb10e16729ba0727efafab139d71beb0ddcf",
+    ("example", Vehicle.PX4_FW): "e49d0580d13d15078c479354a4e22c1b8625cc718995a08fe646ff0c5c118a19",
+    ("table1-2", Vehicle.COPTER): "340bc75d1f31bcbf630bacfc4bd38bd1148befaa0f6ef7690e0ad73103395bc4",
+    ("corpus-4", Vehicle.PLANE): "bf772c21bb146dfbec200bbf111ced1f646d5e5a6ef6391550655489744cc53c",
+    ("corpus-6", Vehicle.PX4_MC): "94bcd7bdb398fdc7d70684cbdb8493b247bd02e6d5cee0c79891e827e930a0e3",
 }
 
 
