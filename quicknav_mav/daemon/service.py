@@ -515,6 +515,23 @@ class Daemon:
                 # the one of the first HEARTBEAT (a reconnect learns it again).
                 log.debug("HEARTBEAT.autopilot %d ignored: the flavour stays %s", message.autopilot,
                           session.flavour.value if session.flavour else "?")  # fmt: skip
+        self._route_streams(session, message, now)
+        self._observe_vehicle(session, message, now)
+        self.watcher.observe(message, now)
+
+    def _during_transfer(self, session: _Session, message: Message) -> None:
+        """A message from the autopilot the client read during one of our transfers: the stream
+        requests and the vehicle state still get it. (Dropped, a COMMAND_ACK answering our
+        SET_MESSAGE_INTERVAL made the request fall back, and a flying vehicle's positions and
+        HEARTBEATs went unseen for as long as checks ran back to back, so that a loaded daemon
+        in flight could wait for a position that never reached it.)"""
+        now = self.clock.monotonic()
+        if isinstance(message, Heartbeat):
+            session.last_heard = now
+        self._route_streams(session, message, now)
+        self._observe_vehicle(session, message, now)
+
+    def _route_streams(self, session: _Session, message: Message, now: float) -> None:
         if session.streams is not None:
             self._send_all(session, session.streams.handle(message))
             if session.streams.outcome is not None and session.position_streams is None and session.vehicle is not None:
@@ -524,8 +541,6 @@ class Daemon:
                 self._send_all(session, session.position_streams.handle(message))
         elif session.position_streams is not None:
             self._send_all(session, session.position_streams.handle(message))
-        self._observe_vehicle(session, message, now)
-        self.watcher.observe(message, now)
 
     def _ask_positions(self, session: _Session, target: tuple[int, int], now: float) -> None:
         """Ask for GLOBAL_POSITION_INT (Copter streams none on a port that did not ask)."""
@@ -607,6 +622,7 @@ class Daemon:
             vehicle=Vehicle.from_heartbeat(heartbeat.autopilot, heartbeat.type),
         )
         client.autopilot.address = session.address  # the same pin during transfers
+        client.observe = lambda message: self._during_transfer(session, message)
         session.client = client
         session.connection = client.connection
         self.watcher.autopilot = (heartbeat.src_system, AUTOPILOT_COMPONENT)

@@ -114,6 +114,7 @@ class StreamRequest:
                     "method": self.outcome,
                     "rate_hz": self.rate_hz,
                     "stream": self.name,
+                    "attempts": self._sent,
                 },
             )
             return []
@@ -136,6 +137,7 @@ class StreamRequest:
                 "rate_hz": self.rate_hz,
                 "why": why,
                 "stream": self.name,
+                "attempts": self._sent,
             },
         )
         system, component = self.target

@@ -162,6 +162,10 @@ class MissionClient:
         self.attempts = attempts
         self.download_attempts = download_attempts
         self.busy_wait_s = busy_wait_s
+        self.observe: Callable[[Message], None] | None = None
+        """Given every message from the autopilot that a transfer reads and is not one of its
+        peeked frames (a HEARTBEAT, a position, a COMMAND_ACK): a daemon keeps its vehicle state
+        and its stream requests going while it transfers (None: such messages are dropped)."""
         self.progress = progress
         self._flavour = flavour
         self._vehicle = vehicle
@@ -324,8 +328,11 @@ class MissionClient:
             sent = early.pop() if early else None
             accepted = bool(trusted)
             trusted.clear()
+            observe = None if accepted else self.observe
             for message in batch:
                 if accepted or autopilot.accept(message):
+                    if observe is not None:
+                        observe(message)
                     step = machine.handle(message, self.clock.monotonic())
                     if sent is not None and not (step.send and step.send[0] is sent):
                         self._unconfirmed(sent)
