@@ -52,8 +52,9 @@ __all__ = [
 ]
 
 # The overshoot past the next leg, times PX4's braking distance of the velocity across it
-# (calibrated against the test-side model: the setpoint keeps pointing at the leg).
-OVERSHOOT_FACTOR = 1.75
+# (calibrated against the test-side model: the setpoint keeps pointing at the leg; 1.75 left a
+# 2 degree corner at 11 m/s 1 mm short, tests/flight/test_envelope_contains_track.py).
+OVERSHOOT_FACTOR = 1.8
 # How far the path from the switch point to the next waypoint swings past their chord, as a
 # share of the braking distance of the velocity across the chord (calibrated: the test-side
 # model swings up to a fifth of it, with MPC_ACC_HOR / MPC_JERK_AUTO near 1 s).

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import os
 
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import HealthCheck, Phase, example, given, settings
 from hypothesis import strategies as st
 
 from quicknav_mav.flight import PathPoint, Vehicle, VehicleParams, flight_envelope, profile_of
@@ -75,6 +75,12 @@ def test_rover_scurve_track_stays_in_the_envelope(path: list, params: dict) -> N
 
 @SETTINGS
 @given(path=polylines(min_leg_m=3, max_leg_m=80, max_turn_deg=175), params=px4_mc_params)
+# A 2 degree corner at 11 m/s (NAV_ACC_RAD 1 m, MPC_ACC_HOR 2): the model's track settled 0.223 m
+# off the next leg, 1 mm beyond the band OVERSHOOT_FACTOR 1.75 gave (1.8 since).
+@example(
+    path=[(0.0, 0.0), (44.0, 0.0), (91.971, 1.675), (98.967, 1.919), (101.965, 2.024)],
+    params={"NAV_ACC_RAD": 1.0, "MPC_XY_CRUISE": 11.0, "MPC_ACC_HOR": 2.0, "MPC_JERK_AUTO": 7.0, "MPC_XY_TRAJ_P": 0.5},
+)
 def test_px4_multicopter_track_stays_in_the_envelope(path: list, params: dict) -> None:
     track = fly_px4_mc(
         path,

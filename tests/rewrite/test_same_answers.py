@@ -38,15 +38,16 @@ from tests.rewrite.flying import scenes as random_scenes
 
 # ``python -m benchmarks.flight_digest -v`` on main before the flight model's speed-ups (every
 # scene and vehicle type there was identical after them); taken again when a change of answers
-# landed on main (the move lever), and again identical with the speed-ups on top.
+# landed on main (the move lever), and again identical with the speed-ups on top; the PX4
+# multicopter rows again when its overshoot band grew (``px4_mc.OVERSHOOT_FACTOR`` 1.75 -> 1.8).
 PINNED = {
     ("example", Vehicle.COPTER): "bf8378ab3f9d8f6c57de2e8ce129141561467ad82a34a6632fa436b01569b25c",
-    ("example", Vehicle.PX4_MC): "0141a15107cc1221bf4e30b837cc537b7912e78477c7ecae1d122fe2e55e054b",
+    ("example", Vehicle.PX4_MC): "344136af2c3502ac3a61b410db8fa703c3109a3f9c8ca7f714b85a86f4bea059",
     ("example", Vehicle.PLANE): "193cf6a835f36442488434d07282bb10e16729ba0727efafab139d71beb0ddcf",
     ("example", Vehicle.PX4_FW): "e49d0580d13d15078c479354a4e22c1b8625cc718995a08fe646ff0c5c118a19",
     ("table1-2", Vehicle.COPTER): "340bc75d1f31bcbf630bacfc4bd38bd1148befaa0f6ef7690e0ad73103395bc4",
     ("corpus-4", Vehicle.PLANE): "bf772c21bb146dfbec200bbf111ced1f646d5e5a6ef6391550655489744cc53c",
-    ("corpus-6", Vehicle.PX4_MC): "94bcd7bdb398fdc7d70684cbdb8493b247bd02e6d5cee0c79891e827e930a0e3",
+    ("corpus-6", Vehicle.PX4_MC): "a1406ae400a589af730ced4d2bf0c93fe23b53b1aafce16e382b00d8f383bc7b",
 }
 
 
